@@ -1,0 +1,26 @@
+# Source this file (`. scripts/env.sh`): the softbo venv, a system ROS 2 Jazzy if present,
+# and the colcon workspace's install space, in the right order. Run scripts/setup.sh first.
+# ROS setup files read unset variables: relax nounset while sourcing them, then restore it.
+_softbo_nounset="$(set +o | grep nounset)"; set +u
+_softbo_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
+if [ ! -f "$_softbo_root/ros2_ws/install/setup.bash" ]; then
+  echo "softbo: not set up yet, run $_softbo_root/scripts/setup.sh" >&2
+  eval "$_softbo_nounset"; return 1 2>/dev/null || exit 1
+fi
+if [ -f /opt/ros/jazzy/setup.bash ] && [ "${SOFTBO_FORCE_PYPI_ROS:-0}" != 1 ]; then
+  # shellcheck disable=SC1091
+  . /opt/ros/jazzy/setup.bash
+fi
+# shellcheck disable=SC1091
+. "$_softbo_root/.venv/bin/activate"
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+# shellcheck disable=SC1091
+. "$_softbo_root/ros2_ws/install/setup.bash"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Offscreen rendering for the MuJoCo camera: EGL is the back end that works headless here.
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-egl}"
+export SOFTBO_ROOT="$_softbo_root"
+unset _softbo_root
+eval "$_softbo_nounset"; unset _softbo_nounset
