@@ -1,3 +1,4 @@
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -12,6 +13,9 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*')),
+        # MuJoCo models of the simulated backend (files only; sub-folders need their own entry).
+        ('share/' + package_name + '/models',
+         [f for f in glob('models/*') if os.path.isfile(f)]),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -21,6 +25,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'driver = softbo_ur5_driver.driver_node:main',
+            'plan = softbo_ur5_driver.plan:main',
+            'fake_controller = softbo_ur5_driver.fake_controller:main',
         ],
     },
 )
