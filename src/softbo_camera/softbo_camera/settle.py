@@ -1,0 +1,223 @@
+"""Settle detection (paper eq. 11): t_vib is when E_t first falls below E_th after the arrival.
+
+Decisions (the paper is silent on them):
+- A frame counts for a trial when its stamp is >= the arrival stamp. Frames stamped before the
+  arrival never settle a trial, but the last one of them serves as M_{t-1} for the first counted
+  frame: E_t of that frame measures the motion over the frame interval that ends at it, which can
+  only overstate the vibration, never fake a settle.
+- Debounce K (`debounce_frames`): the hand is settled once K consecutive counted frames have
+  E_t < E_th. t_vib is the stamp of the FIRST of those K frames minus the arrival stamp (the
+  moment the energy fell below the threshold and stayed there), so K only rejects early false
+  settles and does not bias t_vib by (K-1) frame periods. With K = 1 this is the paper's rule.
+  The result is known at the K-th frame (`decided_stamp_s`).
+- A frame without an energy (the first frame ever, or after a frame-size change) breaks a
+  run of below-threshold frames: K consecutive means K consecutive evaluated frames.
+- `min_wait_s`: frames with stamp - arrival < min_wait_s are evaluated (published, counted in
+  frames_used) but cannot start a settling run.
+- `timeout_s` counts in frame stamps: the first counted frame with stamp - arrival > timeout_s,
+  while not settled, gives a timed-out result stamped with that frame's stamp. All K frames of a
+  settling run must lie within the timeout.
+- A newer arm() overtakes the armed trial: the old one gets a timed-out result with reason
+  "overtaken". Re-arming the armed trial with the same arrival stamp is a duplicate and ignored;
+  with another arrival stamp it restarts that trial's measurement (still one result). A trial
+  that already has a result, or was aborted, is never armed again.
+- The detector keeps the last `history_frames` (stamp, energy) pairs, also while disarmed, and
+  replays those stamped >= arrival when armed: an ARRIVED event delivered after the first
+  frames of the trial loses nothing.
+"""
+from collections import deque
+from dataclasses import dataclass, field
+import math
+from typing import Callable, Deque, List, Optional, Tuple
+
+import numpy as np
+
+from .energy import EnergyMeter, PreprocessConfig
+
+REASON_OVERTAKEN = 'overtaken'
+
+
+@dataclass
+class SettleResult:
+    """The end of one armed trial: settled (t_vib_s set) or timed out (t_vib_s None, reason)."""
+
+    trial_id: int
+    t_vib_s: Optional[float]
+    energy: Optional[float]          # E_t of the settling frame (first of the K), None if timed out
+    threshold: float
+    timed_out: bool
+    frames_used: int                 # frames at/after arrival with an E_t, evaluated for this trial
+    reason: str                      # '' when settled
+    stamp_s: float                   # stamp of the settling frame, or of the timeout
+    arrival_s: float = math.nan
+    decided_stamp_s: float = math.nan  # stamp of the frame at which the result was known (K-th)
+    settle_index: Optional[int] = None  # frame index of the settling frame, if frames are indexed
+
+    def as_dict(self) -> dict:
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in self.__dict__.items()}
+
+
+@dataclass
+class EnergySample:
+    """One evaluated frame of an armed trial (what the node publishes as VibrationEnergy)."""
+
+    trial_id: int
+    stamp_s: float
+    energy: float
+    time_since_arrival_s: float
+    index: Optional[int] = None
+
+
+@dataclass
+class _Armed:
+    trial_id: int
+    arrival_s: float
+    frames_used: int = 0
+    run: List[Tuple[float, float, Optional[int]]] = field(default_factory=list)  # below-E_th run
+
+
+class SettleDetector:
+    """Eq. 11 on a stream of (stamp_s, energy) or (stamp_s, frame) after arm(trial, arrival_s)."""
+
+    def __init__(self, energy_threshold: float, debounce_frames: int = 1, min_wait_s: float = 0.0,
+                 timeout_s: float = 10.0, history_frames: int = 300,
+                 config: PreprocessConfig = PreprocessConfig(), encoding: Optional[str] = None):
+        if not (math.isfinite(energy_threshold) and energy_threshold > 0):
+            raise ValueError(f'energy_threshold must be a finite E_t > 0, got {energy_threshold!r}')
+        if int(debounce_frames) < 1:
+            raise ValueError(f'debounce_frames must be >= 1, got {debounce_frames!r}')
+        if not (math.isfinite(min_wait_s) and min_wait_s >= 0):
+            raise ValueError(f'min_wait_s must be >= 0 s, got {min_wait_s!r}')
+        if not (timeout_s > 0):  # math.inf allowed: never time out on stamps
+            raise ValueError(f'timeout_s must be > 0 s (inf = never), got {timeout_s!r}')
+        if min_wait_s >= timeout_s:
+            raise ValueError(f'min_wait_s ({min_wait_s} s) must be below timeout_s ({timeout_s} s)')
+        self.energy_threshold = float(energy_threshold)
+        self.debounce_frames = int(debounce_frames)
+        self.min_wait_s = float(min_wait_s)
+        self.timeout_s = float(timeout_s)
+        self.meter = EnergyMeter(config, encoding)
+        self._history: Deque[Tuple[float, Optional[float], Optional[int]]] = deque(maxlen=max(1, history_frames))
+        self._armed: Optional[_Armed] = None
+        self._finished: Deque[int] = deque(maxlen=1000)  # trial ids with a result or aborted
+        self._last_stamp = -math.inf
+        self.on_sample: Optional[Callable[[EnergySample], None]] = None
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def armed_trial(self) -> Optional[int]:
+        return self._armed.trial_id if self._armed else None
+
+    @property
+    def arrival_s(self) -> Optional[float]:
+        return self._armed.arrival_s if self._armed else None
+
+    @property
+    def frames_used(self) -> int:
+        return self._armed.frames_used if self._armed else 0
+
+    # -- arming -----------------------------------------------------------------------------
+    def arm(self, trial_id: int, arrival_s: float) -> List[SettleResult]:
+        """Arm for a trial. Returns results that this produced: the overtaken old trial's, and a
+        result for the new trial if the replayed history already settles or times it out."""
+        trial_id = int(trial_id)
+        if not math.isfinite(arrival_s):
+            raise ValueError(f'arrival stamp must be finite, got {arrival_s!r}')
+        results: List[SettleResult] = []
+        if trial_id in self._finished:
+            return results
+        if self._armed is not None:
+            if self._armed.trial_id == trial_id:
+                if self._armed.arrival_s == arrival_s:
+                    return results
+            else:
+                results.append(self._timeout(REASON_OVERTAKEN, self._last_stamp_or(arrival_s)))
+        self._armed = _Armed(trial_id, float(arrival_s))
+        for stamp_s, energy, index in list(self._history):
+            if self._armed is None:
+                break
+            if stamp_s >= arrival_s:
+                res = self._evaluate(stamp_s, energy, index)
+                if res:
+                    results.append(res)
+        return results
+
+    def abort(self, trial_id: int) -> bool:
+        """Disarm without a result if `trial_id` is armed; never arm it again. True if it was armed."""
+        self._finished.append(int(trial_id))
+        if self._armed is not None and self._armed.trial_id == int(trial_id):
+            self._armed = None
+            return True
+        return False
+
+    def disarm(self):
+        """Forget the armed trial without a result (e.g. at shutdown)."""
+        self._armed = None
+
+    def time_out(self, reason: str, stamp_s: Optional[float] = None) -> Optional[SettleResult]:
+        """Time the armed trial out now (e.g. the wall-clock frame watchdog fired)."""
+        if self._armed is None:
+            return None
+        return self._timeout(reason, self._last_stamp_or(self._armed.arrival_s) if stamp_s is None else stamp_s)
+
+    # -- feeding ----------------------------------------------------------------------------
+    def push_frame(self, stamp_s: float, frame: np.ndarray, encoding: Optional[str] = None,
+                   index: Optional[int] = None) -> Tuple[Optional[float], Optional[SettleResult]]:
+        """Compute E_t of a frame against the previous one and evaluate it. Returns (E_t, result).
+        Raises energy.FrameError for an unusable frame (state unchanged)."""
+        if not stamp_s > self._last_stamp:
+            raise ValueError(f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)')
+        energy = self.meter.push(frame, encoding)
+        return energy, self.push_energy(stamp_s, energy, index)
+
+    def push_energy(self, stamp_s: float, energy: Optional[float],
+                    index: Optional[int] = None) -> Optional[SettleResult]:
+        """Evaluate one frame's E_t (None = no energy for this frame). Returns a result or None."""
+        if not stamp_s > self._last_stamp:
+            raise ValueError(f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)')
+        self._last_stamp = stamp_s
+        self._history.append((stamp_s, energy, index))
+        if self._armed is None or stamp_s < self._armed.arrival_s:
+            return None
+        return self._evaluate(stamp_s, energy, index)
+
+    # -- internals --------------------------------------------------------------------------
+    def _last_stamp_or(self, default: float) -> float:
+        return self._last_stamp if math.isfinite(self._last_stamp) else default
+
+    def _evaluate(self, stamp_s: float, energy: Optional[float], index: Optional[int]) -> Optional[SettleResult]:
+        armed = self._armed
+        since = stamp_s - armed.arrival_s
+        if since > self.timeout_s:
+            return self._timeout(f'not settled within settle_timeout_s = {self.timeout_s:g} s of frame stamps '
+                                 f'(E_t stayed >= E_th = {self.energy_threshold:g})', stamp_s)
+        if energy is None:
+            armed.run.clear()
+            return None
+        armed.frames_used += 1
+        if self.on_sample:
+            self.on_sample(EnergySample(armed.trial_id, stamp_s, energy, since, index))
+        if energy < self.energy_threshold and since >= self.min_wait_s:
+            armed.run.append((stamp_s, energy, index))
+        else:
+            armed.run.clear()
+        if len(armed.run) < self.debounce_frames:
+            return None
+        first_stamp, first_energy, first_index = armed.run[0]
+        result = SettleResult(armed.trial_id, first_stamp - armed.arrival_s, first_energy,
+                              self.energy_threshold, False, armed.frames_used, '', first_stamp,
+                              armed.arrival_s, stamp_s, first_index)
+        self._finish()
+        return result
+
+    def _timeout(self, reason: str, stamp_s: float) -> SettleResult:
+        armed = self._armed
+        result = SettleResult(armed.trial_id, None, None, self.energy_threshold, True,
+                              armed.frames_used, reason, stamp_s, armed.arrival_s, stamp_s, None)
+        self._finish()
+        return result
+
+    def _finish(self):
+        self._finished.append(self._armed.trial_id)
+        self._armed = None
