@@ -1,0 +1,133 @@
+"""`bringup`: one simulated (or real) softbo campaign, every node a separate ROS 2 process.
+
+Starts the driver, the camera and the optimiser with one shared parameter file, shows
+the optimiser's progress, restarts the driver or camera if one dies, stops everything
+at the end or on Ctrl-C (first Ctrl-C: after the current trial; second: now), and then
+writes the report. Each campaign gets a new folder under runs/.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import subprocess
+import sys
+from typing import List, Optional
+
+from .graph import BACKENDS, build_graph, default_params_file, ros_args
+from .supervisor import Child, Supervisor
+
+
+def executable(package: str, name: str) -> str:
+    """Where `ros2 run package name` finds the executable."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError:
+        raise SystemExit(f"bringup: package {package!r} is not installed: run scripts/setup.sh "
+                         f"and source scripts/env.sh")
+    path = os.path.join(prefix, "lib", package, name)
+    if not os.access(path, os.X_OK):
+        raise SystemExit(f"bringup: {path} is missing: run scripts/setup.sh")
+    return path
+
+
+def new_run_dir(root: str) -> str:
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = os.path.join(root, stamp)
+    n = 1
+    while os.path.exists(path):
+        n += 1
+        path = os.path.join(root, f"{stamp}-{n}")
+    os.makedirs(path)
+    return path
+
+
+def parse_set(values: List[str]) -> dict:
+    out = {}
+    for item in values:
+        if "=" not in item:
+            raise SystemExit(f"bringup: --set takes name=value, got {item!r}")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bringup", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--params", default=None,
+                   help="the shared ROS parameter file (default: softbo_bringup's config/sim_campaign.yaml)")
+    p.add_argument("--backend", choices=BACKENDS, default="mujoco",
+                   help="mujoco: the simulated lab; urscript: a real UR5 (default: %(default)s)")
+    p.add_argument("--fake-controller", action="store_true",
+                   help="with --backend urscript: also start the fake UR controller on 127.0.0.1")
+    p.add_argument("--runs", default="runs", help="folder that gets one new sub-folder per campaign")
+    p.add_argument("--max-trials", type=int, default=None, help="cap on trials (overrides the file)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="an optimiser parameter on top of the file (repeatable)")
+    p.add_argument("--timeout-s", type=float, default=None,
+                   help="stop the campaign after this many wall-clock seconds")
+    p.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    return p
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    params_file = os.path.abspath(args.params) if args.params else default_params_file()
+    if not os.path.isfile(params_file):
+        print(f"bringup: parameter file {params_file} not found", file=sys.stderr)
+        return 2
+    if args.max_trials is not None and args.max_trials < 1:
+        print(f"bringup: --max-trials must be >= 1, got {args.max_trials}", file=sys.stderr)
+        return 2
+    run_dir = os.path.abspath(new_run_dir(args.runs))
+    overrides = parse_set(args.set)
+    if args.max_trials is not None:
+        overrides["max_trials"] = args.max_trials
+    try:
+        graph = build_graph(args.backend, run_dir=run_dir, fake_controller=args.fake_controller,
+                            optimize_parameters=overrides)
+    except ValueError as e:
+        print(f"bringup: {e}", file=sys.stderr)
+        return 2
+    children = [Child(spec.name, [executable(spec.package, spec.executable)] + ros_args(spec, params_file),
+                      os.path.join(run_dir, "logs", f"{spec.name}.log"),
+                      respawn=spec.respawn, main=spec.main, echo=spec.main)
+                for spec in graph]
+    sup = Supervisor(children)
+    sup.say(f"campaign folder: {run_dir}")
+    sup.say(f"parameters: {params_file}")
+    code = sup.run(main_timeout_s=args.timeout_s)
+    bag = os.path.join(run_dir, "bag")
+    report_dir = os.path.join(run_dir, "report")
+    if not args.no_report and os.path.isdir(bag):
+        rc = subprocess.call([executable("softbo_optimizer", "report"), bag, "--out", report_dir])
+        if rc != 0:
+            sup.say(f"report failed with code {rc}")
+    print_summary(run_dir, bag, report_dir, code)
+    return code
+
+
+def print_summary(run_dir: str, bag: str, report_dir: str, code: int) -> None:
+    result_path = os.path.join(run_dir, "result.json")
+    print("", flush=True)
+    print("=== softbo campaign ===")
+    if os.path.isfile(result_path):
+        with open(result_path) as f:
+            result = json.load(f)
+        best = result.get("best", {})
+        print(f"chosen setting : v = {best.get('velocity_mm_s')} mm/s, a = {best.get('acceleration_mm_s2')} mm/s^2")
+        print(f"mean cycle time: {best.get('mean_t_cy_s')} s over {best.get('count')} trials of it")
+        print(f"trials used    : {result.get('trials')}")
+    else:
+        print("no result was written (the campaign did not finish a trial)")
+    print(f"exit code      : {code}")
+    print(f"bag            : {bag if os.path.isdir(bag) else '(none)'}")
+    print(f"report         : {report_dir if os.path.isdir(report_dir) else '(none)'}")
+    print(f"logs           : {os.path.join(run_dir, 'logs')}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
