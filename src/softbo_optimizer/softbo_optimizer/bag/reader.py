@@ -1,0 +1,278 @@
+"""Read a rosbag2 MCAP bag directory (or one .mcap file), complete or cut short.
+
+A campaign killed with kill -9 leaves its last MCAP file without summary or footer, maybe
+with half a record at the end. The reader walks the file record by record, stops before
+the first record that is incomplete (or whose chunk fails its CRC), and reads everything
+before it with mcap's streaming reader, so every flushed trial comes back. `truncated`
+tells which files ended early.
+
+Messages come back as raw CDR plus their topic, type and times; `decoded()` decodes them
+with mcap-ros2-support from the schema stored in the file (no rclpy, no installed types
+needed), so reports and resume work on any machine that has the bag.
+"""
+import glob
+import io
+import os
+import re
+import struct
+from dataclasses import dataclass, field
+from typing import Dict, Iterator, List, Optional, Sequence
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import MAGIC_SIZE, StreamReader
+from mcap_ros2.decoder import DecoderFactory
+
+from .metadata import FileStats, TopicStats
+from .qos import Qos
+
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+class BagReadError(RuntimeError):
+    """The path is not a readable rosbag2 MCAP bag; the message says why."""
+
+
+@dataclass
+class BagMessage:
+    topic: str
+    type_name: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+    sequence: int
+    file: str
+    schema_key: tuple  # (file, schema id), for decoding
+
+
+@dataclass
+class FileContent:
+    path: str
+    profile: str = ''
+    library: str = ''
+    complete: bool = False               # footer read: the file was closed properly
+    truncated_at: Optional[int] = None   # byte offset of the first unusable record
+    schemas: Dict[int, Schema] = field(default_factory=dict)
+    channels: Dict[int, Channel] = field(default_factory=dict)
+    metadata: List[Metadata] = field(default_factory=list)
+    messages: List[BagMessage] = field(default_factory=list)
+    has_summary: bool = False
+    empty: bool = False                  # nothing after the magic (killed while opening)
+
+
+def _complete_prefix_length(f, size: int) -> int:
+    """Bytes from the start of the file that hold only whole records (magic included)."""
+    pos = MAGIC_SIZE
+    while pos + 9 <= size:
+        f.seek(pos)
+        head = f.read(9)
+        opcode, length = struct.unpack('<BQ', head)
+        end = pos + 9 + length
+        if end > size:
+            break
+        pos = end
+        if opcode == 0x02:  # footer; the closing magic follows
+            return min(size, pos + MAGIC_SIZE)
+    return pos
+
+
+class _Limited(io.RawIOBase):
+    """The first `limit` bytes of a file, for the streaming reader."""
+
+    def __init__(self, f, limit):
+        self._f, self._left = f, limit
+
+    def readable(self):
+        return True
+
+    def readinto(self, b):
+        n = min(len(b), self._left)
+        if n <= 0:
+            return 0
+        data = self._f.read(n)
+        b[:len(data)] = data
+        self._left -= len(data)
+        return len(data)
+
+
+def read_mcap_file(path: str) -> FileContent:
+    content = FileContent(path=path)
+    try:
+        f = open(path, 'rb')
+    except OSError as error:
+        raise BagReadError(f'cannot open {path}: {error.strerror}') from error
+    with f:
+        size = os.fstat(f.fileno()).st_size
+        magic = f.read(MAGIC_SIZE)
+        if magic != MCAP_MAGIC:
+            raise BagReadError(f'{path} is not an MCAP file (bad magic bytes)')
+        limit = _complete_prefix_length(f, size)
+        if limit < size:
+            content.truncated_at = limit
+        f.seek(0)
+        reader = StreamReader(io.BufferedReader(_Limited(f, limit)), validate_crcs=True)
+        base = os.path.basename(path)
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    content.schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    content.channels[record.id] = record
+                elif isinstance(record, Message):
+                    channel = content.channels.get(record.channel_id)
+                    if channel is None:
+                        continue
+                    schema = content.schemas.get(channel.schema_id)
+                    content.messages.append(BagMessage(
+                        topic=channel.topic, type_name=schema.name if schema else '',
+                        data=record.data, log_time_ns=record.log_time,
+                        publish_time_ns=record.publish_time, sequence=record.sequence,
+                        file=base, schema_key=(base, channel.schema_id)))
+                elif isinstance(record, Metadata):
+                    content.metadata.append(record)
+                elif isinstance(record, Footer):
+                    content.complete = True
+                    content.has_summary = record.summary_start != 0
+                elif type(record).__name__ == 'Header':
+                    content.profile, content.library = record.profile, record.library
+        except (McapError, struct.error, ValueError, UnicodeDecodeError) as error:
+            # A chunk that fails its CRC (torn write) or a record cut by the limit: keep
+            # everything before it.
+            if content.truncated_at is None:
+                content.truncated_at = -1
+            if not content.profile and limit > MAGIC_SIZE:
+                raise BagReadError(f'{path}: unreadable MCAP data ({error})') from error
+            content.empty = not content.profile
+    return content
+
+
+_INDEXED = re.compile(r'^(?P<name>.+)_(?P<index>\d+)\.mcap$')
+
+
+class BagReader:
+    """A whole bag: every MCAP file of the directory, in order."""
+
+    def __init__(self, path: str):
+        path = os.path.abspath(path)
+        if not os.path.exists(path):
+            raise BagReadError(f'bag {path} does not exist')
+        self.metadata_file: Optional[dict] = None
+        if os.path.isdir(path):
+            self.bag_dir = path
+            files = self._files_of_dir(path)
+        elif path.endswith('.mcap'):
+            self.bag_dir = os.path.dirname(path)
+            files = [path]
+        else:
+            raise BagReadError(f'{path} is neither a bag directory nor an .mcap file')
+        if not files:
+            raise BagReadError(f'{path} holds no .mcap file: not a rosbag2 MCAP bag')
+        self.files: List[FileContent] = [read_mcap_file(p) for p in files]
+        for content in self.files:
+            if content.profile != 'ros2' and not content.empty:
+                raise BagReadError(
+                    f'{content.path} has MCAP profile {content.profile!r}, not "ros2": '
+                    'not a ROS 2 bag')
+        self._decoders = {}
+
+    def _files_of_dir(self, bag_dir: str) -> List[str]:
+        meta_path = os.path.join(bag_dir, 'metadata.yaml')
+        listed: List[str] = []
+        if os.path.isfile(meta_path):
+            try:
+                with open(meta_path, encoding='utf-8') as f:
+                    doc = yaml.safe_load(f)
+                self.metadata_file = doc['rosbag2_bagfile_information']
+                listed = [str(p) for p in self.metadata_file.get('relative_file_paths', [])]
+            except (yaml.YAMLError, KeyError, TypeError) as error:
+                raise BagReadError(f'{meta_path} is not rosbag2 metadata ({error})') from error
+            storage = self.metadata_file.get('storage_identifier')
+            if storage != 'mcap':
+                raise BagReadError(f'{bag_dir} is a rosbag2 bag with storage {storage!r}; '
+                                   'only MCAP bags can be read')
+        on_disk = [os.path.basename(p) for p in glob.glob(os.path.join(bag_dir, '*.mcap'))]
+        names = list(dict.fromkeys(listed + sorted(
+            (n for n in on_disk if n not in listed),
+            key=lambda n: int(_INDEXED.match(n).group('index')) if _INDEXED.match(n) else -1)))
+        return [os.path.join(bag_dir, n) for n in names if os.path.isfile(os.path.join(bag_dir, n))]
+
+    # ------------------------------------------------------------------ contents
+    @property
+    def truncated(self) -> List[str]:
+        return [c.path for c in self.files if c.truncated_at is not None or not c.complete]
+
+    def custom_data(self) -> Dict[str, str]:
+        """rosbag2 custom_data: from metadata.yaml, else the last `rosbag2` record of a file."""
+        if self.metadata_file and isinstance(self.metadata_file.get('custom_data'), dict):
+            return {str(k): str(v) for k, v in self.metadata_file['custom_data'].items()}
+        for content in reversed(self.files):
+            for record in reversed(content.metadata):
+                if record.name == 'rosbag2' and 'serialized_metadata' in record.metadata:
+                    try:
+                        doc = yaml.safe_load(record.metadata['serialized_metadata'])
+                    except yaml.YAMLError:
+                        continue
+                    if isinstance(doc, dict) and isinstance(doc.get('custom_data'), dict):
+                        return {str(k): str(v) for k, v in doc['custom_data'].items()}
+        return {}
+
+    def rosbag2_records(self, content: FileContent) -> List[dict]:
+        out = []
+        for record in content.metadata:
+            if record.name == 'rosbag2':
+                out.append(yaml.safe_load(record.metadata.get('serialized_metadata', '')) or {})
+        return out
+
+    def topics(self) -> Dict[str, TopicStats]:
+        """Every topic of the bag with its type, recorded QoS, type hash and message count."""
+        out: Dict[str, TopicStats] = {}
+        for content in self.files:
+            for channel in content.channels.values():
+                if channel.topic in out:
+                    continue
+                schema = content.schemas.get(channel.schema_id)
+                profiles = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '')
+                                          or '[]') or []
+                out[channel.topic] = TopicStats(
+                    name=channel.topic, type=schema.name if schema else '',
+                    offered_qos_profiles=[Qos.from_dict(p) for p in profiles],
+                    type_description_hash=channel.metadata.get('topic_type_hash', ''),
+                    serialization_format=channel.message_encoding)
+            for message in content.messages:
+                out[message.topic].message_count += 1
+        return out
+
+    def file_stats(self) -> List[FileStats]:
+        stats = []
+        for content in self.files:
+            s = FileStats(path=os.path.basename(content.path))
+            for message in content.messages:
+                s.add(message.log_time_ns)
+            stats.append(s)
+        return stats
+
+    def messages(self, topics: Optional[Sequence[str]] = None) -> Iterator[BagMessage]:
+        """Messages in file order (the order they were written)."""
+        wanted = set(topics) if topics else None
+        for content in self.files:
+            for message in content.messages:
+                if wanted is None or message.topic in wanted:
+                    yield message
+
+    def decode(self, message: BagMessage):
+        decoder = self._decoders.get(message.schema_key)
+        if decoder is None:
+            content = next(c for c in self.files if os.path.basename(c.path) == message.file)
+            schema = content.schemas[message.schema_key[1]]
+            decoder = DecoderFactory().decoder_for('cdr', schema)
+            if decoder is None:
+                raise BagReadError(f'cannot decode {message.topic}: schema {schema.name!r} '
+                                   f'has encoding {schema.encoding!r}')
+            self._decoders[message.schema_key] = decoder
+        return decoder(message.data)
+
+    def decoded(self, topics: Optional[Sequence[str]] = None):
+        """(BagMessage, decoded message) pairs in file order."""
+        for message in self.messages(topics):
+            yield message, self.decode(message)
