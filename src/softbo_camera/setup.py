@@ -21,6 +21,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'camera = softbo_camera.camera_node:main',
+            'measure = softbo_camera.measure_cli:main',
+            'calibrate = softbo_camera.calibrate_cli:main',
         ],
     },
 )

@@ -1,0 +1,24 @@
+# Defaults of the softbo camera node (the paper's method: grey M_t, whole frame, no blur or
+# downscale, K = 1). Load with --ros-args --params-file; every key is documented by
+# `ros2 param describe /camera <name>` and in docs/camera.md.
+camera:
+  ros__parameters:
+    energy_threshold: 150.0     # E_th (eq. 11), grey levels; the paper's value at 640x360: calibrate yours
+    debounce_frames: 1          # K consecutive frames below E_th; t_vib = stamp of the first of them
+    min_wait_s: 0.0             # s after arrival before a frame may settle
+    settle_timeout_s: 10.0      # s of frame stamps after arrival; 0 = never
+    frame_watchdog_s: 2.0       # wall-clock s without a frame of the armed trial -> timed out
+    roi: [0, 0, 0, 0]           # x, y, width, height px; 0 width/height = to the edge
+    grayscale: true             # colour -> one grey channel (the paper's W x H image)
+    blur: 0                     # Gaussian kernel px (odd), 0 = off
+    downscale: 1                # integer factor, 1 = off
+    source: topic               # topic (camera/image_raw) | opencv (device)
+    device: "0"                 # opencv: V4L2 index or path, or a video file
+    capture_width: 0            # opencv device: px, 0 = device default (the paper: 640)
+    capture_height: 0           # opencv device: px, 0 = device default (the paper: 360)
+    capture_fps: 0.0            # opencv device: 1/s, 0 = device default (the paper: 30)
+    video_loop: false
+    frame_id: camera
+    image_qos: sensor_data      # sensor_data (best effort, depth 5) | reliable (depth 100)
+    publish_always: false       # also publish E_t (trial_id 0) while not armed
+    calibration_file: ""        # YAML from `calibrate`; its energy_threshold wins

@@ -1,0 +1,408 @@
+"""The `camera` node: E_t of every frame and one Settled per armed trial (docs/interfaces.md).
+
+A thin adapter over the core (energy.py, settle.py): frames come from a sensor_msgs/Image topic
+(`source: topic`) or straight from OpenCV (`source: opencv`: a V4L2 device or a video file),
+each with its capture stamp; MotionEvent ARRIVED arms the detector, ABORTED disarms it.
+
+Never crashes on bad input: an unusable frame (encoding, size, data) is logged, throttled, and
+skipped; a frame-size change replaces the reference frame; frames that stop coming time the
+armed trial out through a wall-clock watchdog (`frame_watchdog_s`).
+"""
+import math
+import os
+import threading
+import time
+from typing import Optional
+
+import cv2
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
+from std_msgs.msg import Header
+
+from .calibration import CalibrationError, load_calibration, preprocessing_mismatch
+from .energy import FrameError, PreprocessConfig
+from .image_msg import image_to_array, s_to_stamp, stamp_to_s
+from .settle import EnergySample, SettleDetector, SettleResult
+
+EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+ENERGY_QOS = EVENT_QOS
+SETTLED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+IMAGE_QOS = {
+    'sensor_data': QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.BEST_EFFORT,
+                              durability=DurabilityPolicy.VOLATILE),
+    'reliable': QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.VOLATILE),
+}
+# Parameters that change the detector between trials; the rest need a restart.
+RUNTIME_PARAMS = ('energy_threshold', 'debounce_frames', 'min_wait_s', 'settle_timeout_s',
+                  'frame_watchdog_s', 'publish_always')
+
+
+class CameraNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('camera', **kwargs)
+        p = self._declare_parameters()
+        self.frame_id = p['frame_id']
+        self.publish_always = p['publish_always']
+        self.frame_watchdog_s = p['frame_watchdog_s']
+        config = PreprocessConfig(roi=p['roi'], grayscale=p['grayscale'], blur=p['blur'],
+                                  downscale=p['downscale'])
+        threshold = p['energy_threshold']
+        if p['calibration_file']:
+            threshold = self._load_calibration(p['calibration_file'], config, threshold)
+        self.detector = SettleDetector(threshold, p['debounce_frames'], p['min_wait_s'],
+                                       p['settle_timeout_s'] if p['settle_timeout_s'] > 0 else math.inf,
+                                       config=config)
+        self.detector.on_sample = self._publish_sample
+        self._lock = threading.Lock()
+        self._frame_index = 0
+        self._sample_published = False
+        self._last_frame_stamp_s = math.nan
+        self._armed_wall = 0.0   # monotonic time of arming or of the last frame counted for it
+        self._running = True
+
+        self.energy_pub = self.create_publisher(VibrationEnergy, 'softbo/energy', ENERGY_QOS)
+        self.settled_pub = self.create_publisher(Settled, 'softbo/settled', SETTLED_QOS)
+        self.create_subscription(MotionEvent, 'softbo/motion_event', self._on_motion_event, EVENT_QOS)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(min(0.1, max(0.01, self.frame_watchdog_s / 4)), self._watchdog, clock=steady)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._capture_thread = None
+        if p['source'] == 'topic':
+            self.create_subscription(Image, 'camera/image_raw', self._on_image, IMAGE_QOS[p['image_qos']])
+            what = f'topic {self.resolve_topic_name("camera/image_raw")} ({p["image_qos"]} QoS)'
+        else:
+            self._capture_thread = threading.Thread(target=self._capture_loop, args=(p,), daemon=True)
+            self._capture_thread.start()
+            what = f'OpenCV source {p["device"]!r}'
+        self.get_logger().info(
+            f'camera ready: frames from {what}; E_th = {threshold:g}, K = {p["debounce_frames"]}, '
+            f'min_wait {p["min_wait_s"]:g} s, timeout {p["settle_timeout_s"]:g} s (frame stamps), '
+            f'watchdog {self.frame_watchdog_s:g} s (wall); preprocessing {config.as_dict()}')
+
+    # -- parameters ------------------------------------------------------------------------
+    def _declare_parameters(self) -> dict:
+        def d(name, default, text, read_only=False, dynamic_typing=False):
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=text, read_only=read_only, dynamic_typing=dynamic_typing))
+            return self.get_parameter(name).value
+
+        p = {
+            'energy_threshold': d('energy_threshold', 150.0,
+                                  'E_th of eq. 11, in grey levels of M_t. Settled at the first frame with '
+                                  'E_t < E_th. Depends on resolution, ROI and preprocessing: calibrate it '
+                                  '(150 is the paper\'s value for its 640x360 camera).'),
+            'debounce_frames': d('debounce_frames', 1,
+                                 'K: settled only after K consecutive frames with E_t < E_th; t_vib is the '
+                                 'stamp of the first of them. 1 = the paper\'s rule.'),
+            'min_wait_s': d('min_wait_s', 0.0, 'frames earlier than this after the arrival cannot settle, s'),
+            'settle_timeout_s': d('settle_timeout_s', 10.0,
+                                  'timed-out Settled when no frame settles within this time after the '
+                                  'arrival, counted in frame stamps, s (0 = never)'),
+            'frame_watchdog_s': d('frame_watchdog_s', 2.0,
+                                  'timed-out Settled when no frame stamped at/after the arrival comes in '
+                                  'for this long, wall-clock s (the camera stopped delivering)'),
+            'roi': d('roi', [0, 0, 0, 0],
+                     'region of interest [x, y, width, height] in px of the camera image; width/height 0 '
+                     '= to the edge; [0, 0, 0, 0] = the whole frame', read_only=True),
+            'grayscale': d('grayscale', True,
+                           'convert colour frames to one grey channel (the paper\'s W x H image M_t); false: '
+                           'E_t sums over the colour channels', read_only=True),
+            'blur': d('blur', 0, 'Gaussian blur kernel in px (odd) applied after the downscale; 0 = off',
+                      read_only=True),
+            'downscale': d('downscale', 1, 'integer factor dividing width and height (area average); 1 = off',
+                           read_only=True),
+            'source': d('source', 'topic', "where frames come from: 'topic' (sensor_msgs/Image on "
+                        "camera/image_raw) or 'opencv' (parameter device)", read_only=True),
+            'device': d('device', '0', "OpenCV source: a V4L2 device index ('0') or path ('/dev/video0'), "
+                        'or a video file (played at its frame rate)', read_only=True, dynamic_typing=True),
+            'capture_width': d('capture_width', 0, 'OpenCV device: requested width in px; 0 = device default',
+                               read_only=True),
+            'capture_height': d('capture_height', 0, 'OpenCV device: requested height in px; 0 = device default',
+                                read_only=True),
+            'capture_fps': d('capture_fps', 0.0, 'OpenCV device: requested frame rate, 1/s; 0 = device default',
+                             read_only=True),
+            'video_loop': d('video_loop', False, 'OpenCV video file: start again at the end (stamps keep '
+                            'increasing)', read_only=True),
+            'frame_id': d('frame_id', 'camera', 'header.frame_id of VibrationEnergy for OpenCV frames '
+                          '(Image frames keep their own)', read_only=True),
+            'image_qos': d('image_qos', 'sensor_data', "QoS of camera/image_raw: 'sensor_data' (best effort, "
+                           "keep-last 5) or 'reliable' (keep-last 100)", read_only=True),
+            'publish_always': d('publish_always', False,
+                                'also publish VibrationEnergy (trial_id 0) while no trial is armed'),
+            'calibration_file': d('calibration_file', '',
+                                  'parameter YAML written by `calibrate`; its energy_threshold replaces the '
+                                  'parameter (its preprocessing must match this node\'s)', read_only=True),
+        }
+        p['device'] = str(p['device'])
+        p['roi'] = list(p['roi'])
+        errors = self._check(p)
+        if p['source'] not in ('topic', 'opencv'):
+            errors.append(f"source must be 'topic' or 'opencv', got {p['source']!r}")
+        if p['image_qos'] not in IMAGE_QOS:
+            errors.append(f"image_qos must be 'sensor_data' or 'reliable', got {p['image_qos']!r}")
+        try:
+            PreprocessConfig(roi=p['roi'], grayscale=p['grayscale'], blur=p['blur'], downscale=p['downscale'])
+        except ValueError as exc:
+            errors.append(str(exc))
+        if errors:
+            raise ValueError('invalid camera parameters: ' + '; '.join(errors))
+        return p
+
+    @staticmethod
+    def _check(p: dict) -> list:
+        errors = []
+        if 'energy_threshold' in p and not (math.isfinite(p['energy_threshold']) and p['energy_threshold'] > 0):
+            errors.append(f'energy_threshold must be > 0, got {p["energy_threshold"]}')
+        if 'debounce_frames' in p and p['debounce_frames'] < 1:
+            errors.append(f'debounce_frames must be >= 1, got {p["debounce_frames"]}')
+        if 'min_wait_s' in p and not p['min_wait_s'] >= 0:
+            errors.append(f'min_wait_s must be >= 0 s, got {p["min_wait_s"]}')
+        if 'settle_timeout_s' in p and not p['settle_timeout_s'] >= 0:
+            errors.append(f'settle_timeout_s must be >= 0 s (0 = never), got {p["settle_timeout_s"]}')
+        if 'frame_watchdog_s' in p and not p['frame_watchdog_s'] > 0:
+            errors.append(f'frame_watchdog_s must be > 0 s, got {p["frame_watchdog_s"]}')
+        return errors
+
+    def _load_calibration(self, path: str, config: PreprocessConfig, default: float) -> float:
+        try:
+            params = load_calibration(path, self.get_name())
+        except CalibrationError as exc:
+            raise ValueError(str(exc)) from exc
+        mismatch = preprocessing_mismatch(params, config)
+        if mismatch:
+            raise ValueError(f'calibration file {path} was measured with other preprocessing, its E_th does '
+                             f'not apply ({mismatch}); recalibrate or match the parameters')
+        threshold = float(params['energy_threshold'])
+        self.get_logger().info(f'E_th = {threshold:g} from calibration file {path} '
+                               f'(parameter energy_threshold {default:g} ignored)')
+        return threshold
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        values = {q.name: q.value for q in params if q.name in RUNTIME_PARAMS}
+        errors = self._check(values)
+        if errors:
+            return SetParametersResult(successful=False, reason='; '.join(errors))
+        with self._lock:
+            if self.detector.armed_trial is not None and set(values) - {'publish_always', 'frame_watchdog_s'}:
+                return SetParametersResult(successful=False,
+                                           reason=f'trial {self.detector.armed_trial} is armed; change the '
+                                                  'detector between trials')
+            det = self.detector
+            if 'energy_threshold' in values:
+                det.energy_threshold = float(values['energy_threshold'])
+            if 'debounce_frames' in values:
+                det.debounce_frames = int(values['debounce_frames'])
+            if 'min_wait_s' in values:
+                det.min_wait_s = float(values['min_wait_s'])
+            if 'settle_timeout_s' in values:
+                det.timeout_s = float(values['settle_timeout_s']) or math.inf
+            if 'publish_always' in values:
+                self.publish_always = bool(values['publish_always'])
+            if 'frame_watchdog_s' in values:
+                self.frame_watchdog_s = float(values['frame_watchdog_s'])
+        return SetParametersResult(successful=True)
+
+    # -- trial events ----------------------------------------------------------------------
+    def _on_motion_event(self, msg: MotionEvent):
+        with self._lock:
+            if msg.phase == MotionEvent.PHASE_ARRIVED:
+                if msg.trial_id == 0:
+                    self.get_logger().warning('ignoring ARRIVED with trial_id 0 (trial ids are > 0)')
+                    return
+                arrival_s = stamp_to_s(msg.stamp)
+                before = self.detector.armed_trial
+                results = self.detector.arm(msg.trial_id, arrival_s)
+                if self.detector.armed_trial == msg.trial_id or any(r.trial_id == msg.trial_id for r in results):
+                    self._armed_wall = time.monotonic()
+                    self.get_logger().info(f'armed for trial {msg.trial_id}, arrival at {arrival_s:.6f} s'
+                                           + (f' (overtakes trial {before})' if before not in (None, msg.trial_id)
+                                              else ''))
+                else:
+                    self.get_logger().info(f'ignoring ARRIVED for trial {msg.trial_id}: already finished')
+                for result in results:
+                    self._publish_settled(result)
+            elif msg.phase == MotionEvent.PHASE_ABORTED:
+                if self.detector.abort(msg.trial_id):
+                    self.get_logger().info(f'trial {msg.trial_id} aborted ({msg.reason or "no reason given"}): '
+                                           'disarmed without a Settled')
+
+    def _watchdog(self):
+        with self._lock:
+            if self.detector.armed_trial is None:
+                return
+            idle = time.monotonic() - self._armed_wall
+            if idle <= self.frame_watchdog_s:
+                return
+            last = self._last_frame_stamp_s
+            detail = ('no frame received at all' if math.isnan(last) else
+                      f'last frame stamp {last:.6f} s, arrival {self.detector.arrival_s:.6f} s')
+            result = self.detector.time_out(
+                f'no frame stamped at or after the arrival for {idle:.2f} s of wall-clock time '
+                f'(frame_watchdog_s = {self.frame_watchdog_s:g}; {detail}): camera stopped delivering frames?')
+            if result:
+                self._publish_settled(result)
+
+    # -- frames ----------------------------------------------------------------------------
+    def _on_image(self, msg: Image):
+        try:
+            frame, encoding = image_to_array(msg)
+        except FrameError as exc:
+            self.get_logger().error(f'frame rejected: {exc}', throttle_duration_sec=5.0)
+            return
+        self._on_frame(stamp_to_s(msg.header.stamp), frame, encoding, msg.header.frame_id or self.frame_id)
+
+    def _on_frame(self, stamp_s: float, frame, encoding: str, frame_id: str):
+        with self._lock:
+            self._sample_published = False
+            self._sample_frame_id = frame_id
+            arrival_s = self.detector.arrival_s
+            try:
+                energy, result = self.detector.push_frame(stamp_s, frame, encoding, index=self._frame_index)
+            except FrameError as exc:
+                self.get_logger().error(f'frame rejected: {exc}', throttle_duration_sec=5.0)
+                return
+            except ValueError as exc:  # a stamp that does not increase
+                self.get_logger().warning(f'frame skipped: {exc}', throttle_duration_sec=5.0)
+                return
+            if self.detector.meter.last_reset_reason:
+                self.get_logger().warning(self.detector.meter.last_reset_reason, throttle_duration_sec=5.0)
+            self._last_frame_stamp_s = stamp_s
+            if arrival_s is not None and stamp_s >= arrival_s:
+                self._armed_wall = time.monotonic()  # the watchdog counts frames of the armed trial only
+            if not self._sample_published and self.publish_always and energy is not None:
+                self._publish_energy(0, stamp_s, energy, math.nan, self._frame_index, frame_id)
+            self._frame_index += 1
+            if result is not None:
+                self._publish_settled(result)
+
+    def _publish_sample(self, s: EnergySample):
+        self._sample_published = True
+        index = s.index if s.index is not None else self._frame_index
+        self._publish_energy(s.trial_id, s.stamp_s, s.energy, s.time_since_arrival_s, index,
+                             getattr(self, '_sample_frame_id', self.frame_id))
+
+    def _publish_energy(self, trial_id, stamp_s, energy, since_s, index, frame_id):
+        msg = VibrationEnergy(header=Header(stamp=s_to_stamp(stamp_s), frame_id=frame_id), trial_id=trial_id,
+                              energy=float(energy), frame_index=int(index), time_since_arrival_s=float(since_s))
+        self.energy_pub.publish(msg)
+
+    def _publish_settled(self, r: SettleResult):
+        nan = math.nan
+        msg = Settled(trial_id=r.trial_id, t_vib_s=nan if r.t_vib_s is None else float(r.t_vib_s),
+                      energy=nan if r.energy is None else float(r.energy), energy_threshold=r.threshold,
+                      timed_out=r.timed_out, stamp=s_to_stamp(r.stamp_s), frames_used=r.frames_used,
+                      reason=r.reason)
+        self.settled_pub.publish(msg)
+        if r.timed_out:
+            self.get_logger().warning(f'trial {r.trial_id} timed out after {r.frames_used} frames: {r.reason}')
+        else:
+            self.get_logger().info(f'trial {r.trial_id} settled: t_vib = {r.t_vib_s:.4f} s '
+                                   f'(E_t = {r.energy:.2f} < E_th = {r.threshold:g}, {r.frames_used} frames)')
+
+    # -- OpenCV source ---------------------------------------------------------------------
+    def _capture_loop(self, p: dict):
+        device = p['device']
+        is_file = os.path.isfile(device) and not device.startswith('/dev/')
+        offset_s = 0.0  # keeps stamps increasing when a looped video starts again
+        while self._running and rclpy.ok(context=self.context):
+            cap = self._open_capture(device, is_file, p)
+            if cap is None:
+                if is_file:
+                    return
+                time.sleep(1.0)  # a camera that is not there yet (or was unplugged): retry
+                continue
+            fps = cap.get(cv2.CAP_PROP_FPS) if is_file else 0.0
+            fps = fps if fps and math.isfinite(fps) and fps > 0 else 30.0
+            base_s = self.get_clock().now().nanoseconds * 1e-9 + offset_s
+            base_wall = time.monotonic()
+            index = 0
+            while self._running:
+                if is_file:  # play at the file's frame rate, stamped at its frame times
+                    delay = base_wall + index / fps - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    ok, frame = cap.read()
+                    stamp_s = base_s + index / fps
+                else:
+                    ok = cap.grab()
+                    stamp_s = self.get_clock().now().nanoseconds * 1e-9  # capture time: when grab() returned
+                    frame = cap.retrieve()[1] if ok else None
+                if not ok or frame is None:
+                    break
+                index += 1
+                encoding = 'mono8' if frame.ndim == 2 else 'bgr8'
+                self._on_frame(stamp_s, frame, encoding, self.frame_id)
+            cap.release()
+            if is_file:
+                if not p['video_loop']:
+                    self.get_logger().info(f'end of video file {device} after {index} frames')
+                    return
+                offset_s += index / fps
+            else:
+                self.get_logger().error(f'OpenCV device {device!r} stopped delivering frames; reopening',
+                                        throttle_duration_sec=5.0)
+
+    def _open_capture(self, device: str, is_file: bool, p: dict) -> Optional[cv2.VideoCapture]:
+        if device.isdigit():
+            cap = cv2.VideoCapture(int(device), cv2.CAP_V4L2)
+        else:
+            cap = cv2.VideoCapture(device)
+        if not cap.isOpened():
+            if is_file:
+                why = 'corrupt or unknown video format'
+            elif device.isdigit() or os.path.exists(device):
+                why = 'no such camera, or it is busy; retrying every second'
+            else:
+                why = 'no such file or device; retrying every second'
+            self.get_logger().error(f'cannot open OpenCV source {device!r}: {why}', throttle_duration_sec=10.0)
+            return None
+        if not is_file:
+            if p['capture_width'] > 0:
+                cap.set(cv2.CAP_PROP_FRAME_WIDTH, p['capture_width'])
+            if p['capture_height'] > 0:
+                cap.set(cv2.CAP_PROP_FRAME_HEIGHT, p['capture_height'])
+            if p['capture_fps'] > 0:
+                cap.set(cv2.CAP_PROP_FPS, p['capture_fps'])
+            cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # latest frame, not a stale queue
+        return cap
+
+    def destroy_node(self):
+        self._running = False
+        if self._capture_thread is not None:
+            self._capture_thread.join(timeout=2.0)
+        super().destroy_node()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = CameraNode()
+    except (ValueError, ParameterException) as exc:
+        # A configuration error: say what is wrong and exit non-zero instead of a traceback.
+        import sys
+        print(f'camera: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,108 @@
+"""`measure VIDEO --arrival-s T --threshold E_TH`: t_vib of a recorded clip, as JSON on stdout.
+
+This is how a lab checks its camera set-up before a campaign: record the hand at P_E, give the
+time of the arrival within the clip, and see E_t, the threshold and the settle point (--plot).
+Exit status: 0 on a measurement (settled or not), 2 on bad input (missing/corrupt video, bad option).
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+from .cli_options import add_preprocess_options, positive_int, preprocess_config
+from .energy import FrameError
+from .offline import VideoError, measure_video
+
+
+def _nonneg(text):
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text!r}')
+    return v
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (v > 0):
+        raise argparse.ArgumentTypeError(f'must be a number > 0, got {text!r}')
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog='measure', description='Measure t_vib (paper eq. 10-11) on a video file of the hand at P_E; '
+                                    'prints a JSON report on stdout.')
+    ap.add_argument('video', help='video file (anything OpenCV/FFmpeg decodes)')
+    ap.add_argument('--arrival-s', type=_nonneg, required=True,
+                    help='time of the arrival at P_E within the clip, s (frame stamps start at 0)')
+    ap.add_argument('--threshold', type=_positive, required=True, help='E_th, grey levels of M_t')
+    ap.add_argument('--debounce', type=positive_int, default=1,
+                    help='K consecutive frames below E_th to count as settled (default 1, the paper)')
+    ap.add_argument('--min-wait-s', type=_nonneg, default=0.0, help='no settle earlier than this after arrival, s')
+    ap.add_argument('--timeout-s', type=_positive, default=math.inf,
+                    help='time out when not settled this long after arrival, s (default: the whole clip)')
+    ap.add_argument('--stamps', choices=('index', 'msec'), default='index',
+                    help='frame stamps: frame index / fps (default) or the container\'s CAP_PROP_POS_MSEC')
+    add_preprocess_options(ap)
+    ap.add_argument('--plot', metavar='PNG', help='write E_t over time with E_th and the settle point')
+    return ap
+
+
+def _json_number(v):
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        config = preprocess_config(args)
+        fps, m = measure_video(args.video, args.arrival_s, args.threshold, stamps=args.stamps,
+                               debounce_frames=args.debounce, min_wait_s=args.min_wait_s,
+                               timeout_s=args.timeout_s, **config.__dict__)
+    except (VideoError, FrameError, ValueError) as exc:
+        print(f'measure: {exc}', file=sys.stderr)
+        return 2
+    r = m.result
+    report = {
+        'video': os.path.abspath(args.video),
+        'fps': _json_number(fps),
+        'frames': len(m.stamps_s),
+        'arrival_s': args.arrival_s,
+        'threshold': args.threshold,
+        'debounce_frames': args.debounce,
+        'min_wait_s': args.min_wait_s,
+        'timeout_s': _json_number(args.timeout_s),
+        'preprocessing': config.as_dict(),
+        't_vib_s': r.t_vib_s,
+        'settled': not r.timed_out,
+        'settle_frame': r.settle_index,
+        'settle_stamp_s': r.stamp_s if not r.timed_out else None,
+        'settle_energy': r.energy,
+        'frames_used': r.frames_used,
+        'reason': r.reason,
+        'stamps_s': m.stamps_s,
+        'energy': [_json_number(e) for e in m.energies],
+    }
+    if args.plot:
+        from .plot import plot_energy
+        try:
+            plot_energy(m, args.plot, title=os.path.basename(args.video))
+        except OSError as exc:
+            print(f'measure: cannot write plot {args.plot}: {exc.strerror}', file=sys.stderr)
+            return 2
+        report['plot'] = os.path.abspath(args.plot)
+    json.dump(report, sys.stdout)
+    sys.stdout.write('\n')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
