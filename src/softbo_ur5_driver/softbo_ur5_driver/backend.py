@@ -52,8 +52,10 @@ class NotReady(BackendError):
 
 @dataclass(frozen=True)
 class BackendStatus:
-    ready: bool          # a motion may be started now
-    reason: str = ""     # why not, when not ready (e.g. "protective stop", "not connected")
+    ready: bool              # a motion may be started now
+    reason: str = ""         # why not, when not ready (e.g. "protective stop", "not connected")
+    transient: bool = False  # not ready, but likely by itself soon (reconnecting): the node
+                             # waits up to its ready_wait_s before refusing a request
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,100 @@
+"""`plan`: what the driver would do for one setting, without moving anything.
+
+Prints JSON with the four points (points_mm), each segment's profile kind and times, t_op_s
+and the exact URScript program the urscript backend would send. An invalid request exits 2
+with the reason on stderr. Run it before pointing the driver at a real robot.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from . import urscript
+from .geometry import UPath
+from .validation import Limits, RequestRejected, check_points, home_trajectory, validate_request
+
+DEFAULT_PATH = UPath()
+DEFAULT_LIMITS = Limits()
+
+
+def _floats(n):
+    def parse(text):
+        try:
+            vals = [float(x) for x in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers, got {text!r}") from None
+        if len(vals) != n:
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers, got {text!r}")
+        return vals
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="plan", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--velocity", type=float, required=True, help="maximum TCP velocity, mm/s")
+    ap.add_argument("--acceleration", type=float, required=True, help="TCP acceleration = deceleration, mm/s^2")
+    ap.add_argument("--trial-id", type=int, default=1, help="trial id written into the program (> 0)")
+    g = ap.add_argument_group("geometry (the driver's p_s_mm, d1_mm, d2_mm, tool_rotvec_rad)")
+    g.add_argument("--p-s-mm", type=_floats(3), default=list(DEFAULT_PATH.p_s_mm), help="P_S x,y,z, mm")
+    g.add_argument("--d1-mm", type=float, default=DEFAULT_PATH.d1_mm, help="lift height, mm")
+    g.add_argument("--d2-mm", type=float, default=DEFAULT_PATH.d2_mm, help="traverse length, mm")
+    g.add_argument("--tool-rotvec-rad", type=_floats(3), default=list(DEFAULT_PATH.rotvec_rad),
+                   help="tool rotation vector rx,ry,rz, rad")
+    lim = ap.add_argument_group("limits (the driver's parameters of the same names)")
+    lim.add_argument("--max-velocity-mm-s", type=float, default=DEFAULT_LIMITS.max_velocity_mm_s)
+    lim.add_argument("--max-acceleration-mm-s2", type=float, default=DEFAULT_LIMITS.max_acceleration_mm_s2)
+    lim.add_argument("--workspace-min-mm", type=_floats(3), default=list(DEFAULT_LIMITS.workspace_min_mm))
+    lim.add_argument("--workspace-max-mm", type=_floats(3), default=list(DEFAULT_LIMITS.workspace_max_mm))
+    lim.add_argument("--max-reach-mm", type=float, default=DEFAULT_LIMITS.max_reach_mm)
+    cb = ap.add_argument_group("the program's callback and start check (the urscript backend's parameters)")
+    cb.add_argument("--pc-host", default="192.168.1.10", help="IPv4 address the robot reports back to")
+    cb.add_argument("--callback-port", type=int, default=30010)
+    cb.add_argument("--start-tolerance-mm", type=float, default=5.0)
+    ap.add_argument("--home-velocity-mm-s", type=float, default=100.0, help="return velocity, mm/s")
+    ap.add_argument("--home-acceleration-mm-s2", type=float, default=500.0, help="return acceleration, mm/s^2")
+    return ap
+
+
+def plan(args) -> dict:
+    path = UPath(tuple(args.p_s_mm), args.d1_mm, args.d2_mm, tuple(args.tool_rotvec_rad))
+    limits = Limits(args.max_velocity_mm_s, args.max_acceleration_mm_s2, tuple(args.workspace_min_mm),
+                    tuple(args.workspace_max_mm), args.max_reach_mm)
+    traj = validate_request(args.trial_id, args.velocity, args.acceleration, path, limits)
+    home = home_trajectory(path, args.home_velocity_mm_s, args.home_acceleration_mm_s2, limits)
+    callback = urscript.Callback(args.pc_host, args.callback_port)
+    check_points(traj.points_mm, limits)
+    return {
+        "trial_id": args.trial_id,
+        "velocity_mm_s": traj.velocity_mm_s,
+        "acceleration_mm_s2": traj.acceleration_mm_s2,
+        "points_mm": traj.points_mm.tolist(),
+        "segments": traj.describe(),
+        "t_op_s": traj.t_op_s,
+        "urscript": urscript.program(urscript.TRIAL, args.trial_id, traj, path.rotvec_rad, callback,
+                                     args.start_tolerance_mm),
+        "home_t_op_s": home.t_op_s,
+        "home_urscript": urscript.program(urscript.HOME, args.trial_id, home, path.rotvec_rad, callback,
+                                          args.start_tolerance_mm),
+    }
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        out = plan(args)
+    except RequestRejected as exc:
+        print(f"plan: rejected: {exc.reason}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"plan: invalid: {exc}", file=sys.stderr)
+        return 2
+    json.dump(out, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Stand-in for the camera in the driver tests: `settled_peer.py --t-vib-s 0.7`.
+
+Subscribes softbo/motion_event; for every ARRIVED(trial_id) it publishes one
+Settled(trial_id) with t_vib_s and a stamp = arrival stamp + t_vib_s, as the camera would
+(after waiting --delay-s of wall-clock time), and, with --also-other, first a Settled for
+another trial id that the driver must ignore. Prints every MotionEvent as one JSON line.
+"""
+import argparse
+import json
+import threading
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from softbo_msgs.msg import MotionEvent, Settled
+
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+SETTLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--t-vib-s", type=float, default=0.7)
+    ap.add_argument("--delay-s", type=float, default=0.2)
+    ap.add_argument("--also-other", action="store_true")
+    ap.add_argument("--timed-out", action="store_true", help="answer timed_out=true instead")
+    args = ap.parse_args()
+    rclpy.init()
+    node = Node("settled_peer")
+    pub = node.create_publisher(Settled, "softbo/settled", SETTLED_QOS)
+
+    def publish(trial_id, arrival_ns):
+        time.sleep(args.delay_s)
+        if args.also_other:
+            pub.publish(Settled(trial_id=trial_id + 1000, t_vib_s=99.0))
+        stamp_ns = arrival_ns + int(round(args.t_vib_s * 1e9))
+        msg = Settled(trial_id=trial_id, t_vib_s=float("nan") if args.timed_out else args.t_vib_s,
+                      energy=1.0, energy_threshold=2.0, timed_out=args.timed_out, frames_used=21,
+                      reason="timeout in test" if args.timed_out else "")
+        msg.stamp.sec, msg.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        pub.publish(msg)
+
+    def on_event(msg):
+        stamp = msg.stamp.sec + msg.stamp.nanosec * 1e-9
+        print(json.dumps({"trial_id": msg.trial_id, "phase": msg.phase, "stamp": stamp,
+                          "reason": msg.reason}), flush=True)
+        if msg.phase == MotionEvent.PHASE_ARRIVED:
+            arrival_ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+            threading.Thread(target=publish, args=(msg.trial_id, arrival_ns), daemon=True).start()
+
+    node.create_subscription(MotionEvent, "softbo/motion_event", on_event, EVENT_QOS)
+    print("peer ready", flush=True)
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
