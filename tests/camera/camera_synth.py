@@ -1,0 +1,82 @@
+"""Synthetic clips of a ringing hand with a known settle frame (rendered with numpy, no mocks).
+
+A soft-edged disk (the "hand") on a static textured background: before the arrival it moves in
+(the arm approaching P_E; approach_px_per_frame=0: it waits still, which would settle at once if
+frames before the arrival counted), from the arrival on it oscillates horizontally with an
+exponentially decaying amplitude, and from frame `still_from` on it rests exactly still. Sensor
+noise (Gaussian, per channel, seeded) is added to every frame.
+
+E_t of frame k measures the motion between frames k-1 and k, so the first frame with no motion
+is `settle_frame = still_from + 1`: with a threshold between the noise floor and the smallest
+motion, t_vib = stamp[settle_frame] - arrival exactly.
+
+The oscillation is 5 Hz sampled at 30 fps with a phase of pi/12, so the displacement between two
+frames is 0.71, 0.97 or 0.26 times the amplitude: every third frame pair straddles a turning
+point and moves little (the dip that fools K = 1 when the threshold is high because of noise).
+"""
+from dataclasses import dataclass
+import math
+from typing import List
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class Clip:
+    frames: List[np.ndarray]        # rgb8, H x W x 3
+    stamps_s: List[float]
+    fps: float
+    arrival_s: float
+    arrival_frame: int              # first frame with stamp >= arrival_s
+    still_from: int                 # first frame at rest
+    settle_frame: int               # first frame without motion against its predecessor
+    positions_px: List[float]
+
+    @property
+    def t_vib_s(self) -> float:
+        return self.stamps_s[self.settle_frame] - self.arrival_s
+
+
+def render_clip(width=160, height=90, fps=30.0, n_frames=75, arrival_frame=10, still_from=40,
+                amplitude_px=20.0, decay_s=1.5, freq_hz=5.0, phase=math.pi / 12, radius_px=14.0,
+                edge_px=2.0, noise_sigma=1.0, arrival_offset=0.3, approach_px_per_frame=6.0, seed=0) -> Clip:
+    rng = np.random.default_rng(seed)
+    # Static texture: smoothed noise, mid-grey, mildly coloured.
+    tex = rng.normal(0.0, 1.0, (height, width, 3)).astype(np.float32)
+    tex = cv2.GaussianBlur(tex, (0, 0), 3.0)
+    tex = 110.0 + 40.0 * tex / (tex.std() + 1e-9)
+    colour = np.array([230.0, 200.0, 60.0], np.float32)  # a light, saturated "hand"
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
+    rest_x, cy = width / 2.0, height / 2.0
+    arrival_s = (arrival_frame - 1 + arrival_offset) / fps  # between frames arrival_frame-1 and arrival_frame
+    frames, stamps, xs = [], [], []
+    for k in range(n_frames):
+        t = k / fps
+        if k < arrival_frame:
+            x = rest_x - approach_px_per_frame * (arrival_frame - k)  # the arm approaching P_E
+        elif k < still_from:
+            tk = (k - arrival_frame) / fps
+            x = rest_x + amplitude_px * math.exp(-tk / decay_s) * math.cos(2 * math.pi * freq_hz * tk + phase)
+        else:
+            x = rest_x
+        r = np.sqrt((xx - x) ** 2 + (yy - cy) ** 2)
+        alpha = 0.5 * (1.0 - np.tanh((r - radius_px) / edge_px))  # soft edge, ~edge_px wide
+        img = tex * (1 - alpha[..., None]) + colour * alpha[..., None]
+        img = img + rng.normal(0.0, noise_sigma, img.shape)
+        frames.append(np.clip(np.rint(img), 0, 255).astype(np.uint8))
+        stamps.append(t)
+        xs.append(x)
+    return Clip(frames, stamps, fps, arrival_s, arrival_frame, still_from, still_from + 1, xs)
+
+
+def write_video(clip: Clip, path: str, fourcc: str = 'FFV1') -> str:
+    """Write the clip losslessly (FFV1 in .avi decodes to exactly the frames written)."""
+    h, w = clip.frames[0].shape[:2]
+    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*fourcc), clip.fps, (w, h))
+    if not writer.isOpened():
+        raise RuntimeError(f'OpenCV cannot write {fourcc} to {path}')
+    for f in clip.frames:
+        writer.write(cv2.cvtColor(f, cv2.COLOR_RGB2BGR))
+    writer.release()
+    return path

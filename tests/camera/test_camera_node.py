@@ -1,0 +1,132 @@
+"""The camera node in its own process, fed by a publisher process (frames + MotionEvent) over DDS."""
+import math
+import os
+import time
+
+from ament_index_python.packages import get_package_prefix
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from softbo_msgs.msg import Settled, VibrationEnergy
+
+from softbo_camera import measure_frames
+from softbo_camera.calibration import noise_floor
+
+from camera_synth import render_clip
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BASE_S = 1000.0  # the publisher's clock: frames are stamped BASE_S + k / 30 whatever the wall clock
+TRIAL = 7
+CAMERA = os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera', 'camera')
+SETTLED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+ENERGY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
+
+def expected(still_before_arrival):
+    clip = render_clip(noise_sigma=1.0, approach_px_per_frame=0.0 if still_before_arrival else 6.0)
+    still = measure_frames(clip.stamps_s[clip.still_from:], clip.frames[clip.still_from:], 0.0, 1e12)
+    return clip, noise_floor(still.energies).threshold
+
+
+class Listener:
+    def __init__(self, context):
+        self.node = Node('camera_test_listener', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.settled, self.energy = [], []
+        self.node.create_subscription(Settled, 'softbo/settled', self.settled.append, SETTLED_QOS)
+        self.node.create_subscription(VibrationEnergy, 'softbo/energy', self.energy.append, ENERGY_QOS)
+
+    def spin_until(self, predicate, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not predicate():
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def spin_for(self, seconds):
+        self.spin_until(lambda: False, seconds)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def listener(ros_context):
+    ls = Listener(ros_context)
+    yield ls
+    ls.close()
+
+
+def start_camera(spawn, threshold, *extra):
+    cam = spawn([CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', f'energy_threshold:={threshold!r}',
+                 '-p', 'frame_watchdog_s:=1.0', *extra], name='camera')
+    assert cam.wait_for_output('camera ready', 30), cam.output()
+    return cam
+
+
+def publish(spawn, python_exe, *args):
+    return spawn([python_exe, os.path.join(HERE, 'publish_clip.py'), '--trial', str(TRIAL),
+                  '--base-s', repr(BASE_S), *args], name='publisher')
+
+
+def stamp_s(t):
+    return t.sec + t.nanosec * 1e-9
+
+
+def test_node_publishes_one_settled_with_the_right_t_vib(spawn, python_exe, listener):
+    clip, threshold = expected(still_before_arrival=True)
+    cam = start_camera(spawn, threshold)
+    pub = publish(spawn, python_exe, '--still-before-arrival')
+    assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
+    assert pub.wait(30) == 0, pub.output()
+    listener.spin_for(1.0)  # a second Settled, if there were one, would arrive now
+    assert len(listener.settled) == 1, listener.settled
+    s = listener.settled[0]
+    assert s.trial_id == TRIAL and not s.timed_out and s.reason == ''
+    assert s.t_vib_s == pytest.approx(clip.t_vib_s, abs=1e-6)
+    assert stamp_s(s.stamp) == pytest.approx(BASE_S + clip.stamps_s[clip.settle_frame], abs=1e-6)
+    assert s.energy < threshold == s.energy_threshold
+    # Frames before the arrival (a still hand, which would settle at once) are ignored: every
+    # published E_t of the trial is stamped at or after the arrival, and the first is the first
+    # frame after it.
+    arrival = BASE_S + clip.arrival_s
+    trial_energy = [e for e in listener.energy if e.trial_id == TRIAL]
+    assert trial_energy and all(stamp_s(e.header.stamp) >= arrival for e in trial_energy)
+    assert stamp_s(trial_energy[0].header.stamp) == pytest.approx(BASE_S + clip.stamps_s[clip.arrival_frame])
+    assert s.frames_used == clip.settle_frame - clip.arrival_frame + 1
+    assert not [e for e in listener.energy if e.trial_id == 0]  # publish_always is off
+
+
+def test_no_frames_after_arrival_times_out(spawn, python_exe, listener):
+    clip, threshold = expected(still_before_arrival=True)
+    cam = start_camera(spawn, threshold)
+    pub = publish(spawn, python_exe, '--still-before-arrival', '--no-frames-after-arrival')
+    assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
+    listener.spin_for(0.5)
+    assert len(listener.settled) == 1
+    s = listener.settled[0]
+    assert s.trial_id == TRIAL and s.timed_out and math.isnan(s.t_vib_s) and math.isnan(s.energy)
+    assert 'frame_watchdog_s' in s.reason and s.frames_used == 0
+    assert 'Traceback' not in cam.output()
+
+
+def test_late_arrived_event_and_bgr_frames_with_publish_always(spawn, python_exe, listener):
+    """ARRIVED delivered after 3 frames of the trial (a slow event path): nothing is lost."""
+    clip, threshold = expected(still_before_arrival=False)
+    cam = start_camera(spawn, threshold, '-p', 'publish_always:=true')
+    pub = publish(spawn, python_exe, '--arrived-after', '3', '--encoding', 'bgr8')
+    assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
+    assert pub.wait(30) == 0
+    listener.spin_for(0.5)
+    assert len(listener.settled) == 1
+    s = listener.settled[0]
+    assert s.trial_id == TRIAL and not s.timed_out
+    assert s.t_vib_s == pytest.approx(clip.t_vib_s, abs=1e-6)
+    free = [e for e in listener.energy if e.trial_id == 0]
+    assert free and all(math.isnan(e.time_since_arrival_s) for e in free)
+    indices = [e.frame_index for e in listener.energy if e.trial_id == TRIAL]
+    assert indices == list(range(clip.arrival_frame, clip.settle_frame + 1))

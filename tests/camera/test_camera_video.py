@@ -1,0 +1,123 @@
+"""Synthetic clips with a known settle frame, through the core, a video file and the `measure` tool."""
+import json
+import os
+import subprocess
+
+from ament_index_python.packages import get_package_prefix
+import pytest
+import yaml
+
+from softbo_camera import measure_frames, measure_video
+from softbo_camera.calibration import load_calibration, noise_floor
+
+from camera_synth import render_clip, write_video
+
+
+def tool(name):
+    return os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera', name)
+
+
+def calibrated_threshold(clip):
+    """E_th from the still tail of the clip, the way `calibrate` does it (q0.99 x 1.5)."""
+    still = measure_frames(clip.stamps_s[clip.still_from:], clip.frames[clip.still_from:], 0.0, 1e12)
+    return noise_floor(still.energies).threshold
+
+
+@pytest.fixture(scope='module')
+def clean():
+    return render_clip(noise_sigma=1.0, seed=1)
+
+
+@pytest.fixture(scope='module')
+def noisy():
+    return render_clip(noise_sigma=6.0, seed=2)
+
+
+def test_t_vib_exact_to_the_frame(clean):
+    threshold = calibrated_threshold(clean)
+    m = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold)
+    r = m.result
+    assert not r.timed_out and r.settle_index == clean.settle_frame
+    assert r.t_vib_s == pytest.approx(clean.t_vib_s, abs=1e-9)
+    # the last moving frame is above the threshold, and nothing before it settled
+    assert m.energies[clean.still_from] > threshold
+    assert len(m.energies) == len(clean.frames)  # E_t continues after the settle, for the plot
+
+
+def test_frames_before_arrival_do_not_settle():
+    clip = render_clip(noise_sigma=1.0, approach_px_per_frame=0.0, seed=3)  # still before arrival
+    threshold = calibrated_threshold(clip)
+    m = measure_frames(clip.stamps_s, clip.frames, clip.arrival_s, threshold)
+    assert m.energies[clip.arrival_frame - 1] < threshold  # would have settled, had it counted
+    assert m.result.settle_index == clip.settle_frame
+
+
+def test_debounce_prevents_the_early_false_settle_of_noise(noisy):
+    threshold = calibrated_threshold(noisy)
+    k1 = measure_frames(noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold).result
+    k2 = measure_frames(noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold, debounce_frames=2).result
+    assert k1.settle_index < noisy.still_from       # K = 1 settles at a turning point of the ringing
+    assert k2.settle_index == noisy.settle_frame    # K = 2 waits for the real settle
+    assert k2.t_vib_s == pytest.approx(noisy.t_vib_s, abs=1e-9)
+
+
+def test_video_file_gives_the_same_t_vib(clean, tmp_path):
+    path = write_video(clean, str(tmp_path / 'clip.avi'))
+    threshold = calibrated_threshold(clean)
+    fps, m = measure_video(path, clean.arrival_s, threshold)
+    assert fps == pytest.approx(clean.fps)
+    core = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold)
+    assert m.result.settle_index == core.result.settle_index == clean.settle_frame
+    assert m.energies == core.energies  # FFV1 is lossless: the very same frames
+
+
+def test_measure_tool_matches_the_core(clean, tmp_path):
+    path = write_video(clean, str(tmp_path / 'clip.avi'))
+    threshold = calibrated_threshold(clean)
+    png = tmp_path / 'energy.png'
+    out = subprocess.run([tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold',
+                          repr(threshold), '--plot', str(png)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    core = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold).result
+    assert report['t_vib_s'] == pytest.approx(core.t_vib_s, abs=1e-9)
+    assert report['settle_frame'] == clean.settle_frame and report['settled'] is True
+    assert report['threshold'] == threshold and report['frames'] == len(clean.frames)
+    assert report['energy'][0] is None and len(report['energy']) == len(report['stamps_s'])
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+
+    never = subprocess.run([tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', '1'],
+                           capture_output=True, text=True, timeout=60)
+    assert never.returncode == 0
+    report = json.loads(never.stdout)
+    assert report['t_vib_s'] is None and report['settled'] is False and 'end of frames' in report['reason']
+
+
+def test_measure_tool_refuses_missing_and_corrupt_videos(tmp_path):
+    corrupt = tmp_path / 'corrupt.avi'
+    corrupt.write_bytes(b'RIFF\x00\x00\x00\x00AVI garbage' * 50)
+    for path, text in ((tmp_path / 'missing.avi', 'not found'), (corrupt, 'corrupt')):
+        out = subprocess.run([tool('measure'), str(path), '--arrival-s', '0', '--threshold', '10'],
+                             capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2 and out.stdout == ''
+        assert text in out.stderr and 'Traceback' not in out.stderr
+    bad = subprocess.run([tool('measure'), str(corrupt), '--arrival-s', '0', '--threshold', '-3'],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and '--threshold' in bad.stderr
+
+
+def test_calibrate_writes_a_parameter_file(clean, tmp_path):
+    still = render_clip(noise_sigma=1.0, n_frames=40, arrival_frame=0, still_from=0, seed=4)
+    path = write_video(still, str(tmp_path / 'still.avi'))
+    params_file = tmp_path / 'cal.yaml'
+    out = subprocess.run([tool('calibrate'), path, '--output', str(params_file), '--margin', '2'],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    stats = json.loads(out.stdout)
+    assert stats['frames'] == 39 and stats['threshold'] == pytest.approx(2 * stats['quantile_value'])
+    doc = yaml.safe_load(params_file.read_text())
+    assert doc['camera']['ros__parameters']['energy_threshold'] == pytest.approx(stats['threshold'], rel=1e-6)
+    assert load_calibration(str(params_file))['grayscale'] is True
+    # The proposed E_th separates the still hand from the ringing one on the clean clip.
+    m = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, stats['threshold'])
+    assert m.result.settle_index == clean.settle_frame
