@@ -1,0 +1,41 @@
+"""The registry of methods: names, construction and reconstruction from a saved state."""
+from __future__ import annotations
+
+from typing import Dict, Optional, Type
+
+from .baselines import (BAOptimizer, GS1Optimizer, GS10Optimizer, PSOOptimizer, SHAOptimizer,
+                        SSAOptimizer)
+from .domain import Domain
+from .optimizer import Optimizer
+from .proposed import ProposedOptimizer
+
+METHODS = ("proposed", "gs1", "gs10", "ba", "pso", "sha", "ssa")
+
+_CLASSES: Dict[str, Type[Optimizer]] = {
+    "proposed": ProposedOptimizer, "gs1": GS1Optimizer, "gs10": GS10Optimizer, "ba": BAOptimizer,
+    "pso": PSOOptimizer, "sha": SHAOptimizer, "ssa": SSAOptimizer,
+}
+
+
+def optimizer_class(method: str) -> Type[Optimizer]:
+    try:
+        return _CLASSES[method]
+    except KeyError:
+        raise ValueError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}") from None
+
+
+def default_options(method: str) -> dict:
+    cls = optimizer_class(method)
+    return {**cls.COMMON_DEFAULTS, **cls.DEFAULTS}
+
+
+def make_optimizer(method: str, domain: Domain, seed: Optional[int] = None, **options) -> Optimizer:
+    """A fresh optimiser of `method` over `domain`; options override the method's defaults."""
+    return optimizer_class(method)(domain, seed, **options)
+
+
+def load_optimizer(state: dict) -> Optimizer:
+    """Rebuild an optimiser from state_dict(); its next ask() is the original's next ask()."""
+    if not isinstance(state, dict) or "method" not in state:
+        raise ValueError("not an optimiser state: expected a dict with a 'method' key")
+    return optimizer_class(state["method"]).from_state(state)

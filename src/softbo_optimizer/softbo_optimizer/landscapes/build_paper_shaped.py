@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Build the paper-shaped landscapes: paper_shaped.csv (default) and paper_shaped_measured.csv.
+
+The paper's Fig. 8 data (mean and S.D. of 10 real trials per setting) is not published, so this
+script builds the simplest smooth landscape with the properties the paper does publish. Run it
+from anywhere: `python3 build_paper_shaped.py [--out DIR]`. Deterministic: the same files byte for
+byte every time. README.md beside it explains every constant.
+
+paper_shaped.csv, mean cycle time in s:
+    mu(v, a) = t_op(v, a) + t_vib(v, a)
+    t_op     = exact U-path motion time (softbo_ur5_driver.geometry.t_op_s, default UPath:
+               d1 = 200 mm up, d2 = 500 mm across, 200 mm down; trapezoid/triangle, DESIGN errata)
+    t_vib    = T0 + T1 v_pk / max(v_pk) + S W softplus((x - X_K) / W)       (ringing after arrival)
+    v_pk     = min(v, sqrt(d1 a)): the peak speed actually reached on the final 200 mm leg down to
+               P_E, whose stop excites the ringing the camera times (for v above ~550 mm/s that leg
+               is a triangle and never reaches v); x = v_pk a / max(v_pk a), the severity of that stop.
+    S        : mu(900, 3700) = 17.0 s (the paper: flat out gives about 5,000 cycles a day).
+    sd(v, a) = CV t_vib(v, a): the ringing time varies trial to trial in proportion to its length;
+               CV: sd at the optimum = sqrt(10) x sigma_GS10 = sqrt(10) x 0.42 s (sigma_GS10 is the
+               spread of a mean of 10 trials, DESIGN.md / issue 3).
+    T0       : GS10's expected reported optimum (the lowest of 108 ten-trial means, which is biased
+               low) equals the paper's mu_GS10 = 8.17 s, by a fixed-seed Monte Carlo of GS10.
+paper_shaped_measured.csv: the same truth "measured" the way the paper built its simulator: mean
+and sample S.D. (ddof = 1) of 10 trials per setting drawn from N(mu, sd^2), fixed seed 0 (not
+selected). Its optimum lands wherever the noise puts it (README.md).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import brentq
+
+HERE = Path(__file__).resolve().parent
+
+# Published anchors and the shape constants (see README.md for why each has its value).
+T_FLAT_OUT_S = 17.0        # mu(900, 3700): the paper's "about 5,000 cycles a day" flat out
+SIGMA_GS10_S = 0.42        # spread of GS10's reported optimum (a 10-trial mean)
+MU_GS10_S = 8.17           # GS10's mean reported optimum (s)
+T1_S = 0.3                 # extra ringing at the highest final-leg peak speed (s)
+X_K = 0.65                 # severity knee: puts the truth's optimum at v = 900, a ~ 2300-2500
+W = 0.05                   # knee width (severity units; one acceleration step is ~0.05 at v = 900)
+TRIALS = 10                # trials per setting, as the paper measured Fig. 8
+SEED = 0
+MC_EXPERIMENTS = 2000      # GS10 experiments in the calibration of T0
+D1_MM = 200.0              # final leg length (UPath default d1)
+
+
+def _t_op():
+    try:
+        from softbo_ur5_driver.geometry import UPath, t_op_s
+    except ImportError:  # not sourced: use the source tree (build-time only dependency)
+        sys.path.insert(0, str(HERE.parents[3] / "softbo_ur5_driver"))
+        from softbo_ur5_driver.geometry import UPath, t_op_s
+    return lambda v, a: t_op_s(UPath(), v, a)
+
+
+def build():
+    sys.path.insert(0, str(HERE.parents[1]))
+    from softbo_optimizer.core.domain import Domain
+    from softbo_optimizer.core.landscape import Landscape
+
+    domain = Domain.eq28()
+    t_op_s = _t_op()
+    v, a = domain.settings.T
+    t_op = np.array([t_op_s(vi, ai) for vi, ai in zip(v, a)])
+    v_pk = np.minimum(v, np.sqrt(D1_MM * a))
+    x = v_pk * a / np.max(v_pk * a)
+
+    def knee(z):
+        return W * np.logaddexp(0.0, (z - X_K) / W)
+
+    def landscape(t0_s):
+        base = t0_s + T1_S * v_pk / v_pk.max()
+        i_flat = domain.index_of((900.0, 3700.0))
+        slope = (T_FLAT_OUT_S - t_op[i_flat] - base[i_flat]) / knee(x[i_flat])
+        t_vib = base + slope * knee(x)
+        mean = t_op + t_vib
+        i_opt = int(np.argmin(mean))
+        cv = np.sqrt(TRIALS) * SIGMA_GS10_S / t_vib[i_opt]
+        return mean, cv * t_vib, {"slope_s": slope, "cv": cv, "t0_s": t0_s,
+                                  "truth_optimum": domain.setting(i_opt), "truth_optimum_s": mean[i_opt]}
+
+    # GS10's reported optimum per experiment = min over settings of a mean of 10 trials; the mean
+    # of 10 normal trials is N(mu, sd^2 / 10), so one normal draw per setting and experiment.
+    z = np.random.default_rng(SEED + 1).standard_normal((MC_EXPERIMENTS, domain.size))
+
+    def gs10_bias(t0_s):
+        mean, std, _ = landscape(t0_s)
+        return float(np.mean(np.min(mean + std / np.sqrt(TRIALS) * z, axis=1))) - MU_GS10_S
+
+    t0 = brentq(gs10_bias, 1.0, 12.0, xtol=1e-6)
+    mean, std, info = landscape(t0)
+    smooth = Landscape(domain, mean, std, source="paper_shaped")
+
+    rng = np.random.default_rng(SEED)
+    trials = mean[:, None] + std[:, None] * rng.standard_normal((domain.size, TRIALS))
+    measured = Landscape(domain, trials.mean(axis=1), trials.std(axis=1, ddof=1),
+                         source="paper_shaped_measured")
+    return measured, smooth, info
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", type=Path, default=HERE, help="output directory (default: beside this script)")
+    args = p.parse_args(argv)
+    measured, smooth, info = build()
+    args.out.mkdir(parents=True, exist_ok=True)
+    smooth.to_csv(args.out / "paper_shaped.csv")
+    measured.to_csv(args.out / "paper_shaped_measured.csv")
+    for land in (smooth, measured):
+        s, m = land.true_optimum()
+        i = land.domain.index_of(s)
+        print(f"{land.source}: optimum {tuple(s)} at {m:.3f} s (sd {land.std_s[i]:.2f} s); (900, 3700) at "
+              f"{land.mean_of((900, 3700)):.2f} s")
+    print(f"T0 {info['t0_s']:.3f} s, knee slope {info['slope_s']:.2f} s, CV {info['cv']:.3f}; "
+          f"wrote {args.out}/paper_shaped.csv, paper_shaped_measured.csv")
+
+
+if __name__ == "__main__":
+    main()
