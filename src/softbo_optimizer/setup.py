@@ -22,6 +22,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'optimize = softbo_optimizer.optimize_node:main',
+            'replay = softbo_optimizer.replay:main',
+            'report = softbo_optimizer.report:main',
         ],
     },
 )

@@ -97,6 +97,7 @@ def write_metadata_file(bag_dir: str, info: BagInfo):
     text = info.yaml_file_text()
     fd, tmp = tempfile.mkstemp(prefix='.metadata.', suffix='.yaml.tmp', dir=bag_dir)
     try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a bag is for sharing
         with os.fdopen(fd, 'w', encoding='utf-8') as f:
             f.write(text)
             f.flush()
@@ -107,6 +108,12 @@ def write_metadata_file(bag_dir: str, info: BagInfo):
             os.unlink(tmp)
         raise
     fsync_dir(bag_dir)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def fsync_dir(path: str):

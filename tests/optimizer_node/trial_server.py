@@ -1,0 +1,135 @@
+"""A test peer, not the driver: a RunTrial server whose t_cy comes from a landscape.
+
+    trial_server.py [--noise] [--seed S] [--delay-s D] [--fail-ids 3,7] [--reject-v-above V]
+
+It publishes what the real graph publishes for each trial (MotionEvent STARTED, ARRIVED and
+HOME on softbo/motion_event; a few VibrationEnergy frames on softbo/energy; one Settled on
+softbo/settled, with the interfaces.md QoS) so the optimize node has topics to record, and
+answers with t_op from the landscape's shape and t_vib = t_cy - t_op.
+
+t_cy is the landscape mean of the setting (deterministic: the same setting always gives the
+same t_cy, which is what lets a test compare an interrupted campaign with an uninterrupted
+one), or with --noise a normal draw around it from a Generator seeded by (seed, v, a, number
+of earlier requests of that setting).
+It prints "serving" when the service is up and one JSON line per request it answered.
+"""
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
+from softbo_msgs.srv import RunTrial
+
+RELIABLE_100 = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+LATCHED_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def landscape_mean_s(v_mm_s: float, a_mm_s2: float) -> float:
+    """A paper-shaped landscape: t_op falls with v and a, ringing grows with a at high v.
+
+    Minimum near (900, 2300)-(900, 2700), about 8.2 s; flat out (900, 3700) about 17 s.
+    """
+    try:
+        from softbo_optimizer.core.landscape import Landscape
+        land = Landscape.shipped('paper_shaped')
+        return float(land.mean_of((v_mm_s, a_mm_s2)))
+    except Exception:
+        pass
+    t_op = 1500.0 / v_mm_s + v_mm_s / a_mm_s2
+    t_vib = 2.0 + 6e-7 * v_mm_s * max(0.0, a_mm_s2 - 2500.0) ** 1.3 / 10 + 800.0 / a_mm_s2
+    return t_op + t_vib
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    p.add_argument('--noise', action='store_true')
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--delay-s', type=float, default=0.0, help='wall time one trial takes')
+    p.add_argument('--fail-ids', default='', help='trial ids that fail (comma separated)')
+    p.add_argument('--reject-v-above', type=float, default=math.inf)
+    args = p.parse_args(argv)
+    fail_ids = {int(x) for x in args.fail_ids.split(',') if x}
+
+    rclpy.init()
+    node = Node('trial_server')
+    events = node.create_publisher(MotionEvent, 'softbo/motion_event', RELIABLE_100)
+    energy = node.create_publisher(VibrationEnergy, 'softbo/energy', RELIABLE_100)
+    settled = node.create_publisher(Settled, 'softbo/settled', LATCHED_10)
+    requests = {}
+    frame = [0]
+
+    def stamp_of(t_s):
+        msg = MotionEvent().stamp
+        msg.sec, msg.nanosec = int(t_s), int(round((t_s - int(t_s)) * 1e9)) % 1_000_000_000
+        return msg
+
+    def handle(req, resp):
+        v, a = float(req.velocity_mm_s), float(req.acceleration_mm_s2)
+        resp.t_op_s = resp.t_op_measured_s = resp.t_vib_s = resp.t_cy_s = math.nan
+        if v > args.reject_v_above:
+            resp.success = False
+            resp.message = f'rejected: velocity_mm_s={v:g} is above {args.reject_v_above:g}'
+            print(json.dumps({'trial_id': req.trial_id, 'rejected': True}), flush=True)
+            return resp
+        mean = landscape_mean_s(v, a)
+        k = requests.get((v, a), 0)
+        requests[(v, a)] = k + 1
+        t_cy = mean
+        if args.noise:
+            rng = np.random.default_rng([args.seed, int(v), int(a), k])
+            t_cy = max(0.5, mean + 0.05 * mean * rng.standard_normal())
+        t_op = 1500.0 / v + v / a
+        t0 = time.time()
+        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_STARTED,
+                                   stamp=stamp_of(t0)))
+        if args.delay_s:
+            time.sleep(args.delay_s / 2)
+        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_ARRIVED,
+                                   stamp=stamp_of(t0 + t_op)))
+        if req.trial_id in fail_ids:
+            settled.publish(Settled(trial_id=req.trial_id, t_vib_s=math.nan, energy=math.nan,
+                                    timed_out=True, reason='test failure'))
+            resp.success, resp.message = False, 'camera timed out: test failure'
+            print(json.dumps({'trial_id': req.trial_id, 'failed': True}), flush=True)
+            return resp
+        t_vib = t_cy - t_op
+        for i in range(3):
+            e = VibrationEnergy(trial_id=req.trial_id, energy=100.0 / (i + 1),
+                                frame_index=frame[0], time_since_arrival_s=i / 30.0)
+            e.header.stamp = stamp_of(t0 + t_op + i / 30.0)
+            e.header.frame_id = 'camera'
+            energy.publish(e)
+            frame[0] += 1
+        settled.publish(Settled(trial_id=req.trial_id, t_vib_s=t_vib, energy=1.0,
+                                energy_threshold=5.0, stamp=stamp_of(t0 + t_cy), frames_used=3))
+        if args.delay_s:
+            time.sleep(args.delay_s / 2)
+        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_HOME,
+                                   stamp=stamp_of(time.time())))
+        resp.success, resp.message = True, ''
+        resp.t_op_s, resp.t_op_measured_s, resp.t_vib_s, resp.t_cy_s = t_op, t_op, t_vib, t_cy
+        print(json.dumps({'trial_id': req.trial_id, 'v': v, 'a': a, 't_cy_s': t_cy}), flush=True)
+        return resp
+
+    node.create_service(RunTrial, 'softbo/run_trial', handle)
+    print('serving', flush=True)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
