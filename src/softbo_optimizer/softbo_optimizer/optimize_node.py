@@ -493,7 +493,10 @@ def main(args=None):
             node.writer.close()
         code = EXIT_FAILURE
     finally:
+        # Stop spinning and wait for the spinner before anything is destroyed: a thread still
+        # inside the executor when the process exits aborts it (C++ std::terminate).
         executor.shutdown(timeout_sec=2.0)
+        spinner.join(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return code

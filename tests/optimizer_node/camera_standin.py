@@ -1,0 +1,78 @@
+"""A stand-in for the camera node (test peer): answers every ARRIVED with energy and Settled.
+
+    camera_standin.py [--delay-s D]
+
+Subscribes softbo/motion_event. For every ARRIVED(trial_id) it publishes, after D s of wall
+time, three VibrationEnergy frames (30 fps stamps from the arrival on) and one Settled with
+t_vib_s = 0.5 + 1.0 / t_op_measured (a faster motion rings longer), stamped arrival + t_vib,
+with the interfaces.md QoS. t_op_measured is ARRIVED.stamp - STARTED.stamp of that trial.
+Prints "camera ready", then one JSON line per Settled it sent.
+"""
+import argparse
+import json
+import threading
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
+
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+SETTLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _stamp(msg_stamp, ns):
+    msg_stamp.sec, msg_stamp.nanosec = divmod(int(ns), 1_000_000_000)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--delay-s', type=float, default=0.1)
+    args = ap.parse_args()
+    rclpy.init()
+    node = Node('camera_standin')
+    settled = node.create_publisher(Settled, 'softbo/settled', SETTLED_QOS)
+    energy = node.create_publisher(VibrationEnergy, 'softbo/energy', EVENT_QOS)
+    started = {}
+    frame = [0]
+
+    def answer(trial_id, arrival_ns):
+        time.sleep(args.delay_s)
+        t_op = (arrival_ns - started.get(trial_id, arrival_ns)) / 1e9
+        t_vib = 0.5 + 1.0 / max(t_op, 0.1)
+        for i in range(3):
+            e = VibrationEnergy(trial_id=trial_id, energy=50.0 / (i + 1), frame_index=frame[0],
+                                time_since_arrival_s=i / 30.0)
+            _stamp(e.header.stamp, arrival_ns + int(i * 1e9 / 30))
+            e.header.frame_id = 'camera'
+            energy.publish(e)
+            frame[0] += 1
+        msg = Settled(trial_id=trial_id, t_vib_s=t_vib, energy=1.0, energy_threshold=2.0,
+                      timed_out=False, frames_used=3)
+        _stamp(msg.stamp, arrival_ns + int(round(t_vib * 1e9)))
+        settled.publish(msg)
+        print(json.dumps({'trial_id': trial_id, 't_op_measured_s': t_op, 't_vib_s': t_vib}),
+              flush=True)
+
+    def on_event(msg):
+        ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        if msg.phase == MotionEvent.PHASE_STARTED:
+            started[msg.trial_id] = ns
+        elif msg.phase == MotionEvent.PHASE_ARRIVED:
+            threading.Thread(target=answer, args=(msg.trial_id, ns), daemon=True).start()
+
+    node.create_subscription(MotionEvent, 'softbo/motion_event', on_event, EVENT_QOS)
+    print('camera ready', flush=True)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
