@@ -106,21 +106,52 @@ def main(argv: Optional[List[str]] = None) -> int:
         rc = subprocess.call([executable("softbo_optimizer", "report"), bag, "--out", report_dir])
         if rc != 0:
             sup.say(f"report failed with code {rc}")
-    print_summary(run_dir, bag, report_dir, code)
+    world = None
+    if args.backend == "mujoco":
+        try:
+            from softbo_optimizer.core.landscape import landscape_path
+            world = landscape_path("mujoco_world")
+        except (ImportError, OSError, ValueError, KeyError):
+            world = None
+    print_summary(run_dir, bag, report_dir, code, world)
     return code
 
 
-def print_summary(run_dir: str, bag: str, report_dir: str, code: int) -> None:
+def world_comparison(landscape_csv: str, v: float, a: float) -> str:
+    """How the chosen setting ranks on the simulated world's own measured landscape."""
+    try:
+        from softbo_optimizer.core.landscape import Landscape
+        land = Landscape.from_csv(landscape_csv)
+        i = land.domain.index_of((v, a))
+    except (ImportError, OSError, ValueError) as e:
+        return f"world landscape: not compared ({e})"
+    best = int(land.mean_s.argmin())
+    bv, ba = land.domain.settings[best]
+    rank = int((land.mean_s < land.mean_s[i]).sum()) + 1
+    return (f"world landscape: the chosen setting measured {land.mean_s[i]:.3f} s mean there "
+            f"(rank {rank} of {land.domain.size}); the best is {land.mean_s[best]:.3f} s at "
+            f"v = {bv:g}, a = {ba:g} (regret {land.mean_s[i] - land.mean_s[best]:+.3f} s)")
+
+
+def print_summary(run_dir: str, bag: str, report_dir: str, code: int,
+                  world: Optional[str] = None) -> None:
     result_path = os.path.join(run_dir, "result.json")
     print("", flush=True)
     print("=== softbo campaign ===")
     if os.path.isfile(result_path):
         with open(result_path) as f:
             result = json.load(f)
-        best = result.get("best", {})
-        print(f"chosen setting : v = {best.get('velocity_mm_s')} mm/s, a = {best.get('acceleration_mm_s2')} mm/s^2")
-        print(f"mean cycle time: {best.get('mean_t_cy_s')} s over {best.get('count')} trials of it")
-        print(f"trials used    : {result.get('trials')}")
+        v, a = result.get("best_velocity_mm_s"), result.get("best_acceleration_mm_s2")
+        mean = result.get("best_mean_t_cy_s")
+        if mean is not None:
+            print(f"chosen setting : v = {v:g} mm/s, a = {a:g} mm/s^2")
+            print(f"mean cycle time: {mean:.3f} s over {result.get('best_count')} trials of it")
+        else:
+            print("chosen setting : none (no trial gave a cycle time)")
+        print(f"trials used    : {result.get('trials')} ({result.get('successful_trials')} with a cycle time)")
+        print(f"stopped because: {result.get('stop_reason')}")
+        if mean is not None and world is not None:
+            print(world_comparison(world, v, a))
     else:
         print("no result was written (the campaign did not finish a trial)")
     print(f"exit code      : {code}")

@@ -50,7 +50,7 @@ def build_graph(backend: str = "mujoco", run_dir: Optional[str] = None,
     opt_params: Dict[str, object] = dict(optimize_parameters or {})
     if run_dir is not None:
         opt_params.setdefault("bag_path", os.path.join(run_dir, "bag"))
-        opt_params.setdefault("result_path", os.path.join(run_dir, "result.json"))
+        opt_params.setdefault("result_file", os.path.join(run_dir, "result.json"))
     nodes = []
     if backend == "urscript" and fake_controller:
         nodes.append(NodeSpec("softbo_ur5_driver", "fake_controller", "fake_controller",
