@@ -16,9 +16,11 @@ import numpy as np
 #:   "unit"  (default) each axis mapped linearly to [0, 1] over its range (min -> 0, max -> 1),
 #:           so gamma = 0.7 is a length relative to the whole range, the same on both axes.
 #:   "index" each axis in grid steps (0, 1, 2, ...): neighbouring settings are 1 apart.
+#:   "max"   each axis divided by its largest value (v / v_max, a / a_max): the other common
+#:           reading of "scaled"; ranges become 0.89 (v) and 0.59 (a) on eq. 28's grid.
 #:   "none"  raw mm/s and mm/s^2 (kept for completeness; with gamma = 0.7 every pair of distinct
 #:           settings is then uncorrelated).
-SCALINGS = ("unit", "index", "none")
+SCALINGS = ("unit", "index", "max", "none")
 
 
 class Setting(NamedTuple):
@@ -201,6 +203,8 @@ class Domain:
         if self.scaling == "none":
             return s.copy()
         v, a = self.velocities_mm_s, self.accelerations_mm_s2
+        if self.scaling == "max":
+            return s / np.array([v[-1], a[-1]])
         if self.scaling == "index":
             iv = np.searchsorted(v, s[:, 0]).astype(float)
             ia = np.searchsorted(a, s[:, 1]).astype(float)

@@ -74,6 +74,9 @@ class Optimizer:
         self._obs_index: List[int] = []
         self._obs_value: List[float] = []
         self._failures = np.zeros(n, dtype=np.int64)
+        self._allowed = np.ones(n, dtype=bool)
+        self._n_allowed = n
+        self._max_count = 0
         self._failure_log: List[Tuple[int, str]] = []
         self._pending: Optional[int] = None
         self._pending_decision: dict = empty_decision()
@@ -114,18 +117,18 @@ class Optimizer:
     # --- the interface ----------------------------------------------------------------------
     @property
     def allowed(self) -> np.ndarray:
-        """Settings still eligible (not excluded after max_failures_per_setting failures)."""
-        return self._failures < int(self.options["max_failures_per_setting"])
+        """Settings still eligible (not excluded after max_failures_per_setting failures), a copy."""
+        return self._allowed.copy()
 
     @property
     def done(self) -> bool:
         if self.stop_reason is not None:
             return True
         cap = self.options["max_trials"]
-        if cap is not None and self.n_told >= int(cap):
+        if cap is not None and len(self._obs_index) >= int(cap):
             self.stop_reason = f"max_trials ({int(cap)}) reached"
             return True
-        if not np.any(self.allowed):
+        if self._n_allowed == 0:
             self.stop_reason = "all settings excluded after repeated failures"
             return True
         if self._method_done():
@@ -141,7 +144,7 @@ class Optimizer:
             if self.stop_reason is None:
                 self.stop_reason = "method stopped"
             return
-        if not self.allowed[index]:
+        if not self._allowed[index]:
             raise AssertionError(f"{self.method} proposed excluded setting {index}")
         self._pending = int(index)
         self._pending_decision = {**empty_decision(), **decision}
@@ -169,18 +172,29 @@ class Optimizer:
         if self.stop_reason is not None:
             raise RuntimeError(f"{self.method}: optimisation is done ({self.stop_reason}); "
                                "no more results accepted")
+        self._add(index, value)
+        self._pending = None
+        self._after_tell(index, value)
+
+    def _add(self, index: int, value: float) -> None:
         self._counts[index] += 1
         self._sums[index] += value
         self._obs_index.append(index)
         self._obs_value.append(value)
-        self._pending = None
-        self._after_tell(index, value)
+        if self._counts[index] > self._max_count:
+            self._max_count = int(self._counts[index])
+
+    def _add_failure(self, index: int, reason: str) -> None:
+        self._failures[index] += 1
+        self._failure_log.append((index, str(reason)))
+        if self._allowed[index] and self._failures[index] >= int(self.options["max_failures_per_setting"]):
+            self._allowed[index] = False
+            self._n_allowed -= 1
 
     def tell_failed(self, setting, reason: str) -> None:
         """Record a trial of `setting` that gave no J (refused, timed out, ...)."""
         index = self.domain.index_of(setting)
-        self._failures[index] += 1
-        self._failure_log.append((index, str(reason)))
+        self._add_failure(index, reason)
         self._pending = None
         self._after_fail(index)
 
@@ -246,15 +260,9 @@ class Optimizer:
             raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
         opt = cls(Domain.from_dict(state["domain"]), state.get("seed"), **state["options"])
         for v, a, value in state["observations"]:
-            i = opt.domain.index_of((v, a))
-            opt._counts[i] += 1
-            opt._sums[i] += float(value)
-            opt._obs_index.append(i)
-            opt._obs_value.append(float(value))
+            opt._add(opt.domain.index_of((v, a)), float(value))
         for v, a, reason in state["failures"]:
-            i = opt.domain.index_of((v, a))
-            opt._failures[i] += 1
-            opt._failure_log.append((i, reason))
+            opt._add_failure(opt.domain.index_of((v, a)), reason)
         opt.rng.bit_generator.state = state["rng"]
         opt._pending = None if state["pending"] is None else opt.domain.index_of(state["pending"])
         opt._pending_decision = {**empty_decision(), **state.get("pending_decision", {})}

@@ -20,18 +20,20 @@ import numpy as np
 from .acquisition import argmin_random_ties, draw_delta, lcb, theta
 from .gp import GridGP
 from .optimizer import Optimizer
-from .stopping import reached_m_th
 
 
 class GPOptimizer(Optimizer):
     """Shared by the proposed method and BA: a GridGP over the domain."""
 
+    #: scaling=None: the domain's own scaling (Domain.scaling, default "unit"); or one of
+    #: domain.SCALINGS to override it for the GP only.
     GP_DEFAULTS = {"beta": 30.0, "gamma": 0.7, "noise_var": 0.1, "kernel_form": "paper",
-                   "prior_mean": "zero"}
+                   "prior_mean": "zero", "scaling": None}
 
     def _setup(self):
         o = self.options
-        self.gp = GridGP(self.domain.scaled(), gamma=float(o["gamma"]), noise_var=float(o["noise_var"]),
+        dom = self.domain if o["scaling"] is None else self.domain.with_scaling(o["scaling"])
+        self.gp = GridGP(dom.scaled(), gamma=float(o["gamma"]), noise_var=float(o["noise_var"]),
                          kernel_form=o["kernel_form"], prior_mean=o["prior_mean"])
 
     def posterior(self):
@@ -40,7 +42,7 @@ class GPOptimizer(Optimizer):
 
     def _initial(self):
         """s_1: uniform over the allowed settings, from the seeded generator."""
-        choices = np.flatnonzero(self.allowed)
+        choices = np.flatnonzero(self._allowed)
         return int(choices[self.rng.integers(choices.size)]), {}
 
     def _choose(self, delta):
@@ -48,7 +50,7 @@ class GPOptimizer(Optimizer):
         mean, std = self.posterior()
         th = theta(n, float(self.options["beta"]), delta)
         values = lcb(mean, std, th)
-        i = argmin_random_ties(values, self.rng, self.allowed)
+        i = argmin_random_ties(values, self.rng, self._allowed)
         return i, {"acquisition_value": float(values[i]), "theta": th,
                    "posterior_mean_s": float(mean[i]), "posterior_std_s": float(std[i])}
 
@@ -64,7 +66,7 @@ class ProposedOptimizer(GPOptimizer):
             raise ValueError(f"m_th must be >= 1, got {self.options['m_th']}")
 
     def _method_done(self):
-        if reached_m_th(self._counts, int(self.options["m_th"])):
+        if self._max_count >= int(self.options["m_th"]):  # eq. 25, as stopping.reached_m_th
             self.stop_reason = self.stop_reason or f"|J(s)| reached m_th = {int(self.options['m_th'])}"
             return True
         return False

@@ -11,9 +11,16 @@ paper_shaped.csv, mean cycle time in s:
     t_op     = exact U-path motion time (softbo_ur5_driver.geometry.t_op_s, default UPath:
                d1 = 200 mm up, d2 = 500 mm across, 200 mm down; trapezoid/triangle, DESIGN errata)
     t_vib    = T0 + T1 v_pk / max(v_pk) + S W softplus((x - X_K) / W)       (ringing after arrival)
+               + B (1 - exp(-|u - u*|^2 / (2 L^2)))                            (the matched valley)
     v_pk     = min(v, sqrt(d1 a)): the peak speed actually reached on the final 200 mm leg down to
                P_E, whose stop excites the ringing the camera times (for v above ~550 mm/s that leg
                is a triangle and never reaches v); x = v_pk a / max(v_pk a), the severity of that stop.
+    u        = the setting scaled to [0, 1] per axis (as the GP sees it), u* = (900, 2500) scaled:
+               the centre of the paper's optimum cluster (900, 2300) / (900, 2700). The ringing is
+               smallest where the stop's ramp timing suits the hand (the zero-residual-vibration
+               effect of ramped stops); we do not model that physics, only its consequence, a dip
+               of depth B = 2 s and width L = 0.15 (about 1.6 acceleration steps, 1.2 velocity
+               steps, so that both published cluster points lie inside it).
     S        : mu(900, 3700) = 17.0 s (the paper: flat out gives about 5,000 cycles a day).
     sd(v, a) = CV t_vib(v, a): the ringing time varies trial to trial in proportion to its length;
                CV: sd at the optimum = sqrt(10) x sigma_GS10 = sqrt(10) x 0.42 s (sigma_GS10 is the
@@ -42,6 +49,9 @@ MU_GS10_S = 8.17           # GS10's mean reported optimum (s)
 T1_S = 0.3                 # extra ringing at the highest final-leg peak speed (s)
 X_K = 0.65                 # severity knee: puts the truth's optimum at v = 900, a ~ 2300-2500
 W = 0.05                   # knee width (severity units; one acceleration step is ~0.05 at v = 900)
+S_STAR = (900.0, 2500.0)   # centre of the valley: between the paper's (900, 2300) and (900, 2700)
+B_S = 2.0                  # depth of the valley (s)
+L_UNIT = 0.15              # width of the valley (scaled units)
 TRIALS = 10                # trials per setting, as the paper measured Fig. 8
 SEED = 0
 MC_EXPERIMENTS = 2000      # GS10 experiments in the calibration of T0
@@ -69,11 +79,15 @@ def build():
     v_pk = np.minimum(v, np.sqrt(D1_MM * a))
     x = v_pk * a / np.max(v_pk * a)
 
+    u = domain.scaled() if domain.scaling == "unit" else domain.with_scaling("unit").scaled()
+    u_star = u[domain.index_of(S_STAR)]
+    valley = B_S * (1.0 - np.exp(-np.sum((u - u_star) ** 2, axis=1) / (2.0 * L_UNIT ** 2)))
+
     def knee(z):
         return W * np.logaddexp(0.0, (z - X_K) / W)
 
     def landscape(t0_s):
-        base = t0_s + T1_S * v_pk / v_pk.max()
+        base = t0_s + T1_S * v_pk / v_pk.max() + valley
         i_flat = domain.index_of((900.0, 3700.0))
         slope = (T_FLAT_OUT_S - t_op[i_flat] - base[i_flat]) / knee(x[i_flat])
         t_vib = base + slope * knee(x)

@@ -20,28 +20,54 @@ class GridSearchOptimizer(Optimizer):
     DEFAULTS = {"repeats": 1, "order": "sweeps"}
 
     def _setup(self):
-        if int(self.options["repeats"]) < 1:
+        r = int(self.options["repeats"])
+        if r < 1:
             raise ValueError("repeats must be >= 1")
-        if self.options["order"] not in ("sweeps", "blocks"):
+        n = self.domain.size
+        if self.options["order"] == "sweeps":
+            idx, lvl = np.tile(np.arange(n), r), np.repeat(np.arange(r), n)
+        elif self.options["order"] == "blocks":
+            idx, lvl = np.repeat(np.arange(n), r), np.tile(np.arange(r), n)
+        else:
             raise ValueError(f"order must be 'sweeps' or 'blocks', got {self.options['order']!r}")
+        # The plan: entry k asks for the (lvl+1)-th trial of setting idx. An entry is skipped when
+        # that trial already exists (told out of order) or the setting is excluded.
+        self._plan = list(zip(idx.tolist(), lvl.tolist()))
+        self._cursor = 0
 
-    def _todo(self):
-        return np.flatnonzero(self.allowed & (self._counts < int(self.options["repeats"])))
+    def _advance(self):
+        plan, counts, allowed = self._plan, self._counts, self._allowed
+        while self._cursor < len(plan):
+            i, level = plan[self._cursor]
+            if allowed[i] and counts[i] <= level:
+                return i
+            self._cursor += 1
+        return None
 
     def _method_done(self):
-        if self._todo().size == 0:
+        if self._advance() is None:
             self.stop_reason = self.stop_reason or "every setting investigated"
             return True
         return False
 
     def _propose(self):
-        todo = self._todo()
-        if self.options["order"] == "sweeps":
-            todo = todo[self._counts[todo] == self._counts[todo].min()]
-        return int(todo[0]), {}
+        i = self._advance()
+        if i is None:
+            self.stop_reason = self.stop_reason or "every setting investigated"
+        return i, {}
 
     def _best_index(self):
-        return int(np.nanargmin(self.means()))
+        means = self.means()
+        means[~self._allowed & (self._counts < int(self.options["repeats"]))] = np.nan
+        if np.all(np.isnan(means)):
+            means = self.means()
+        return int(np.nanargmin(means))
+
+    def _extra_state(self):
+        return {"cursor": self._cursor}
+
+    def _load_extra(self, extra):
+        self._cursor = int(extra.get("cursor", 0))
 
 
 class GS1Optimizer(GridSearchOptimizer):

@@ -47,7 +47,7 @@ class PopulationOptimizer(Optimizer):
             self._fitness = []
         k = len(self._fitness)
         i = self._batch[k]
-        while not self.allowed[i]:          # an excluded setting cannot be tried: worst fitness
+        while not self._allowed[i]:          # an excluded setting cannot be tried: worst fitness
             self._record(float("inf"))
             if self.stop_reason is not None:
                 return None, {}

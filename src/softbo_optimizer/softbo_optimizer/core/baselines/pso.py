@@ -6,8 +6,8 @@ PSO: v <- w v + c1 r1 (pbest - x) + c2 r2 (gbest - x), x <- clip(x + v). Persona
 bests are the noisy J values themselves. The paper's stopping rule: stop when every particle is
 closer than `radius` to the swarm's centroid.
 Constants the paper does not give (our defaults): n_particles = 10; w = 0.729, c1 = c2 = 1.494
-(Clerc-Kennedy constriction values); |v| per axis capped at v_max = 0.2; radius = 0.05 (less than
-half a grid step on either axis, i.e. the swarm sits on one setting); at most max_iterations = 300
+(Clerc-Kennedy constriction values); |v| per axis capped at v_max = 0.2; radius = 0.1 (about
+one grid step: 1/8 on the velocity axis, 1/11 on the acceleration axis); at most max_iterations = 300
 iterations (3000 trials) as a safety cap. Initial positions uniform in [0,1]^2 and velocities
 uniform in [-v_max, v_max], from the seeded generator.
 """
@@ -21,7 +21,7 @@ from .population import PopulationOptimizer, converged
 class PSOOptimizer(PopulationOptimizer):
     method = "pso"
     DEFAULTS = {"n_particles": 10, "w": 0.729, "c1": 1.494, "c2": 1.494, "v_max": 0.2,
-                "radius": 0.05, "max_iterations": 300}
+                "radius": 0.1, "max_iterations": 300}
 
     def _init_method(self):
         n = int(self.options["n_particles"])
