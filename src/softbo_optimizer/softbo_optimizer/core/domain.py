@@ -90,7 +90,8 @@ class Domain:
         vv, aa = np.meshgrid(self.velocities_mm_s, self.accelerations_mm_s2, indexing="ij")
         self.settings = np.column_stack([vv.ravel(), aa.ravel()])
         self.settings.flags.writeable = False
-        self._index = {(float(v), float(a)): i for i, (v, a) in enumerate(self.settings)}
+        self._list = [Setting(float(v), float(a)) for v, a in self.settings]
+        self._index = {s: i for i, s in enumerate(self._list)}
 
     # --- construction -------------------------------------------------------------------
     @classmethod
@@ -169,11 +170,14 @@ class Domain:
         i = int(i)
         if not 0 <= i < self.size:
             raise IndexError(f"setting index {i} outside 0..{self.size - 1}")
-        v, a = self.settings[i]
-        return Setting(float(v), float(a))
+        return self._list[i]
 
     def index_of(self, setting: Iterable[float]) -> int:
         """Index of an exact grid point; ValueError naming the allowed values otherwise."""
+        if type(setting) is Setting:  # the hot path: a setting this domain handed out
+            i = self._index.get(setting)
+            if i is not None:
+                return i
         try:
             v, a = (float(x) for x in setting)
         except (TypeError, ValueError):
@@ -220,6 +224,14 @@ class Domain:
         iv = int(np.rint(p[0] * (v.size - 1)))
         ia = int(np.rint(p[1] * (a.size - 1)))
         return iv * a.size + ia
+
+    def snap_many(self, points_scaled: np.ndarray) -> list:
+        """snap() for each row of an (n, 2) array; a list of indices."""
+        nv, na = self.shape
+        p = np.clip(np.asarray(points_scaled, dtype=float), 0.0, 1.0)
+        iv = np.rint(p[:, 0] * (nv - 1)).astype(int)
+        ia = np.rint(p[:, 1] * (na - 1)).astype(int)
+        return (iv * na + ia).tolist()
 
     def unit_coords(self, i: int) -> np.ndarray:
         """Grid point i in [0,1]^2 index-uniform coordinates (inverse of snap)."""

@@ -41,10 +41,14 @@ class Best(NamedTuple):
     count: int
 
 
+_EMPTY_DECISION = {"acquisition_value": float("nan"), "theta": float("nan"), "delta": None,
+                   "tau_th": float("nan"), "posterior_mean_s": float("nan"),
+                   "posterior_std_s": float("nan")}
+
+
 def empty_decision() -> dict:
-    return {"acquisition_value": float("nan"), "theta": float("nan"), "delta": None,
-            "tau_th": float("nan"), "posterior_mean_s": float("nan"),
-            "posterior_std_s": float("nan")}
+    """last_decision of a choice that used no model (first setting, grid order, swarms)."""
+    return dict(_EMPTY_DECISION)
 
 
 class Optimizer:
@@ -147,7 +151,7 @@ class Optimizer:
         if not self._allowed[index]:
             raise AssertionError(f"{self.method} proposed excluded setting {index}")
         self._pending = int(index)
-        self._pending_decision = {**empty_decision(), **decision}
+        self._pending_decision = {**_EMPTY_DECISION, **decision} if decision else _EMPTY_DECISION
 
     def ask(self) -> Setting:
         """The next setting to try; the same one until it is told (or told failed)."""

@@ -34,7 +34,7 @@ class PSOOptimizer(PopulationOptimizer):
         self._pbest_f = np.full(n, np.inf)
 
     def _first_batch(self):
-        return [self.domain.snap(p) for p in self._x]
+        return self.domain.snap_many(self._x)
 
     def _next_batch(self, fitness):
         o = self.options
@@ -53,7 +53,7 @@ class PSOOptimizer(PopulationOptimizer):
         if self._iteration >= int(o["max_iterations"]):
             self.stop_reason = f"pso: max_iterations ({int(o['max_iterations'])}) reached"
             return None
-        return [self.domain.snap(p) for p in self._x]
+        return self.domain.snap_many(self._x)
 
     def _method_extra(self):
         return {"x": self._x.tolist(), "v": self._v.tolist(), "pbest_x": self._pbest_x.tolist(),

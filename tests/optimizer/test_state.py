@@ -1,0 +1,75 @@
+"""State round trip: an optimiser rebuilt from its serialised state makes the same decisions."""
+import json
+
+import numpy as np
+import pytest
+
+from softbo_optimizer.core.landscape import Landscape, landscape_path
+from softbo_optimizer.core.methods import METHODS, load_optimizer, make_optimizer
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Landscape.from_csv(landscape_path("paper_shaped"))
+
+
+def _step(opt, land, rng):
+    s = opt.ask()
+    opt.tell(s, land.sample(s, rng))
+    return s
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("steps", [0, 5, 23])
+@pytest.mark.parametrize("pending", [False, True])
+def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pending, paper):
+    opt = make_optimizer(method, paper.domain, seed=17)
+    rng = np.random.default_rng(5)
+    for k in range(steps):
+        if opt.done:
+            break
+        if k == 3:
+            opt.tell_failed(opt.ask(), "camera timed out")
+        _step(opt, paper, rng)
+    if pending and not opt.done:
+        opt.ask()                                  # asked, not told, then the process dies
+    text = json.dumps(opt.state_dict())           # what the node writes to disk
+    clone = load_optimizer(json.loads(text))
+    assert json.dumps(clone.state_dict()) == text
+    r1, r2 = np.random.default_rng(9), np.random.default_rng(9)
+    for _ in range(2000 if method in ("gs10", "pso", "ssa") else 300):
+        assert opt.done == clone.done
+        if opt.done:
+            break
+        a, b = opt.ask(), clone.ask()
+        assert a == b
+        assert json.dumps(opt.last_decision) == json.dumps(clone.last_decision)
+        opt.tell(a, paper.sample(a, r1))
+        clone.tell(b, paper.sample(b, r2))
+    assert opt.best() == clone.best()
+    assert json.dumps(opt.state_dict()) == json.dumps(clone.state_dict())
+
+
+def test_state_holds_what_a_resume_needs(paper):
+    opt = make_optimizer("proposed", paper.domain, seed=1, tau_mode="fixed")
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        _step(opt, paper, rng)
+    opt.tell_failed(opt.ask(), "refused")
+    st = opt.state_dict()
+    for key in ("method", "domain", "options", "observations", "failures", "rng"):
+        assert key in st
+    assert st["options"]["tau_mode"] == "fixed"
+    assert len(st["observations"]) == 4 and st["failures"][0][2] == "refused"
+    assert st["rng"]["bit_generator"] == "PCG64"
+
+
+def test_bad_states_are_refused():
+    with pytest.raises(ValueError, match="method"):
+        load_optimizer({"observations": []})
+    with pytest.raises(ValueError, match="unknown method"):
+        load_optimizer({"method": "simplex"})
+    st = make_optimizer("ba", Landscape.from_csv(landscape_path("paper_shaped")).domain, seed=0).state_dict()
+    st["format"] = 99
+    with pytest.raises(ValueError, match="format"):
+        load_optimizer(st)
