@@ -2,7 +2,7 @@
 and publishes the driver's MotionEvent ARRIVED for it (what a camera driver and the UR5 driver do).
 
     python publish_clip.py --trial 7 --base-s 1000 [--noise 1.0] [--still-before-arrival]
-        [--no-frames-after-arrival] [--arrived-after N] [--encoding rgb8]
+        [--no-frames-after-arrival] [--arrived-after N] [--encoding rgb8] [--inject-bad]
 
 Frames are stamped base_s + k / fps whatever the wall-clock pace, so the camera node's t_vib can
 only be right if it uses stamps. Prints "published N frames" at the end.
@@ -13,6 +13,7 @@ import sys
 import time
 
 import cv2
+import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -38,6 +39,8 @@ def main():
     ap.add_argument('--arrived-after', type=int, default=0,
                     help='publish ARRIVED only after this many frames stamped after the arrival')
     ap.add_argument('--encoding', default='rgb8', choices=('rgb8', 'bgr8', 'mono8'))
+    ap.add_argument('--inject-bad', action='store_true',
+                    help='first publish unusable frames: unsupported encoding, truncated data, another size')
     ap.add_argument('--period-s', type=float, default=0.01, help='wall-clock pause between frames')
     args = ap.parse_args()
 
@@ -62,6 +65,16 @@ def main():
 
     sent = 0
     after = 0
+    if args.inject_bad:
+        first = clip.frames[0]
+        bad = array_to_image(first, 'rgb8', args.base_s - 1.0)
+        bad.encoding = 'yuv422'
+        truncated = array_to_image(first, 'rgb8', args.base_s - 0.9)
+        truncated.data = truncated.data[:1000]
+        small = array_to_image(np.ascontiguousarray(first[::2, ::2]), 'rgb8', args.base_s - 0.8)
+        for msg in (bad, truncated, small):
+            img_pub.publish(msg)
+            time.sleep(args.period_s)
     for k, (stamp, frame) in enumerate(zip(clip.stamps_s, clip.frames)):
         if k == clip.arrival_frame and args.arrived_after == 0:
             arrived()

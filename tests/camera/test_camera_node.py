@@ -8,7 +8,7 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from softbo_msgs.msg import Settled, VibrationEnergy
+from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
@@ -37,8 +37,18 @@ class Listener:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.settled, self.energy = [], []
-        self.node.create_subscription(Settled, 'softbo/settled', self.settled.append, SETTLED_QOS)
-        self.node.create_subscription(VibrationEnergy, 'softbo/energy', self.energy.append, ENERGY_QOS)
+        self.subs = [
+            self.node.create_subscription(Settled, 'softbo/settled', self.settled.append, SETTLED_QOS),
+            self.node.create_subscription(VibrationEnergy, 'softbo/energy', self.energy.append, ENERGY_QOS)]
+
+        self.events = self.node.create_publisher(MotionEvent, 'softbo/motion_event', ENERGY_QOS)
+
+    def wait_matched(self, timeout_s=20.0):
+        """Until the camera is matched both ways: volatile messages sent before that would be lost."""
+        ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in self.subs)
+                             and self.events.get_subscription_count() > 0, timeout_s)
+        self.spin_for(0.3)  # matching is per side: give the other side a moment too
+        return ok
 
     def spin_until(self, predicate, timeout_s):
         deadline = time.monotonic() + timeout_s
@@ -61,10 +71,11 @@ def listener(ros_context):
     ls.close()
 
 
-def start_camera(spawn, threshold, *extra):
+def start_camera(spawn, listener, threshold, *extra):
     cam = spawn([CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', f'energy_threshold:={threshold!r}',
                  '-p', 'frame_watchdog_s:=1.0', *extra], name='camera')
     assert cam.wait_for_output('camera ready', 30), cam.output()
+    assert listener.wait_matched(), 'the camera node\'s publishers never matched the listener'
     return cam
 
 
@@ -79,7 +90,7 @@ def stamp_s(t):
 
 def test_node_publishes_one_settled_with_the_right_t_vib(spawn, python_exe, listener):
     clip, threshold = expected(still_before_arrival=True)
-    cam = start_camera(spawn, threshold)
+    cam = start_camera(spawn, listener, threshold)
     pub = publish(spawn, python_exe, '--still-before-arrival')
     assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
     assert pub.wait(30) == 0, pub.output()
@@ -103,7 +114,7 @@ def test_node_publishes_one_settled_with_the_right_t_vib(spawn, python_exe, list
 
 def test_no_frames_after_arrival_times_out(spawn, python_exe, listener):
     clip, threshold = expected(still_before_arrival=True)
-    cam = start_camera(spawn, threshold)
+    cam = start_camera(spawn, listener, threshold)
     pub = publish(spawn, python_exe, '--still-before-arrival', '--no-frames-after-arrival')
     assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
     listener.spin_for(0.5)
@@ -114,11 +125,12 @@ def test_no_frames_after_arrival_times_out(spawn, python_exe, listener):
     assert 'Traceback' not in cam.output()
 
 
-def test_late_arrived_event_and_bgr_frames_with_publish_always(spawn, python_exe, listener):
-    """ARRIVED delivered after 3 frames of the trial (a slow event path): nothing is lost."""
+def test_late_arrived_event_bad_frames_and_bgr_with_publish_always(spawn, python_exe, listener):
+    """ARRIVED delivered after 3 frames of the trial (a slow event path): nothing is lost. Before the
+    clip, unusable frames (unknown encoding, truncated data, another size) are logged, not fatal."""
     clip, threshold = expected(still_before_arrival=False)
-    cam = start_camera(spawn, threshold, '-p', 'publish_always:=true')
-    pub = publish(spawn, python_exe, '--arrived-after', '3', '--encoding', 'bgr8')
+    cam = start_camera(spawn, listener, threshold, '-p', 'publish_always:=true')
+    pub = publish(spawn, python_exe, '--arrived-after', '3', '--encoding', 'bgr8', '--inject-bad')
     assert listener.spin_until(lambda: listener.settled, 40), cam.output() + pub.output()
     assert pub.wait(30) == 0
     listener.spin_for(0.5)
@@ -129,4 +141,29 @@ def test_late_arrived_event_and_bgr_frames_with_publish_always(spawn, python_exe
     free = [e for e in listener.energy if e.trial_id == 0]
     assert free and all(math.isnan(e.time_since_arrival_s) for e in free)
     indices = [e.frame_index for e in listener.energy if e.trial_id == TRIAL]
-    assert indices == list(range(clip.arrival_frame, clip.settle_frame + 1))
+    assert indices == list(range(clip.arrival_frame + 1, clip.settle_frame + 2))  # +1: the small frame
+    log = cam.output()
+    assert "unsupported image encoding 'yuv422'" in log and 'needs' in log and 'frame changed' in log
+    assert 'Traceback' not in log
+
+
+def test_opencv_source_plays_a_video_file(spawn, listener, tmp_path):
+    """source:=opencv on a video file: frames stamped at the node's clock + index / fps. ARRIVED
+    comes when the trial's frames may already be past: the detector's history replays them."""
+    from camera_synth import write_video
+    from softbo_camera.image_msg import s_to_stamp
+
+    clip, threshold = expected(still_before_arrival=False)
+    path = write_video(clip, str(tmp_path / 'clip.avi'))
+    cam = start_camera(spawn, listener, threshold, '-p', 'source:=opencv', '-p', f'device:={path}',
+                       '-p', 'publish_always:=true', '-p', 'video_loop:=true')
+    # Looping: frames published before the listener matched are lost (volatile); later ones are not.
+    assert listener.spin_until(lambda: listener.energy, 20), 'no E_t received: ' + cam.output()
+    first = listener.energy[0]
+    base = stamp_s(first.header.stamp) - first.frame_index / clip.fps
+    listener.events.publish(MotionEvent(trial_id=TRIAL, phase=MotionEvent.PHASE_ARRIVED,
+                               stamp=s_to_stamp(base + clip.arrival_s)))
+    assert listener.spin_until(lambda: listener.settled, 20), 'no Settled received: ' + cam.output()
+    s = listener.settled[0]
+    assert s.trial_id == TRIAL and not s.timed_out
+    assert s.t_vib_s == pytest.approx(clip.t_vib_s, abs=1e-6)

@@ -10,6 +10,7 @@ armed trial out through a wall-clock watchdog (`frame_watchdog_s`).
 """
 import math
 import os
+import re
 import threading
 import time
 from typing import Optional
@@ -70,6 +71,7 @@ class CameraNode(Node):
         self._last_frame_stamp_s = math.nan
         self._armed_wall = 0.0   # monotonic time of arming or of the last frame counted for it
         self._running = True
+        self._rejections = {}
 
         self.energy_pub = self.create_publisher(VibrationEnergy, 'softbo/energy', ENERGY_QOS)
         self.settled_pub = self.create_publisher(Settled, 'softbo/settled', SETTLED_QOS)
@@ -259,7 +261,7 @@ class CameraNode(Node):
         try:
             frame, encoding = image_to_array(msg)
         except FrameError as exc:
-            self.get_logger().error(f'frame rejected: {exc}', throttle_duration_sec=5.0)
+            self._log_rejected('frame rejected', exc)
             return
         self._on_frame(stamp_to_s(msg.header.stamp), frame, encoding, msg.header.frame_id or self.frame_id)
 
@@ -271,13 +273,13 @@ class CameraNode(Node):
             try:
                 energy, result = self.detector.push_frame(stamp_s, frame, encoding, index=self._frame_index)
             except FrameError as exc:
-                self.get_logger().error(f'frame rejected: {exc}', throttle_duration_sec=5.0)
+                self._log_rejected('frame rejected', exc)
                 return
             except ValueError as exc:  # a stamp that does not increase
-                self.get_logger().warning(f'frame skipped: {exc}', throttle_duration_sec=5.0)
+                self._log_rejected('frame skipped', exc)
                 return
             if self.detector.meter.last_reset_reason:
-                self.get_logger().warning(self.detector.meter.last_reset_reason, throttle_duration_sec=5.0)
+                self._log_rejected('reference reset', self.detector.meter.last_reset_reason)
             self._last_frame_stamp_s = stamp_s
             if arrival_s is not None and stamp_s >= arrival_s:
                 self._armed_wall = time.monotonic()  # the watchdog counts frames of the armed trial only
@@ -286,6 +288,20 @@ class CameraNode(Node):
             self._frame_index += 1
             if result is not None:
                 self._publish_settled(result)
+
+    def _log_rejected(self, what: str, why):
+        # Throttled per kind of problem (the message without its numbers), so that one flood of
+        # bad frames does not hide a different problem; repeats are counted, not lost.
+        text = str(why)
+        key = what + re.sub(r'[0-9.]+', '#', text)
+        now = time.monotonic()
+        last, repeats = self._rejections.get(key, (-math.inf, 0))
+        if now - last < 5.0:
+            self._rejections[key] = (last, repeats + 1)
+            return
+        self._rejections[key] = (now, 0)
+        more = f' ({repeats} more like it in the last {now - last:.0f} s)' if repeats else ''
+        self.get_logger().warning(f'{what}: {text}{more}')
 
     def _publish_sample(self, s: EnergySample):
         self._sample_published = True
@@ -315,7 +331,10 @@ class CameraNode(Node):
     def _capture_loop(self, p: dict):
         device = p['device']
         is_file = os.path.isfile(device) and not device.startswith('/dev/')
-        offset_s = 0.0  # keeps stamps increasing when a looped video starts again
+        # A video file is stamped start + (frames played before) / fps: one clock for all passes
+        # of a looped file, so stamps keep increasing and stay one frame period apart.
+        offset_s = 0.0
+        base_s = base_wall = None
         while self._running and rclpy.ok(context=self.context):
             cap = self._open_capture(device, is_file, p)
             if cap is None:
@@ -325,16 +344,17 @@ class CameraNode(Node):
                 continue
             fps = cap.get(cv2.CAP_PROP_FPS) if is_file else 0.0
             fps = fps if fps and math.isfinite(fps) and fps > 0 else 30.0
-            base_s = self.get_clock().now().nanoseconds * 1e-9 + offset_s
-            base_wall = time.monotonic()
+            if base_s is None:
+                base_s = self.get_clock().now().nanoseconds * 1e-9
+                base_wall = time.monotonic()
             index = 0
             while self._running:
                 if is_file:  # play at the file's frame rate, stamped at its frame times
-                    delay = base_wall + index / fps - time.monotonic()
+                    delay = base_wall + offset_s + index / fps - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
                     ok, frame = cap.read()
-                    stamp_s = base_s + index / fps
+                    stamp_s = base_s + offset_s + index / fps
                 else:
                     ok = cap.grab()
                     stamp_s = self.get_clock().now().nanoseconds * 1e-9  # capture time: when grab() returned
@@ -346,6 +366,10 @@ class CameraNode(Node):
                 self._on_frame(stamp_s, frame, encoding, self.frame_id)
             cap.release()
             if is_file:
+                if index == 0:
+                    self.get_logger().error(f'no frame could be decoded from video file {device} '
+                                            '(corrupt or empty)')
+                    return
                 if not p['video_loop']:
                     self.get_logger().info(f'end of video file {device} after {index} frames')
                     return
