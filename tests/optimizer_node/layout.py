@@ -8,6 +8,7 @@ import time
 
 import yaml
 from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 from softbo_optimizer.bag import definitions
@@ -20,18 +21,27 @@ QOS_KEYS = ['history', 'depth', 'reliability', 'durability', 'deadline', 'lifesp
 def check_file(path, expect_complete=True):
     """Layout of one .mcap file; returns {topic: [decoded messages]} and its statistics."""
     with open(path, 'rb') as f:
+        data = f.read()
+    complete = data.endswith(b'\x89MCAP0\r\n') and len(data) > 16
+    if not complete:
+        # Cut short (kill -9): mcap's streaming reader reads its header; the rest is for
+        # softbo's reader, which the resume tests check.
+        assert not expect_complete, f'{path} has no footer'
+        with open(path, 'rb') as f:
+            header = next(iter(StreamReader(f).records))
+        assert header.profile == 'ros2', header
+        return None
+    with open(path, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         header = reader.get_header()
         assert header.profile == 'ros2', header
         summary = reader.get_summary()
-        if not expect_complete:
-            return None
         assert summary is not None, f'{path}: no summary'
         assert summary.statistics is not None, f'{path}: no statistics in the summary'
         assert summary.chunk_indexes, f'{path}: not chunked'
         for schema in summary.schemas.values():
             assert schema.encoding == 'ros2msg', schema
-            pkg, ns, name = schema.name.split('/')
+            _pkg, ns, _name = schema.name.split('/')
             assert ns == 'msg', schema.name
             text = schema.data.decode()
             assert text == definitions.full_definition(schema.name)

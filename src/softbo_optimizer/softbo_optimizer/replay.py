@@ -1,6 +1,6 @@
 """`replay`: play a bag's topics back onto the ROS graph, or re-run its campaign offline.
 
-    replay BAG [--rate R] [--topics T ...] [--loop] [--delay-s D]
+    replay BAG [--rate R] [--topics T ...] [--loop] [--delay-s D] [--wait-for-subscribers S]
     replay BAG --offline
 
 Online: every recorded message is published again (the CDR bytes as recorded) on its topic
@@ -39,6 +39,9 @@ def parse_args(argv):
     p.add_argument('--loop', action='store_true', help='play again and again until Ctrl-C')
     p.add_argument('--delay-s', type=float, default=1.0,
                    help='wait this long after creating the publishers, for discovery (s)')
+    p.add_argument('--wait-for-subscribers', type=float, metavar='TIMEOUT_S', default=0.0,
+                   help='before playing, wait up to TIMEOUT_S for every played topic to have a '
+                   'subscriber (so none misses the first messages)')
     p.add_argument('--offline', action='store_true',
                    help='re-run the optimiser against the recorded results and check every '
                    'decision matches the recording')
@@ -165,6 +168,15 @@ def play(args) -> int:
           f'at rate {args.rate:g}', flush=True)
     code = EXIT_OK
     try:
+        if args.wait_for_subscribers > 0:
+            deadline = time.monotonic() + args.wait_for_subscribers
+            while time.monotonic() < deadline and any(
+                    p.get_subscription_count() == 0 for p in pubs.values()):
+                time.sleep(0.05)
+            missing = sorted(n for n, p in pubs.items() if p.get_subscription_count() == 0)
+            if missing:
+                print(f'replay: no subscriber on {missing} after '
+                      f'{args.wait_for_subscribers:g} s; playing anyway', flush=True)
         time.sleep(args.delay_s)
         while True:
             start_wall = time.monotonic()

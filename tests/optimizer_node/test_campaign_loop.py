@@ -1,0 +1,182 @@
+"""The plain-Python campaign loop with the real optimiser core and a trial function."""
+import itertools
+import json
+import math
+
+import pytest
+
+from softbo_optimizer.campaign import (STATUS_FAILED, STATUS_OK, STATUS_REJECTED, AbortCampaign,
+                                       Campaign, TrialResult, campaign_result, cycles_per_day,
+                                       progress_line)
+from softbo_optimizer.core.domain import Domain
+from softbo_optimizer.core.methods import load_optimizer, make_optimizer
+
+DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
+
+
+def t_cy_of(setting):
+    v, a = setting
+    return 1500.0 / v + v / a + a / 1000.0
+
+
+def ok_trial(calls):
+    def run(trial_id, setting):
+        calls.append((trial_id, tuple(setting)))
+        return TrialResult(success=True, t_op_s=1.0, t_op_measured_s=1.0,
+                           t_vib_s=t_cy_of(setting) - 1.0, t_cy_s=t_cy_of(setting))
+    return run
+
+
+def make(run, records, **kw):
+    opt = kw.pop('optimizer', None) or make_optimizer('proposed', DOMAIN, seed=4)
+    return Campaign(opt, run, records.append, method='proposed',
+                    trial_ids=kw.pop('trial_ids', itertools.count(1)), **kw)
+
+
+def test_records_every_field_and_the_state_after_the_tell():
+    calls, records = [], []
+    c = make(ok_trial(calls), records, max_trials=6)
+    c.run()
+    assert [r.n for r in records] == [1, 2, 3, 4, 5, 6]
+    assert c.stop_reason.startswith('trial cap reached')
+    for r, (trial_id, setting) in zip(records, calls):
+        assert r.trial_id == trial_id and (r.velocity_mm_s, r.acceleration_mm_s2) == setting
+        assert r.t_cy_s == pytest.approx(t_cy_of(setting))
+        assert r.status == STATUS_OK and r.attempts == 1 and r.reason == ''
+        state = json.loads(r.optimizer_state_json)
+        assert len(state['observations']) == r.n
+        assert state['observations'][-1][:2] == list(setting)
+    # the decision fields of the proposed method are filled after the first (random) trial
+    assert math.isfinite(records[2].acquisition_value) and math.isfinite(records[2].theta)
+    assert math.isfinite(records[2].posterior_mean_s) and math.isfinite(records[2].tau_th)
+    assert records[-1].count_at_setting == sum(
+        1 for _i, s in calls if s == calls[-1][1])
+
+
+def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
+    attempts = []
+
+    def run(trial_id, setting):
+        attempts.append(trial_id)
+        return TrialResult(success=False, message='camera timed out', t_op_s=1.0,
+                           t_op_measured_s=1.0)
+    records = []
+    c = make(run, records, max_trials=1, retries=2)
+    c.run()
+    assert attempts == [1, 2, 3]
+    (r,) = records
+    assert r.status == STATUS_FAILED and r.attempts == 3 and r.trial_id == 3
+    assert r.reason == 'camera timed out' and math.isnan(r.t_cy_s)
+    assert json.loads(r.optimizer_state_json)['failures'][0][2] == 'camera timed out'
+    assert c.optimizer.n_failed == 1 and c.optimizer.n_told == 0
+    assert progress_line(r).endswith('status=FAILED attempts=3 reason="camera timed out"')
+
+
+def test_a_rejected_request_is_not_retried():
+    attempts = []
+
+    def run(trial_id, setting):
+        attempts.append(trial_id)
+        return TrialResult(success=False, rejected=True, message='rejected: velocity too high')
+    records = []
+    make(run, records, max_trials=2, retries=5).run()
+    assert attempts == [1, 2]
+    assert [r.status for r in records] == [STATUS_REJECTED, STATUS_REJECTED]
+
+
+def test_success_without_a_finite_cycle_time_is_a_failure():
+    def run(trial_id, setting):
+        return TrialResult(success=True, t_cy_s=float('nan'))
+    records = []
+    make(run, records, max_trials=1, retries=0).run()
+    assert records[0].status == STATUS_FAILED and 'finite t_cy' in records[0].reason
+
+
+def test_an_exception_of_one_attempt_is_a_failed_attempt_but_abort_ends_the_campaign():
+    def flaky(trial_id, setting):
+        if trial_id == 1:
+            raise TimeoutError('no answer')
+        return TrialResult(success=True, t_cy_s=5.0)
+    records = []
+    make(flaky, records, max_trials=1, retries=1).run()
+    assert records[0].status == STATUS_OK and records[0].attempts == 2
+
+    def abort(trial_id, setting):
+        raise AbortCampaign('stopped twice')
+    records = []
+    c = make(abort, records, max_trials=3)
+    with pytest.raises(AbortCampaign):
+        c.run()
+    assert records == []
+
+
+def test_time_cap_and_stop_request_are_checked_between_trials():
+    now = [0.0]
+
+    def run(trial_id, setting):
+        now[0] += 10.0  # every trial takes 10 s
+        return TrialResult(success=True, t_cy_s=t_cy_of(setting))
+    records = []
+    c = make(run, records, max_time_s=25.0, clock=lambda: now[0])
+    c.run()
+    assert len(records) == 3 and c.stop_reason.startswith('campaign time cap')
+
+    stop = [False]
+
+    def run_and_request_stop(trial_id, setting):
+        stop[0] = True  # Ctrl-C during the first trial
+        return TrialResult(success=True, t_cy_s=5.0)
+    records = []
+    c = make(run_and_request_stop, records, should_stop=lambda: stop[0])
+    c.run()
+    assert len(records) == 1 and c.stop_reason == 'stopped on request'
+
+
+def test_the_optimisers_rule_stops_the_campaign_and_is_recorded():
+    records = []
+    opt = make_optimizer('proposed', DOMAIN, seed=1, m_th=2)
+    c = make(ok_trial([]), records, optimizer=opt, max_trials=200)
+    c.run()
+    assert records[-1].done and not any(r.done for r in records[:-1])
+    assert c.stop_reason.startswith('optimiser stopped')
+    best = opt.best()
+    assert (records[-1].best_velocity_mm_s, records[-1].best_acceleration_mm_s2) == best.setting
+    assert records[-1].best_mean_t_cy_s == pytest.approx(best.mean_s)
+
+
+def test_resuming_from_a_record_makes_the_same_decisions():
+    records = []
+    make(ok_trial([]), records, max_trials=12).run()
+    full = [(r.velocity_mm_s, r.acceleration_mm_s2) for r in records]
+    part = []
+    make(ok_trial([]), part, max_trials=5).run()
+    resumed = load_optimizer(json.loads(part[-1].optimizer_state_json))
+    rest = []
+    make(ok_trial([]), rest, optimizer=resumed, first_n=6, max_trials=12).run()
+    assert [r.n for r in rest] == list(range(6, 13))
+    assert [(r.velocity_mm_s, r.acceleration_mm_s2) for r in part + rest] == full
+
+
+def test_result_gives_eq32_at_the_optimum_and_flat_out():
+    opt = make_optimizer('gs1', DOMAIN, seed=0)
+    c = make(ok_trial([]), [], optimizer=opt)
+    result = c.run()
+    assert result.trials == DOMAIN.size
+    assert result.best_mean_t_cy_s == pytest.approx(min(t_cy_of(s) for s in DOMAIN.settings))
+    assert result.cycles_per_day_at_optimum == pytest.approx(86400 / result.best_mean_t_cy_s)
+    assert result.flat_out_mean_t_cy_s == pytest.approx(t_cy_of((900.0, 3100.0)))
+    assert result.cycles_per_day_flat_out == pytest.approx(86400 / t_cy_of((900.0, 3100.0)))
+    # never measured flat out: unknown, and said so
+    opt = make_optimizer('proposed', DOMAIN, seed=0)
+    opt.tell((700.0, 2300.0), 5.0)
+    unknown = campaign_result(opt, 'proposed', 'test', trials=1)
+    assert unknown.flat_out_count == 0 and unknown.cycles_per_day_flat_out is None
+    assert any('flat out' in line and 'unknown' in line for line in unknown.summary_lines())
+    assert cycles_per_day(8.0) == 10800.0
+
+
+def test_bad_caps_are_refused():
+    for kw, text in (({'retries': -1}, 'retries'), ({'max_trials': -2}, 'max_trials'),
+                     ({'max_time_s': float('nan')}, 'max_time_s')):
+        with pytest.raises(ValueError, match=text):
+            make(ok_trial([]), [], **kw)

@@ -1,0 +1,266 @@
+"""The optimize node in its own process, against RunTrial servers in other processes."""
+import hashlib
+import json
+import math
+import os
+import signal
+import time
+
+import pytest
+
+from conftest import CAMERA_STANDIN, SMALL_DOMAIN, executable, free_port, progress
+from layout import check_bag_dir
+from softbo_optimizer.bag import BagReader
+
+STATUS_NAMES = {0: 'ok', 1: 'FAILED', 2: 'REJECTED'}
+
+
+def _records(bag_dir):
+    reader = BagReader(bag_dir)
+    return [m for _msg, m in reader.decoded(['/softbo/trials'])]
+
+
+def _assert_records_match_progress(records, lines):
+    assert len(records) == len(lines) > 0
+    for r, p in zip(records, lines):
+        assert (r.n, r.trial_id, r.velocity_mm_s, r.acceleration_mm_s2, r.count_at_setting) == (
+            p['n'], p['trial_id'], p['v'], p['a'], p['count'])
+        assert STATUS_NAMES[r.status] == p['status']
+        if math.isnan(p['t_cy']):
+            assert math.isnan(r.t_cy_s)
+        else:
+            assert f'{r.t_cy_s:.3f}' == f"{p['t_cy']:.3f}"
+
+
+def _digest(path):
+    out = {}
+    for root, _dirs, files in os.walk(path):
+        for f in files:
+            p = os.path.join(root, f)
+            with open(p, 'rb') as fh:
+                out[os.path.relpath(p, path)] = hashlib.sha256(fh.read()).hexdigest()
+    return out
+
+
+@pytest.fixture
+def driver_graph(spawn, python_exe):
+    """The real driver (urscript backend) on the fake controller, plus a camera stand-in."""
+    fake = spawn([executable('softbo_ur5_driver', 'fake_controller'), '--secondary-port', '0',
+                  '--control-port', '0', '--tcp-mm', '250,-400,150'], name='fake_controller')
+    assert fake.wait_for_output('secondary_port', 30), fake.output()
+    ports = json.loads(fake.output().strip().splitlines()[0])
+    driver = spawn([executable('softbo_ur5_driver', 'driver'), '--ros-args',
+                    '-p', 'backend:=urscript', '-p', 'urscript.robot_host:=127.0.0.1',
+                    '-p', f"urscript.secondary_port:={ports['secondary_port']}",
+                    '-p', 'urscript.pc_host:=127.0.0.1',
+                    '-p', 'urscript.callback_bind_host:=127.0.0.1',
+                    '-p', f'urscript.callback_port:={free_port()}',
+                    '-p', 'home_velocity_mm_s:=1000.0', '-p', 'home_acceleration_mm_s2:=4000.0',
+                    '-p', 'home_settle_s:=0.1'], name='driver')
+    camera = spawn([python_exe, CAMERA_STANDIN, '--delay-s', '0.1'], name='camera')
+    assert camera.wait_for_output('camera ready', 30), camera.output()
+    return driver
+
+
+def test_campaign_against_the_driver_records_what_it_printed(
+        tmp_path, spawn, driver_graph, optimize_exe, replay_exe, report_exe):
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=4',
+                 '-p', 'seed:=2', *SMALL_DOMAIN], name='optimize')
+    assert opt.wait(90) == 0, opt.output() + driver_graph.output()
+    out = opt.output()
+    lines = progress(out)
+    records = _records(bag)
+    _assert_records_match_progress(records, lines)
+    assert all(r.status == 0 for r in records)
+    # the driver's answers went in whole: t_cy = t_op (computed) + t_vib (camera)
+    for r in records:
+        assert r.t_cy_s == pytest.approx(r.t_op_s + r.t_vib_s)
+        assert r.t_op_measured_s == pytest.approx(r.t_op_s, abs=0.1)
+        assert r.attempts == 1 and r.method == 'proposed' and r.stamp.sec > 1.7e9
+        assert json.loads(r.optimizer_state_json)['observations'][-1][2] == r.t_cy_s
+    messages, info = check_bag_dir(bag)
+    events = messages['/softbo/motion_event']
+    # STARTED, ARRIVED and HOME of every trial, recorded as they came
+    for r in records:
+        assert [e.phase for e in events if e.trial_id == r.trial_id] == [0, 1, 2]
+    settled = {s.trial_id: s for s in messages['/softbo/settled']}
+    for r in records:
+        assert settled[r.trial_id].t_vib_s == pytest.approx(r.t_vib_s)
+    assert {e.trial_id for e in messages['/softbo/energy']} >= {r.trial_id for r in records}
+    # the result file, with eq. 32
+    result = json.load(open(bag + '_result.json'))
+    assert result['trials'] == 4 and result['bag'] == bag
+    assert result['cycles_per_day_at_optimum'] == pytest.approx(
+        86400 / result['best_mean_t_cy_s'])
+    assert f"mean t_cy = {result['best_mean_t_cy_s']:.3f} s" in out
+    # the campaign is reproducible offline, and reportable
+    rep = spawn([replay_exe, bag, '--offline'], name='replay')
+    assert rep.wait(60) == 0 and 'reproducible: all 4 decisions' in rep.output(), rep.output()
+    report = spawn([report_exe, bag, '--out', str(tmp_path / 'report')], name='report')
+    assert report.wait(60) == 0, report.output()
+    for name in ('gp_mean.png', 'cycle_times.png', 'energy.png'):
+        with open(tmp_path / 'report' / name, 'rb') as f:
+            assert f.read(8) == b'\x89PNG\r\n\x1a\n'
+    md = (tmp_path / 'report' / 'report.md').read_text()
+    assert '| 4 |' in md and 's_opt' in md
+
+
+def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
+        tmp_path, spawn, trial_server, optimize_exe, replay_exe):
+    trial_server('--delay-s', '0.15')
+    common = ['-p', 'max_trials:=14', '-p', 'seed:=7']
+    full_bag = str(tmp_path / 'full')
+    full = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={full_bag}', *common],
+                 name='full')
+    assert full.wait(90) == 0, full.output()
+    uninterrupted = [(p['v'], p['a'], p['t_cy']) for p in progress(full.output())]
+    assert len(uninterrupted) == 14
+
+    bag = str(tmp_path / 'cut')
+    cut = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', *common], name='cut')
+    deadline = time.monotonic() + 60
+    while len(progress(cut.output())) < 5 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.07)  # somewhere inside the next trial
+    cut.signal_group(signal.SIGKILL)
+    cut.wait(10)
+    printed = progress(cut.output())
+    assert 5 <= len(printed) < 14
+    # every trial it printed (printing comes after the fsync) is in the bag
+    _assert_records_match_progress(_records(bag)[:len(printed)], printed)
+    assert len(_records(bag)) == len(printed)
+    before = _digest(bag)
+
+    resumed = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', *common],
+                    name='resumed')
+    assert resumed.wait(90) == 0, resumed.output()
+    assert f'resuming after trial {len(printed)}' in resumed.output()
+    after = _digest(bag)
+    assert after['cut_0.mcap'] == before['cut_0.mcap']  # the killed file is left as it was
+    assert 'cut_1.mcap' in after
+    continued = progress(resumed.output())
+    assert [p['n'] for p in continued] == list(range(len(printed) + 1, 15))
+    assert min(p['trial_id'] for p in continued) > max(p['trial_id'] for p in printed)
+    assert [(p['v'], p['a'], p['t_cy']) for p in printed + continued] == uninterrupted
+    records = _records(bag)
+    _assert_records_match_progress(records, printed + continued)
+    check_bag_dir(bag, expect_complete=False)
+    rep = spawn([replay_exe, bag, '--offline'], name='replay')
+    assert rep.wait(60) == 0, rep.output()
+
+
+def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server, optimize_exe):
+    trial_server('--delay-s', '1.0')
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='optimize')
+    assert opt.wait_for_output('trial n=1 ', 60), opt.output()
+    time.sleep(0.3)  # trial 2 is running
+    opt.signal_group(signal.SIGINT)
+    assert opt.wait(30) == 0, opt.output()
+    out = opt.output()
+    assert 'stopping after the current trial' in out
+    assert 'campaign finished: stopped on request' in out
+    lines = progress(out)
+    assert [p['n'] for p in lines] == [1, 2]
+    _assert_records_match_progress(_records(bag), lines)
+    check_bag_dir(bag)  # closed properly: summary and footer
+
+
+def test_sigterm_stops_cleanly_too(tmp_path, spawn, trial_server, optimize_exe):
+    trial_server('--delay-s', '0.5')
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='optimize')
+    assert opt.wait_for_output('trial n=1 ', 60), opt.output()
+    opt.signal_group(signal.SIGTERM)
+    assert opt.wait(30) == 0, opt.output()
+    assert 'SIGTERM' in opt.output()
+    _assert_records_match_progress(_records(bag), progress(opt.output()))
+    check_bag_dir(bag)
+
+
+def test_failed_and_rejected_trials_are_recorded_not_dropped(
+        tmp_path, spawn, trial_server, optimize_exe):
+    # ids 2 and 3 fail: trial 2 fails twice (retries=1) and is told failed.
+    trial_server('--fail-ids', '2,3', '--reject-v-above', '850')
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=8',
+                 '-p', 'retries:=1', '-p', 'seed:=3', '-p', 'method:=gs1', *SMALL_DOMAIN],
+                name='optimize')
+    assert opt.wait(60) == 0, opt.output()
+    records = _records(bag)
+    _assert_records_match_progress(records, progress(opt.output()))
+    failed = [r for r in records if r.status == 1]
+    assert failed and failed[0].n == 2 and failed[0].attempts == 2 and failed[0].trial_id == 3
+    assert 'camera timed out' in failed[0].reason and math.isnan(failed[0].t_cy_s)
+    rejected = [r for r in records if r.status == 2]
+    assert rejected and all(r.velocity_mm_s == 900.0 and r.attempts == 1 for r in rejected)
+    assert all(r.reason.startswith('rejected:') for r in rejected)
+    state = json.loads(records[-1].optimizer_state_json)
+    assert len(state['failures']) == len(failed) + len(rejected)
+
+
+# ------------------------------------------------------------------------------ bad input
+def test_no_driver_is_a_clear_error_and_creates_no_bag(tmp_path, spawn, optimize_exe):
+    bag = tmp_path / 'campaign'
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}',
+                 '-p', 'service_wait_s:=1.5'], name='optimize')
+    assert opt.wait(30) == 3, opt.output()
+    assert 'did not appear within 1.5 s' in opt.output()
+    assert not bag.exists()
+
+
+@pytest.mark.parametrize('args,text', [
+    (['-p', 'method:=newton'], "method 'newton' is not one of proposed"),
+    (['-p', 'retries:=-1'], 'retries must be an integer 0..100'),
+    (['-p', 'seed:=-3'], 'seed must be an integer >= 0'),
+    (['-p', 'domain.velocity_step_mm_s:=0.0'], 'velocity_mm_s.step must be > 0'),
+    (['-p', 'domain.velocity_min_mm_s:=-100.0'], 'values must be > 0'),
+    (['-p', 'options.beta:=fast'], 'options.beta must be a float'),
+    (['-p', 'options.not_an_option:=1'], "unknown parameter(s) ['options.not_an_option']"),
+    (['-p', 'max_time_s:=-1.0'], 'max_time_s must be a number >= 0'),
+])
+def test_parameters_out_of_range_are_refused(tmp_path, spawn, optimize_exe, args, text):
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={tmp_path / "b"}', *args],
+                name='optimize')
+    assert opt.wait(30) == 2, opt.output()
+    assert text in opt.output()
+    assert not (tmp_path / 'b').exists()
+
+
+def _small_campaign(spawn, optimize_exe, bag, *extra):
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=3',
+                 *SMALL_DOMAIN, *extra], name='first')
+    assert opt.wait(60) == 0, opt.output()
+
+
+def test_resume_of_a_wrong_bag_is_refused_and_leaves_it_untouched(
+        tmp_path, spawn, trial_server, optimize_exe):
+    trial_server()
+    bag = str(tmp_path / 'campaign')
+    _small_campaign(spawn, optimize_exe, bag)
+    before = _digest(bag)
+    cases = [
+        (['-p', 'method:=ba', *SMALL_DOMAIN], "campaign of method 'proposed', but this run is "
+         "configured for 'ba'"),
+        ([], 'its domain (v 700..900 mm/s x3'),
+        (['-p', f'resume_bag:={tmp_path / "nowhere"}', *SMALL_DOMAIN], 'does not exist'),
+    ]
+    for args, text in cases:
+        resume = ['-p', f'resume_bag:={bag}'] if not any('resume_bag' in a for a in args) else []
+        opt = spawn([optimize_exe, '--ros-args', *resume, *args], name='resume')
+        assert opt.wait(30) == 2, opt.output()
+        assert text in opt.output(), opt.output()
+        assert _digest(bag) == before
+    # a ROS 2 bag that is not a softbo campaign
+    foreign = tmp_path / 'foreign'
+    from softbo_optimizer.bag import BagWriter
+    BagWriter(str(foreign)).close()
+    before_foreign = _digest(str(foreign))
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={foreign}'], name='foreign')
+    assert opt.wait(30) == 2 and 'not a softbo campaign' in opt.output(), opt.output()
+    assert _digest(str(foreign)) == before_foreign
+    # an existing bag as a new bag_path
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='exists')
+    assert opt.wait(30) == 2 and 'already exists and is not empty' in opt.output()
+    assert _digest(bag) == before
