@@ -33,7 +33,7 @@ def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pen
         _step(opt, paper, rng)
     if pending and not opt.done:
         opt.ask()                                  # asked, not told, then the process dies
-    text = json.dumps(opt.state_dict())           # what the node writes to disk
+    text = json.dumps(opt.state_dict(), allow_nan=False)   # strict JSON, as the node writes it
     clone = load_optimizer(json.loads(text))
     assert json.dumps(clone.state_dict()) == text
     r1, r2 = np.random.default_rng(9), np.random.default_rng(9)

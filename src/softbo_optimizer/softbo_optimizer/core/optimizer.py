@@ -269,8 +269,8 @@ class Optimizer:
             opt._add_failure(opt.domain.index_of((v, a)), reason)
         opt.rng.bit_generator.state = state["rng"]
         opt._pending = None if state["pending"] is None else opt.domain.index_of(state["pending"])
-        opt._pending_decision = {**empty_decision(), **state.get("pending_decision", {})}
-        opt.last_decision = {**empty_decision(), **state.get("last_decision", {})}
+        opt._pending_decision = _decision_from_json(state.get("pending_decision"))
+        opt.last_decision = _decision_from_json(state.get("last_decision"))
         opt.stop_reason = state.get("stop_reason")
         opt._load_extra(state.get("extra", {}))
         return opt
@@ -288,6 +288,19 @@ def _jsonable(obj):
         return bool(obj)
     if isinstance(obj, np.integer):
         return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
+    if isinstance(obj, (float, np.floating)):
+        # Strict JSON has no NaN/Infinity: non-finite numbers are stored as null. Readers map null
+        # back (NaN in decisions, +inf in fitness values, the only non-finite values we keep).
+        return float(obj) if np.isfinite(obj) else None
     return obj
+
+
+def _decision_from_json(d: dict) -> dict:
+    out = dict(_EMPTY_DECISION)
+    for k, v in (d or {}).items():
+        out[k] = v if (v is not None or k == "delta") else float("nan")
+    return out
+
+
+def _inf_if_none(v) -> float:
+    return float("inf") if v is None else float(v)

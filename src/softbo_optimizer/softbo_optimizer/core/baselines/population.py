@@ -12,7 +12,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from ..optimizer import Optimizer
+from ..optimizer import Optimizer, _inf_if_none
 
 
 class PopulationOptimizer(Optimizer):
@@ -91,9 +91,9 @@ class PopulationOptimizer(Optimizer):
 
     def _load_extra(self, extra):
         self._batch = [int(i) for i in extra["batch"]]
-        self._fitness = [float(f) for f in extra["fitness"]]
+        self._fitness = [_inf_if_none(f) for f in extra["fitness"]]
         self._iteration = int(extra["iteration"])
-        self._best = (int(extra["best"][0]), float(extra["best"][1]))
+        self._best = (int(extra["best"][0]), _inf_if_none(extra["best"][1]))
         self._method_load(extra["method"])
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..optimizer import _inf_if_none
 from .population import PopulationOptimizer, converged
 
 
@@ -61,4 +62,5 @@ class PSOOptimizer(PopulationOptimizer):
 
     def _method_load(self, e):
         self._x, self._v = np.array(e["x"]), np.array(e["v"])
-        self._pbest_x, self._pbest_f = np.array(e["pbest_x"]), np.array(e["pbest_f"], dtype=float)
+        self._pbest_x = np.array(e["pbest_x"])
+        self._pbest_f = np.array([_inf_if_none(f) for f in e["pbest_f"]])

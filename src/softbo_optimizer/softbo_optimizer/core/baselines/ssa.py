@@ -27,10 +27,18 @@ class SSAOptimizer(PopulationOptimizer):
                 "radius": 0.1, "max_iterations": 100}
 
     def _init_method(self):
-        n = int(self.options["n_sparrows"])
+        o = self.options
+        n = int(o["n_sparrows"])
         if n < 2:
             raise ValueError("n_sparrows must be >= 2")
         self._x = self.rng.uniform(0.0, 1.0, size=(n, 2))
+        # Roles by rank are fixed for a population size: compute them once.
+        self._rank = np.arange(1, n + 1, dtype=float)[:, None]
+        self._n_prod = max(1, int(round(float(o["producers"]) * n)))
+        scr = np.arange(self._n_prod, n)
+        self._hungry = scr[scr + 1 > n / 2]
+        self._fed = scr[scr + 1 <= n / 2]
+        self._n_aware = max(1, int(round(float(o["aware"]) * n)))
 
     def _first_batch(self):
         return self.domain.snap_many(self._x)
@@ -39,31 +47,29 @@ class SSAOptimizer(PopulationOptimizer):
         o, rng = self.options, self.rng
         n, d = self._x.shape
         T = int(o["max_iterations"])
+        npr, hungry, fed, rank = self._n_prod, self._hungry, self._fed, self._rank
         f = np.where(np.isfinite(fitness), fitness, np.finfo(float).max)
         order = np.argsort(f, kind="stable")
-        x, f = self._x[order].copy(), f[order]
+        x, f = self._x[order], f[order]
+        u = rng.random(1 + npr + n)                 # one draw of each kind per iteration
+        z = rng.standard_normal(npr + 2 * n)
         new = x.copy()
-        rank = np.arange(1, n + 1, dtype=float)
-        n_prod = max(1, int(round(float(o["producers"]) * n)))
-        if rng.uniform() < float(o["safety_threshold"]):       # no predator: wide search
-            alpha = 1.0 - rng.uniform(size=(n_prod, 1))        # (0, 1]
-            new[:n_prod] = x[:n_prod] * np.exp(-rank[:n_prod, None] / (alpha * T))
-        else:                                                   # alarm: random walk
-            new[:n_prod] = x[:n_prod] + rng.normal(size=(n_prod, 1))
+        if u[0] < float(o["safety_threshold"]):     # no predator: producers search widely
+            alpha = 1.0 - u[1:1 + npr, None]        # (0, 1]
+            new[:npr] = x[:npr] * np.exp(-rank[:npr] / (alpha * T))
+        else:                                        # alarm: random walk
+            new[:npr] = x[:npr] + z[:npr, None]
         x_p, worst = new[0], x[-1]
-        scr = np.arange(n_prod, n)
-        hungry = scr[rank[scr] > n / 2]
-        fed = scr[rank[scr] <= n / 2]
-        new[hungry] = rng.normal(size=(hungry.size, 1)) * np.exp((worst - x[hungry]) / rank[hungry, None] ** 2)
-        a = 2.0 * rng.integers(0, 2, size=(fed.size, d)) - 1.0
-        new[fed] = x_p + (np.sum(np.abs(x[fed] - x_p) * a, axis=1) / d)[:, None]
-        n_aware = max(1, int(round(float(o["aware"]) * n)))
-        aware = rng.permutation(n)[:n_aware]
-        edge = aware[f[aware] > f[0]]
-        centre = aware[f[aware] <= f[0]]
-        new[edge] = x[0] + rng.normal(size=(edge.size, 1)) * np.abs(x[edge] - x[0])
-        k = rng.uniform(-1.0, 1.0, size=(centre.size, 1))
-        new[centre] = x[centre] + k * np.abs(x[centre] - worst) / ((f[centre] - f[-1])[:, None] + 1e-9)
+        new[hungry] = z[npr:npr + hungry.size, None] * np.exp((worst - x[hungry]) / rank[hungry] ** 2)
+        sign = 2.0 * rng.integers(0, 2, size=(fed.size, d)) - 1.0
+        new[fed] = x_p + (np.sum(np.abs(x[fed] - x_p) * sign, axis=1) / d)[:, None]
+        aware = rng.permutation(n)[:self._n_aware]
+        edge = f[aware] > f[0]
+        zz = z[npr + n:npr + n + aware.size, None]
+        kk = 2.0 * u[1 + npr:1 + npr + aware.size, None] - 1.0      # K ~ U(-1, 1)
+        new[aware] = np.where(edge[:, None], x[0] + zz * np.abs(x[aware] - x[0]),
+                              x[aware] + kk * np.abs(x[aware] - worst)
+                              / ((f[aware] - f[-1])[:, None] + 1e-9))
         self._x = np.clip(new, 0.0, 1.0)
         if converged(self._x, float(o["radius"])):
             return None
