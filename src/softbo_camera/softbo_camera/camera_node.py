@@ -8,9 +8,11 @@ Never crashes on bad input: an unusable frame (encoding, size, data) is logged, 
 skipped; a frame-size change replaces the reference frame; frames that stop coming time the
 armed trial out through a wall-clock watchdog (`frame_watchdog_s`).
 """
+from collections import deque
 import math
 import os
 import re
+import statistics
 import threading
 import time
 from typing import Optional
@@ -72,6 +74,8 @@ class CameraNode(Node):
         self._armed_wall = 0.0   # monotonic time of arming or of the last frame counted for it
         self._running = True
         self._rejections = {}
+        self._intervals = deque(maxlen=30)  # recent frame intervals, s
+        self.frames_lost = 0
 
         self.energy_pub = self.create_publisher(VibrationEnergy, 'softbo/energy', ENERGY_QOS)
         self.settled_pub = self.create_publisher(Settled, 'softbo/settled', SETTLED_QOS)
@@ -280,6 +284,7 @@ class CameraNode(Node):
                 return
             if self.detector.meter.last_reset_reason:
                 self._log_rejected('reference reset', self.detector.meter.last_reset_reason)
+            self._check_gap(stamp_s)
             self._last_frame_stamp_s = stamp_s
             if arrival_s is not None and stamp_s >= arrival_s:
                 self._armed_wall = time.monotonic()  # the watchdog counts frames of the armed trial only
@@ -288,6 +293,24 @@ class CameraNode(Node):
             self._frame_index += 1
             if result is not None:
                 self._publish_settled(result)
+
+    def _check_gap(self, stamp_s: float):
+        # Lost frames (best-effort transport, a busy camera) are not an error, but a lab should
+        # know: E_t of the frame after a gap spans it, and t_vib is only resolved to the gap.
+        last = self._last_frame_stamp_s
+        if math.isnan(last):
+            return
+        dt = stamp_s - last
+        if len(self._intervals) >= 10:
+            typical = statistics.median(self._intervals)
+            if typical > 0 and dt > 1.8 * typical:
+                lost = max(1, round(dt / typical) - 1)
+                self.frames_lost += lost
+                self._log_rejected('frames lost', f'{dt * 1e3:.1f} ms between frame stamps (typical '
+                                   f'{typical * 1e3:.1f} ms): about {lost} frame(s) missing, '
+                                   f'{self.frames_lost} since start; the next E_t spans the gap')
+                return
+        self._intervals.append(dt)
 
     def _log_rejected(self, what: str, why):
         # Throttled per kind of problem (the message without its numbers), so that one flood of
