@@ -150,3 +150,13 @@ def test_reader_refuses_what_is_not_a_ros2_mcap_bag(tmp_path):
     with pytest.raises(BagReadError, match="storage 'sqlite3'"):
         BagReader(str(sq))
     shutil.rmtree(other)
+
+
+def test_a_bag_being_written_cannot_be_written_by_a_second_writer(tmp_path):
+    w, _ = _write_campaign(str(tmp_path / 'bag'), trials=1)
+    reader = BagReader(str(tmp_path / 'bag'))
+    with pytest.raises(BagWriteError, match='being written by another process'):
+        BagWriter(str(tmp_path / 'bag'), previous_files=reader.file_stats())
+    w.close()
+    BagWriter(str(tmp_path / 'bag'), previous_files=BagReader(str(tmp_path / 'bag')).file_stats()
+              ).close()

@@ -56,7 +56,9 @@ def driver_graph(spawn, python_exe):
                     '-p', 'urscript.callback_bind_host:=127.0.0.1',
                     '-p', f'urscript.callback_port:={free_port()}',
                     '-p', 'home_velocity_mm_s:=1000.0', '-p', 'home_acceleration_mm_s2:=4000.0',
-                    '-p', 'home_settle_s:=0.1'], name='driver')
+                    '-p', 'home_settle_s:=0.1',
+                    # a short U-path (50 mm up, 150 mm across): trials of about 1 s
+                    '-p', 'd1_mm:=50.0', '-p', 'd2_mm:=150.0'], name='driver')
     camera = spawn([python_exe, CAMERA_STANDIN, '--delay-s', '0.1'], name='camera')
     assert camera.wait_for_output('camera ready', 30), camera.output()
     return driver
@@ -65,7 +67,7 @@ def driver_graph(spawn, python_exe):
 def test_campaign_against_the_driver_records_what_it_printed(
         tmp_path, spawn, driver_graph, optimize_exe, replay_exe, report_exe):
     bag = str(tmp_path / 'campaign')
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=4',
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=3',
                  '-p', 'seed:=2', *SMALL_DOMAIN], name='optimize')
     assert opt.wait(90) == 0, opt.output() + driver_graph.output()
     out = opt.output()
@@ -90,43 +92,43 @@ def test_campaign_against_the_driver_records_what_it_printed(
     assert {e.trial_id for e in messages['/softbo/energy']} >= {r.trial_id for r in records}
     # the result file, with eq. 32
     result = json.load(open(bag + '_result.json'))
-    assert result['trials'] == 4 and result['bag'] == bag
+    assert result['trials'] == 3 and result['bag'] == bag
     assert result['cycles_per_day_at_optimum'] == pytest.approx(
         86400 / result['best_mean_t_cy_s'])
     assert f"mean t_cy = {result['best_mean_t_cy_s']:.3f} s" in out
     # the campaign is reproducible offline, and reportable
     rep = spawn([replay_exe, bag, '--offline'], name='replay')
-    assert rep.wait(60) == 0 and 'reproducible: all 4 decisions' in rep.output(), rep.output()
     report = spawn([report_exe, bag, '--out', str(tmp_path / 'report')], name='report')
+    assert rep.wait(60) == 0 and 'reproducible: all 3 decisions' in rep.output(), rep.output()
     assert report.wait(60) == 0, report.output()
     for name in ('gp_mean.png', 'cycle_times.png', 'energy.png'):
         with open(tmp_path / 'report' / name, 'rb') as f:
             assert f.read(8) == b'\x89PNG\r\n\x1a\n'
     md = (tmp_path / 'report' / 'report.md').read_text()
-    assert '| 4 |' in md and 's_opt' in md
+    assert '| 3 |' in md and 's_opt' in md
 
 
 def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
         tmp_path, spawn, trial_server, optimize_exe, replay_exe):
-    trial_server('--delay-s', '0.15')
-    common = ['-p', 'max_trials:=14', '-p', 'seed:=7']
+    trial_server('--delay-s', '0.1')
+    common = ['-p', 'max_trials:=11', '-p', 'seed:=7']
     full_bag = str(tmp_path / 'full')
     full = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={full_bag}', *common],
                  name='full')
     assert full.wait(90) == 0, full.output()
     uninterrupted = [(p['v'], p['a'], p['t_cy']) for p in progress(full.output())]
-    assert len(uninterrupted) == 14
+    assert len(uninterrupted) == 11
 
     bag = str(tmp_path / 'cut')
     cut = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', *common], name='cut')
     deadline = time.monotonic() + 60
-    while len(progress(cut.output())) < 5 and time.monotonic() < deadline:
+    while len(progress(cut.output())) < 4 and time.monotonic() < deadline:
         time.sleep(0.02)
-    time.sleep(0.07)  # somewhere inside the next trial
+    time.sleep(0.05)  # somewhere inside the next trial
     cut.signal_group(signal.SIGKILL)
     cut.wait(10)
     printed = progress(cut.output())
-    assert 5 <= len(printed) < 14
+    assert 4 <= len(printed) < 11
     # every trial it printed (printing comes after the fsync) is in the bag
     _assert_records_match_progress(_records(bag)[:len(printed)], printed)
     assert len(_records(bag)) == len(printed)
@@ -140,7 +142,7 @@ def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
     assert after['cut_0.mcap'] == before['cut_0.mcap']  # the killed file is left as it was
     assert 'cut_1.mcap' in after
     continued = progress(resumed.output())
-    assert [p['n'] for p in continued] == list(range(len(printed) + 1, 15))
+    assert [p['n'] for p in continued] == list(range(len(printed) + 1, 12))
     assert min(p['trial_id'] for p in continued) > max(p['trial_id'] for p in printed)
     assert [(p['v'], p['a'], p['t_cy']) for p in printed + continued] == uninterrupted
     records = _records(bag)
@@ -151,7 +153,7 @@ def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
 
 
 def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server, optimize_exe):
-    trial_server('--delay-s', '1.0')
+    trial_server('--delay-s', '0.6')
     bag = str(tmp_path / 'campaign')
     opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='optimize')
     assert opt.wait_for_output('trial n=1 ', 60), opt.output()
@@ -167,16 +169,26 @@ def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server,
     check_bag_dir(bag)  # closed properly: summary and footer
 
 
-def test_sigterm_stops_cleanly_too(tmp_path, spawn, trial_server, optimize_exe):
-    trial_server('--delay-s', '0.5')
+def test_sigterm_stops_cleanly_too_and_images_are_recorded_when_asked(
+        tmp_path, spawn, trial_server, optimize_exe):
+    trial_server('--delay-s', '0.5', '--images')
     bag = str(tmp_path / 'campaign')
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='optimize')
-    assert opt.wait_for_output('trial n=1 ', 60), opt.output()
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}',
+                 '-p', 'record_images:=true'], name='optimize')
+    assert opt.wait_for_output('trial n=2 ', 60), opt.output()
     opt.signal_group(signal.SIGTERM)
     assert opt.wait(30) == 0, opt.output()
     assert 'SIGTERM' in opt.output()
-    _assert_records_match_progress(_records(bag), progress(opt.output()))
-    check_bag_dir(bag)
+    records = _records(bag)
+    _assert_records_match_progress(records, progress(opt.output()))
+    messages, info = check_bag_dir(bag)
+    images = messages['/camera/image_raw']
+    assert len(images) >= 1 and images[0].encoding == 'rgb8' and len(images[0].data) == 144
+    assert bytes(images[-1].data)[:1] == bytes([records[-1].trial_id % 256])
+    image_topic = [t for t in info['topics_with_message_count']
+                   if t['topic_metadata']['name'] == '/camera/image_raw'][0]['topic_metadata']
+    assert image_topic['type'] == 'sensor_msgs/msg/Image'
+    assert image_topic['offered_qos_profiles'][0]['reliability'] == 'best_effort'
 
 
 def test_failed_and_rejected_trials_are_recorded_not_dropped(
@@ -210,7 +222,7 @@ def test_no_driver_is_a_clear_error_and_creates_no_bag(tmp_path, spawn, optimize
     assert not bag.exists()
 
 
-@pytest.mark.parametrize('args,text', [
+BAD_PARAMETERS = [
     (['-p', 'method:=newton'], "method 'newton' is not one of proposed"),
     (['-p', 'retries:=-1'], 'retries must be an integer 0..100'),
     (['-p', 'seed:=-3'], 'seed must be an integer >= 0'),
@@ -219,13 +231,19 @@ def test_no_driver_is_a_clear_error_and_creates_no_bag(tmp_path, spawn, optimize
     (['-p', 'options.beta:=fast'], 'options.beta must be a float'),
     (['-p', 'options.not_an_option:=1'], "unknown parameter(s) ['options.not_an_option']"),
     (['-p', 'max_time_s:=-1.0'], 'max_time_s must be a number >= 0'),
-])
-def test_parameters_out_of_range_are_refused(tmp_path, spawn, optimize_exe, args, text):
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={tmp_path / "b"}', *args],
-                name='optimize')
-    assert opt.wait(30) == 2, opt.output()
-    assert text in opt.output()
-    assert not (tmp_path / 'b').exists()
+]
+
+
+def test_parameters_out_of_range_are_refused(tmp_path, spawn, optimize_exe):
+    runs = []
+    for i, (args, text) in enumerate(BAD_PARAMETERS):
+        bag = tmp_path / f'b{i}'
+        runs.append((spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', *args],
+                           name='optimize'), text, bag))
+    for proc, text, bag in runs:
+        assert proc.wait(60) == 2, proc.output()
+        assert text in proc.output(), proc.output()
+        assert not bag.exists()
 
 
 def _small_campaign(spawn, optimize_exe, bag, *extra):
@@ -246,21 +264,21 @@ def test_resume_of_a_wrong_bag_is_refused_and_leaves_it_untouched(
         ([], 'its domain (v 700..900 mm/s x3'),
         (['-p', f'resume_bag:={tmp_path / "nowhere"}', *SMALL_DOMAIN], 'does not exist'),
     ]
-    for args, text in cases:
-        resume = ['-p', f'resume_bag:={bag}'] if not any('resume_bag' in a for a in args) else []
-        opt = spawn([optimize_exe, '--ros-args', *resume, *args], name='resume')
-        assert opt.wait(30) == 2, opt.output()
-        assert text in opt.output(), opt.output()
-        assert _digest(bag) == before
     # a ROS 2 bag that is not a softbo campaign
     foreign = tmp_path / 'foreign'
     from softbo_optimizer.bag import BagWriter
     BagWriter(str(foreign)).close()
     before_foreign = _digest(str(foreign))
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={foreign}'], name='foreign')
-    assert opt.wait(30) == 2 and 'not a softbo campaign' in opt.output(), opt.output()
-    assert _digest(str(foreign)) == before_foreign
+    cases.append((['-p', f'resume_bag:={foreign}'], 'not a softbo campaign'))
     # an existing bag as a new bag_path
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='exists')
-    assert opt.wait(30) == 2 and 'already exists and is not empty' in opt.output()
+    cases.append((['-p', f'bag_path:={bag}'], 'already exists and is not empty'))
+    runs = []
+    for args, text in cases:
+        resume = [] if any('_bag' in a or 'bag_path' in a for a in args) else [
+            '-p', f'resume_bag:={bag}']
+        runs.append((spawn([optimize_exe, '--ros-args', *resume, *args], name='resume'), text))
+    for proc, text in runs:
+        assert proc.wait(60) == 2, proc.output()
+        assert text in proc.output(), proc.output()
     assert _digest(bag) == before
+    assert _digest(str(foreign)) == before_foreign

@@ -23,6 +23,8 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import RunTrial
 
@@ -55,6 +57,8 @@ def main(argv=None) -> int:
     p.add_argument('--delay-s', type=float, default=0.0, help='wall time one trial takes')
     p.add_argument('--fail-ids', default='', help='trial ids that fail (comma separated)')
     p.add_argument('--reject-v-above', type=float, default=math.inf)
+    p.add_argument('--images', action='store_true',
+                   help='publish a tiny rgb8 image on camera/image_raw at each arrival')
     args = p.parse_args(argv)
     fail_ids = {int(x) for x in args.fail_ids.split(',') if x}
 
@@ -63,6 +67,7 @@ def main(argv=None) -> int:
     events = node.create_publisher(MotionEvent, 'softbo/motion_event', RELIABLE_100)
     energy = node.create_publisher(VibrationEnergy, 'softbo/energy', RELIABLE_100)
     settled = node.create_publisher(Settled, 'softbo/settled', LATCHED_10)
+    images = node.create_publisher(Image, 'camera/image_raw', qos_profile_sensor_data)
     requests = {}
     frame = [0]
 
@@ -94,6 +99,12 @@ def main(argv=None) -> int:
             time.sleep(args.delay_s / 2)
         events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_ARRIVED,
                                    stamp=stamp_of(t0 + t_op)))
+        if args.images:
+            img = Image(height=6, width=8, encoding='rgb8', step=24,
+                        data=bytes([req.trial_id % 256]) * 144)
+            img.header.stamp = stamp_of(t0 + t_op)
+            img.header.frame_id = 'camera'
+            images.publish(img)
         if req.trial_id in fail_ids:
             settled.publish(Settled(trial_id=req.trial_id, t_vib_s=math.nan, energy=math.nan,
                                     timed_out=True, reason='test failure'))

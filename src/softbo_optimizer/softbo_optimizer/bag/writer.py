@@ -18,6 +18,7 @@ Nothing is ever overwritten: a new bag needs a directory that does not exist yet
 empty); a continued bag (resume) gets a new file with the next index, which is also how
 rosbag2 names the files of a split bag, so `ros2 bag play` plays them in order.
 """
+import fcntl
 import os
 import threading
 from typing import Dict, Iterable, List, Optional
@@ -74,15 +75,26 @@ class BagWriter:
             except OSError as error:
                 raise BagWriteError(f'cannot create bag directory {self.bag_dir}: '
                                     f'{error.strerror}') from error
+        # One writer per bag directory: a second campaign (or a resume while the first still
+        # runs) would otherwise race for the next file name and metadata.yaml.
+        self._dir_fd = os.open(self.bag_dir, os.O_RDONLY)
+        try:
+            fcntl.flock(self._dir_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(self._dir_fd)
+            raise BagWriteError(f'bag {self.bag_dir} is being written by another process; '
+                                'stop that one first') from None
         index = len(self._previous_files)
         self.file_name = file_name(self.bag_dir, index)
         self.path = os.path.join(self.bag_dir, self.file_name)
         if os.path.exists(self.path):
+            os.close(self._dir_fd)
             raise BagWriteError(f'{self.path} already exists; refusing to overwrite it')
         try:
             # 'xb': fail rather than truncate if the file appeared in the meantime.
             self._stream = open(self.path, 'xb')
         except OSError as error:
+            os.close(self._dir_fd)
             raise BagWriteError(f'cannot create {self.path}: {error.strerror}') from error
         self._lock = threading.RLock()
         self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE_BYTES,
@@ -159,6 +171,7 @@ class BagWriter:
             self._closed = True
             write_metadata_file(self.bag_dir, self.info())
             fsync_dir(self.bag_dir)
+            os.close(self._dir_fd)  # releases the lock
 
     def __enter__(self):
         return self
