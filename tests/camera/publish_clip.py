@@ -76,11 +76,11 @@ def main():
             img_pub.publish(msg)
             time.sleep(args.period_s)
     for k, (stamp, frame) in enumerate(zip(clip.stamps_s, clip.frames)):
+        if k >= clip.arrival_frame and args.no_frames_after_arrival:
+            break
         if k == clip.arrival_frame and args.arrived_after == 0:
             arrived()
         if k >= clip.arrival_frame:
-            if args.no_frames_after_arrival:
-                break
             if after == args.arrived_after and args.arrived_after > 0:
                 arrived()
             after += 1

@@ -167,3 +167,20 @@ def test_opencv_source_plays_a_video_file(spawn, listener, tmp_path):
     s = listener.settled[0]
     assert s.trial_id == TRIAL and not s.timed_out
     assert s.t_vib_s == pytest.approx(clip.t_vib_s, abs=1e-6)
+
+
+def test_calibration_file_sets_the_threshold_and_must_match_the_preprocessing(spawn, listener, tmp_path):
+    from softbo_camera.calibration import NoiseFloor, params_yaml
+    from softbo_camera.energy import PreprocessConfig
+
+    floor = NoiseFloor(50, 1.0, 2.0, 2.0, 0.99, 3.0, 4.0, 1.5, 4.5)
+    good = tmp_path / 'good.yaml'
+    good.write_text(params_yaml(floor, PreprocessConfig()))
+    cam = start_camera(spawn, listener, 150.0, '-p', f'calibration_file:={good}')
+    assert 'E_th = 4.5 from calibration file' in cam.output()
+    cam.stop()
+    other = tmp_path / 'roi.yaml'
+    other.write_text(params_yaml(floor, PreprocessConfig(roi=(0, 0, 80, 45))))
+    bad = spawn([CAMERA, '--ros-args', '-p', f'calibration_file:={other}'], name='camera-bad')
+    assert bad.wait(30) == 2
+    assert 'other preprocessing' in bad.output() and 'roi' in bad.output() and 'Traceback' not in bad.output()
