@@ -20,6 +20,7 @@ import numpy as np
 from .acquisition import argmin_random_ties, draw_delta, lcb, theta
 from .gp import GridGP
 from .optimizer import Optimizer
+from .stopping import reached_m_th
 
 
 class GPOptimizer(Optimizer):
@@ -66,7 +67,7 @@ class ProposedOptimizer(GPOptimizer):
             raise ValueError(f"m_th must be >= 1, got {self.options['m_th']}")
 
     def _method_done(self):
-        if self._max_count >= int(self.options["m_th"]):  # eq. 25, as stopping.reached_m_th
+        if reached_m_th(self._counts, int(self.options["m_th"])):           # eq. 25
             self.stop_reason = self.stop_reason or f"|J(s)| reached m_th = {int(self.options['m_th'])}"
             return True
         return False
