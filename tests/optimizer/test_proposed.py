@@ -153,4 +153,9 @@ def test_bad_tells_are_refused_with_clear_messages():
         opt.tell(opt.ask(), float("nan"))
     with pytest.raises(ValueError, match="unknown option"):
         make_optimizer("proposed", TINY, seed=0, betta=3)
+    for bad, message in [({"tau_mode": "often"}, "tau_mode"), ({"m_th": 0}, "m_th"),
+                         ({"beta": -1.0}, "beta"), ({"tau": 0.0}, "tau"),
+                         ({"kernel_form": "cubic"}, "kernel_form"), ({"scaling": "log"}, "scaling")]:
+        with pytest.raises(ValueError, match=message):
+            make_optimizer("proposed", TINY, seed=0, **bad)
     assert opt.n_told == 0

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .acquisition import argmin_random_ties, draw_delta, lcb, theta
+from .acquisition import TAU_MODES, argmin_random_ties, draw_delta, lcb, theta
 from .gp import GridGP
 from .optimizer import Optimizer
 from .stopping import reached_m_th
@@ -33,6 +33,8 @@ class GPOptimizer(Optimizer):
 
     def _setup(self):
         o = self.options
+        if not (math.isfinite(float(o["beta"])) and float(o["beta"]) >= 0):
+            raise ValueError(f"beta must be finite and >= 0, got {o['beta']!r}")
         dom = self.domain if o["scaling"] is None else self.domain.with_scaling(o["scaling"])
         self.gp = GridGP(dom.scaled(), gamma=float(o["gamma"]), noise_var=float(o["noise_var"]),
                          kernel_form=o["kernel_form"], prior_mean=o["prior_mean"])
@@ -63,8 +65,13 @@ class ProposedOptimizer(GPOptimizer):
 
     def _setup(self):
         super()._setup()
-        if int(self.options["m_th"]) < 1:
-            raise ValueError(f"m_th must be >= 1, got {self.options['m_th']}")
+        o = self.options
+        if int(o["m_th"]) < 1:
+            raise ValueError(f"m_th must be >= 1, got {o['m_th']}")
+        if not (math.isfinite(float(o["tau"])) and float(o["tau"]) > 0):
+            raise ValueError(f"tau must be finite and > 0, got {o['tau']!r}")
+        if o["tau_mode"] not in TAU_MODES:
+            raise ValueError(f"tau_mode must be one of {TAU_MODES}, got {o['tau_mode']!r}")
 
     def _method_done(self):
         if reached_m_th(self._counts, int(self.options["m_th"])):           # eq. 25
