@@ -231,6 +231,7 @@ BAD_PARAMETERS = [
     (['-p', 'options.beta:=fast'], 'options.beta must be a float'),
     (['-p', 'options.not_an_option:=1'], "unknown parameter(s) ['options.not_an_option']"),
     (['-p', 'max_time_s:=-1.0'], 'max_time_s must be a number >= 0'),
+    (['-p', 'resume_bag:=/nonexistent/bag'], 'give bag_path or resume_bag, not both'),
 ]
 
 

@@ -190,6 +190,9 @@ class OptimizeNode(Node):
             make_optimizer(method, domain, seed=seed, **options)
         except (ValueError, TypeError) as error:
             raise ConfigError(f'options for {method}: {error}') from None
+        if self._p('resume_bag') and self._p('bag_path'):
+            raise ConfigError('give bag_path or resume_bag, not both: a resumed campaign goes on '
+                              'in the next file of its own bag directory')
         checks = [('max_trials', lambda v: isinstance(v, int) and v >= 0, 'an integer >= 0'),
                   ('max_time_s', lambda v: _num(v) and v >= 0, 'a number >= 0 s'),
                   ('retries', lambda v: isinstance(v, int) and 0 <= v <= 100, 'an integer 0..100'),

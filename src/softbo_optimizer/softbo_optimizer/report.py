@@ -42,11 +42,14 @@ def _posterior(bag, opt):
     if hasattr(opt, 'posterior'):
         mean, std = opt.posterior()
         return np.asarray(mean), np.asarray(std), f'GP posterior of the {bag.method} method'
-    from .core.methods import make_optimizer
-    gp = make_optimizer('proposed', opt.domain)
-    for setting, value in opt.observations():
-        gp.tell(setting, value)
-    mean, std = gp.posterior()
+    from .core.gp import GridGP
+    from .core.methods import default_options
+    o = default_options('proposed')
+    gp = GridGP(opt.domain.scaled(), gamma=o['gamma'], noise_var=o['noise_var'],
+                kernel_form=o['kernel_form'], prior_mean=o['prior_mean'])
+    counts = opt.counts()
+    sums = np.nan_to_num(opt.means()) * counts
+    mean, std = gp.posterior(counts, sums)
     return np.asarray(mean), np.asarray(std), "the paper's GP fitted to the trials"
 
 
