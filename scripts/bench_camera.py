@@ -15,7 +15,6 @@ Prints:
 """
 import argparse
 import os
-import statistics
 import subprocess
 import sys
 import time
