@@ -1,0 +1,94 @@
+"""The urscript backend against the fake controller, running in its own process (real TCP)."""
+import logging
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from softbo_ur5_driver.backend import MotionAborted, NotReady
+from softbo_ur5_driver.geometry import UPath
+from softbo_ur5_driver.urscript_backend import URScriptBackend
+from softbo_ur5_driver.validation import Limits, home_trajectory, validate_request
+
+from driver_helpers import D1_MM, D2_MM, P_S_MM, free_port
+
+PATH = UPath(P_S_MM, D1_MM, D2_MM)
+
+
+@pytest.fixture
+def backend(fake):
+    params = {"robot_host": "127.0.0.1", "secondary_port": fake.secondary_port, "pc_host": "127.0.0.1",
+              "callback_bind_host": "127.0.0.1", "callback_port": free_port(),
+              "reconnect_backoff_initial_s": 0.1, "reconnect_backoff_max_s": 0.4, "start_timeout_s": 2.0,
+              "tool_rotvec_rad": list(PATH.rotvec_rad), "start_tolerance_mm": 5.0, "path": PATH}
+    b = URScriptBackend(params, None, logging.getLogger("test"))
+    _wait(lambda: b.status().ready, 10, "backend never became ready")
+    yield b
+    b.close()
+
+
+def _wait(pred, timeout_s, what):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.02)
+    raise AssertionError(what)
+
+
+def test_motion_is_timed_by_the_callbacks_and_tracked_in_state(fake, backend):
+    traj = validate_request(1, 900.0, 3700.0, PATH, Limits())
+    got = {}
+    stamps = backend.run_motion(traj, 1, lambda s: got.setdefault("started", s),
+                                lambda s: got.setdefault("arrived", s), timeout_s=5.0)
+    assert (got["started"], got["arrived"]) == (stamps.started_s, stamps.arrived_s)
+    assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.05)
+    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-6, 2, "TCP not at P_E")
+    back = backend.go_home(home_trajectory(PATH, 500.0, 2000.0, Limits()), timeout_s=5.0)
+    assert back.arrived_s > back.started_s
+    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - np.array(P_S_MM)) < 1e-6, 2, "TCP not at P_S")
+    kinds = [(p["kind"], p["trial_id"], p["outcome"]) for p in fake.programs()]
+    assert kinds == [("trial", 1, "done"), ("home", 1, "done")]
+
+
+def test_protective_stop_aborts_and_blocks_until_cleared(fake, backend):
+    slow = validate_request(2, 20.0, 1500.0, PATH, Limits())          # ~4.6 s
+    threading.Timer(0.5, fake.cmd, args=("protective_stop",)).start()
+    with pytest.raises(MotionAborted) as err:
+        backend.run_motion(slow, 2, None, None, timeout_s=10.0)
+    assert err.value.reason == "protective stop"
+    assert not backend.status().ready and backend.status().reason == "protective stop"
+    with pytest.raises(NotReady):
+        backend.run_motion(slow, 3, None, None, timeout_s=10.0)
+    assert [p["trial_id"] for p in fake.programs()] == [2]            # nothing sent while stopped
+    fake.cmd("clear")
+    _wait(lambda: backend.status().ready, 3, "not ready after clear")
+
+
+def test_a_dropped_link_is_reconnected_and_a_running_motion_survives(fake, backend):
+    traj = validate_request(4, 100.0, 1500.0, PATH, Limits())         # ~1.1 s
+    threading.Timer(0.3, fake.cmd, args=("drop 0.5",)).start()
+    stamps = backend.run_motion(traj, 4, None, None, timeout_s=5.0)
+    assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.05)
+    _wait(lambda: backend.status().ready, 5, "never reconnected")
+    fake.cmd("drop 0")
+    _wait(lambda: not backend.status().ready, 3, "drop not noticed")
+    assert backend.status().transient
+    _wait(lambda: backend.status().ready, 5, "never reconnected after the second drop")
+
+
+def test_late_answer_times_out_and_not_at_start_is_refused(fake, backend):
+    traj = validate_request(5, 900.0, 3700.0, PATH, Limits())
+    fake.cmd("late 3")
+    with pytest.raises(MotionAborted) as err:
+        backend.run_motion(traj, 5, None, None, timeout_s=traj.t_op_s + 0.5)
+    assert "no arrival within" in err.value.reason
+    _wait(lambda: backend.status().ready, 3, "not ready after the stop program")
+    # The robot is now at P_E: a trial program refuses to move from there.
+    with pytest.raises(NotReady) as err:
+        backend.run_motion(validate_request(6, 900.0, 3700.0, PATH, Limits()), 6, None, None, 5.0)
+    assert "did not report 'started'" in err.value.reason
+    outcomes = [(p["kind"], p.get("outcome")) for p in fake.programs()]
+    assert outcomes[0] == ("trial", "stopped while late") and ("stop", None) in outcomes
+    assert outcomes[2] == ("trial", "halted: TCP not at the start point")
