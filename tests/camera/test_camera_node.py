@@ -184,3 +184,28 @@ def test_calibration_file_sets_the_threshold_and_must_match_the_preprocessing(sp
     bad = spawn([CAMERA, '--ros-args', '-p', f'calibration_file:={other}'], name='camera-bad')
     assert bad.wait(30) == 2
     assert 'other preprocessing' in bad.output() and 'roi' in bad.output() and 'Traceback' not in bad.output()
+
+
+def test_overtaken_aborted_and_unstamped_trials(spawn, listener):
+    """A newer ARRIVED overtakes, ABORTED disarms without a Settled (not even by the watchdog),
+    and an unstamped ARRIVED is answered with a timed-out Settled instead of a bogus settle."""
+    from softbo_camera.image_msg import s_to_stamp
+
+    cam = start_camera(spawn, listener, 100.0)
+
+    def event(trial, phase, stamp_s):
+        listener.events.publish(MotionEvent(trial_id=trial, phase=phase, stamp=s_to_stamp(stamp_s)))
+
+    event(1, MotionEvent.PHASE_ARRIVED, 50.0)
+    event(1, MotionEvent.PHASE_ARRIVED, 50.0)  # a duplicate: ignored
+    event(2, MotionEvent.PHASE_ARRIVED, 60.0)
+    assert listener.spin_until(lambda: listener.settled, 10), cam.output()
+    event(2, MotionEvent.PHASE_ABORTED, 61.0)
+    listener.spin_for(2.5)  # > frame_watchdog_s: an armed trial 2 would time out now
+    assert [(s.trial_id, s.timed_out, s.reason) for s in listener.settled] == [(1, True, 'overtaken')]
+    event(3, MotionEvent.PHASE_ARRIVED, 0.0)
+    assert listener.spin_until(lambda: len(listener.settled) == 2, 10), cam.output()
+    s = listener.settled[1]
+    assert s.trial_id == 3 and s.timed_out and 'no stamp' in s.reason
+    listener.spin_for(1.5)
+    assert len(listener.settled) == 2 and 'Traceback' not in cam.output()

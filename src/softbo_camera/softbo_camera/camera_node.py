@@ -228,6 +228,21 @@ class CameraNode(Node):
                     self.get_logger().warning('ignoring ARRIVED with trial_id 0 (trial ids are > 0)')
                     return
                 arrival_s = stamp_to_s(msg.stamp)
+                if arrival_s == 0.0:
+                    # An unstamped event would count every buffered frame: refuse it, but answer
+                    # the driver, which is waiting for this trial's Settled.
+                    if not self.detector.is_finished(msg.trial_id):
+                        self.detector.abort(msg.trial_id)  # answered once, never armed again
+                        self._publish_settled(SettleResult(
+                            msg.trial_id, None, None, self.detector.energy_threshold, True, 0,
+                            'ARRIVED has no stamp (0 s): t_vib cannot be measured', 0.0))
+                    return
+                last = self._last_frame_stamp_s
+                if not math.isnan(last) and abs(arrival_s - last) > 60.0:
+                    self.get_logger().warning(
+                        f'ARRIVED stamp {arrival_s:.3f} s is {arrival_s - last:+.1f} s from the latest frame stamp '
+                        f'{last:.3f} s: are the driver and the camera on the same clock (use_sim_time, camera '
+                        'driver time stamps)?')
                 before = self.detector.armed_trial
                 results = self.detector.arm(msg.trial_id, arrival_s)
                 if self.detector.armed_trial == msg.trial_id or any(r.trial_id == msg.trial_id for r in results):
@@ -270,6 +285,12 @@ class CameraNode(Node):
         self._on_frame(stamp_to_s(msg.header.stamp), frame, encoding, msg.header.frame_id or self.frame_id)
 
     def _on_frame(self, stamp_s: float, frame, encoding: str, frame_id: str):
+        try:
+            self._handle_frame(stamp_s, frame, encoding, frame_id)
+        except Exception as exc:  # noqa: BLE001 - one odd frame must not end a campaign
+            self._log_rejected('frame failed', f'{type(exc).__name__}: {exc}')
+
+    def _handle_frame(self, stamp_s: float, frame, encoding: str, frame_id: str):
         with self._lock:
             self._sample_published = False
             self._sample_frame_id = frame_id

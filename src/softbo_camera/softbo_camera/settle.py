@@ -117,6 +117,10 @@ class SettleDetector:
     def frames_used(self) -> int:
         return self._armed.frames_used if self._armed else 0
 
+    def is_finished(self, trial_id: int) -> bool:
+        """True for a trial that has a result or was aborted (among the last 1000)."""
+        return int(trial_id) in self._finished
+
     # -- arming -----------------------------------------------------------------------------
     def arm(self, trial_id: int, arrival_s: float) -> List[SettleResult]:
         """Arm for a trial. Returns results that this produced: the overtaken old trial's, and a
@@ -132,7 +136,7 @@ class SettleDetector:
                 if self._armed.arrival_s == arrival_s:
                     return results
             else:
-                results.append(self._timeout(REASON_OVERTAKEN, self._last_stamp_or(arrival_s)))
+                results.append(self._timeout(REASON_OVERTAKEN, self._timeout_stamp()))
         self._armed = _Armed(trial_id, float(arrival_s))
         for stamp_s, energy, index in list(self._history):
             if self._armed is None:
@@ -156,10 +160,11 @@ class SettleDetector:
         self._armed = None
 
     def time_out(self, reason: str, stamp_s: Optional[float] = None) -> Optional[SettleResult]:
-        """Time the armed trial out now (e.g. the wall-clock frame watchdog fired)."""
+        """Time the armed trial out now (e.g. the wall-clock frame watchdog fired). The result's
+        stamp is `stamp_s`, by default the latest frame stamp but not before the arrival."""
         if self._armed is None:
             return None
-        return self._timeout(reason, self._last_stamp_or(self._armed.arrival_s) if stamp_s is None else stamp_s)
+        return self._timeout(reason, self._timeout_stamp() if stamp_s is None else stamp_s)
 
     # -- feeding ----------------------------------------------------------------------------
     def push_frame(self, stamp_s: float, frame: np.ndarray, encoding: Optional[str] = None,
@@ -183,8 +188,9 @@ class SettleDetector:
         return self._evaluate(stamp_s, energy, index)
 
     # -- internals --------------------------------------------------------------------------
-    def _last_stamp_or(self, default: float) -> float:
-        return self._last_stamp if math.isfinite(self._last_stamp) else default
+    def _timeout_stamp(self) -> float:
+        # The latest frame stamp seen, but never before the armed trial's arrival.
+        return max(self._armed.arrival_s, self._last_stamp)
 
     def _evaluate(self, stamp_s: float, energy: Optional[float], index: Optional[int]) -> Optional[SettleResult]:
         armed = self._armed
