@@ -50,6 +50,15 @@ RUNTIME_PARAMS = ('energy_threshold', 'debounce_frames', 'min_wait_s', 'settle_t
                   'frame_watchdog_s', 'publish_always')
 
 
+FLOAT_PARAMS = {'energy_threshold', 'min_wait_s', 'settle_timeout_s', 'frame_watchdog_s', 'capture_fps'}
+
+
+def _as_float(name, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f'{name} must be a number, got {value!r}')
+    return float(value)
+
+
 class CameraNode(Node):
 
     def __init__(self, **kwargs):
@@ -100,9 +109,14 @@ class CameraNode(Node):
     # -- parameters ------------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
         def d(name, default, text, read_only=False, dynamic_typing=False):
+            # Seconds and E_th also accept integers (`-p energy_threshold:=150`), checked below.
+            dynamic_typing = dynamic_typing or isinstance(default, float)
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=text, read_only=read_only, dynamic_typing=dynamic_typing))
-            return self.get_parameter(name).value
+            value = self.get_parameter(name).value
+            if isinstance(default, float):
+                value = _as_float(name, value)
+            return value
 
         p = {
             'energy_threshold': d('energy_threshold', 150.0,
@@ -197,6 +211,11 @@ class CameraNode(Node):
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         values = {q.name: q.value for q in params if q.name in RUNTIME_PARAMS}
+        try:
+            for name in FLOAT_PARAMS & set(values):
+                values[name] = _as_float(name, values[name])
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
         errors = self._check(values)
         if errors:
             return SetParametersResult(successful=False, reason='; '.join(errors))
