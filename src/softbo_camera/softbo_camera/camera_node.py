@@ -346,9 +346,9 @@ class CameraNode(Node):
             if typical > 0 and dt > 1.8 * typical:
                 lost = max(1, round(dt / typical) - 1)
                 self.frames_lost += lost
-                self._log_rejected('frames lost', f'{dt * 1e3:.1f} ms between frame stamps (typical '
-                                   f'{typical * 1e3:.1f} ms): about {lost} frame(s) missing, '
-                                   f'{self.frames_lost} since start; the next E_t spans the gap')
+                self._log_rejected('frame gap', f'{dt * 1e3:.1f} ms between frame stamps (typical '
+                                   f'{typical * 1e3:.1f} ms): about {lost} frame(s) lost in transport or '
+                                   f'never captured, {self.frames_lost} since start; the next E_t spans the gap')
                 return
         self._intervals.append(dt)
 
