@@ -36,3 +36,78 @@ class Fake:
 
     def programs(self):
         return self.cmd("programs")["programs"]
+
+
+def driver_args(fake, callback_port, **overrides):
+    """Command line of a driver process on the fake controller, fast settings for tests."""
+    params = {
+        "p_s_mm": "[%s]" % ", ".join(str(x) for x in P_S_MM), "d1_mm": D1_MM, "d2_mm": D2_MM,
+        "home_velocity_mm_s": 500.0, "home_acceleration_mm_s2": 2000.0, "home_settle_s": 0.3,
+        "settle_wait_timeout_s": 5.0, "motion_timeout_margin_s": 3.0,
+        "urscript.robot_host": "127.0.0.1", "urscript.secondary_port": fake.secondary_port,
+        "urscript.pc_host": "127.0.0.1", "urscript.callback_bind_host": "127.0.0.1",
+        "urscript.callback_port": callback_port, "urscript.reconnect_backoff_initial_s": 0.1,
+        "urscript.reconnect_backoff_max_s": 0.4,
+    }
+    params.update(overrides)
+    args = [executable("driver"), "--ros-args"]
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    return args
+
+
+class Caller:
+    """The optimiser's side, in the test process: calls RunTrial and records MotionEvents."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from softbo_msgs.msg import MotionEvent
+        from softbo_msgs.srv import RunTrial
+        self._rclpy = rclpy
+        self.RunTrial = RunTrial
+        self.node = rclpy.create_node("driver_test_caller", context=context)
+        self.client = self.node.create_client(RunTrial, "softbo/run_trial")
+        self.events = []
+        self.node.create_subscription(MotionEvent, "softbo/motion_event", self.events.append,
+                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def wait_for_service(self, timeout_s=30.0):
+        return self.client.wait_for_service(timeout_sec=timeout_s)
+
+    def call_async(self, trial_id, v, a):
+        return self.client.call_async(self.RunTrial.Request(trial_id=trial_id, velocity_mm_s=v,
+                                                            acceleration_mm_s2=a))
+
+    def spin_until(self, predicate, timeout_s=30.0):
+        import time
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def call(self, trial_id, v, a, timeout_s=30.0):
+        future = self.call_async(trial_id, v, a)
+        assert self.spin_until(future.done, timeout_s), f"no answer to trial {trial_id}"
+        return future.result()
+
+    def phases(self, trial_id):
+        return [e.phase for e in self.events if e.trial_id == trial_id]
+
+    def event(self, trial_id, phase):
+        found = [e for e in self.events if e.trial_id == trial_id and e.phase == phase]
+        assert len(found) == 1, (trial_id, phase, self.events)
+        return found[0]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def stamp_s(t):
+    return t.sec + t.nanosec * 1e-9

@@ -52,8 +52,14 @@ def main():
             threading.Thread(target=publish, args=(msg.trial_id, arrival_ns), daemon=True).start()
 
     node.create_subscription(MotionEvent, "softbo/motion_event", on_event, EVENT_QOS)
-    print("peer ready", flush=True)
     try:
+        # Ready once the driver's MotionEvent publisher is known, so no ARRIVED is missed.
+        deadline = time.monotonic() + 30.0
+        while node.count_publishers("softbo/motion_event") == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        for _ in range(10):
+            rclpy.spin_once(node, timeout_sec=0.02)
+        print("peer ready", flush=True)
         rclpy.spin(node)
     except KeyboardInterrupt:
         pass

@@ -33,6 +33,9 @@ MOTION_EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 SETTLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+# After an aborted trial the TCP is retraced to P_S when farther than this (mm): above the
+# pose noise of a UR (~0.05 mm), well below any start tolerance.
+RETRACE_ABOVE_MM = 0.5
 IMAGE_QOS = {
     "reliable": QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                            history=HistoryPolicy.KEEP_LAST),
@@ -199,12 +202,16 @@ class DriverNode(Node):
             status = self.backend.status()
         return status
 
-    def _at_start(self) -> str:
-        """'' when the TCP is at P_S (or the backend vouches for it), else why not."""
+    def _distance_to_start_mm(self) -> float:
+        """Distance of the TCP from P_S (mm); 0 when the backend does not know (it vouches)."""
         tcp = self.backend.tcp_position_mm()
         if tcp is None:
-            return ""
-        dist = float(np.linalg.norm(np.asarray(tcp) - self.path.points_mm()[0]))
+            return 0.0
+        return float(np.linalg.norm(np.asarray(tcp) - self.path.points_mm()[0]))
+
+    def _at_start(self) -> str:
+        """'' when the TCP is at P_S (or the backend vouches for it), else why not."""
+        dist = self._distance_to_start_mm()
         if dist <= float(self.params["start_tolerance_mm"]):
             return ""
         return (f"TCP is {dist:.1f} mm from P_S (start_tolerance_mm="
@@ -222,7 +229,8 @@ class DriverNode(Node):
         status = self._wait_ready()
         if not status.ready:
             return self._refuse(response, f"robot not ready: {status.reason}")
-        if self._needs_retrace and self._at_start():
+        if self._needs_retrace and self._distance_to_start_mm() > RETRACE_ABOVE_MM:
+            # Even inside start_tolerance_mm: a trial must start from P_S, not near it.
             if not self._recover(response):
                 return
         self._needs_retrace = False
