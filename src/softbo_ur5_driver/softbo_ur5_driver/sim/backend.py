@@ -108,6 +108,7 @@ class MujocoBackend(Backend):
 
     # ---- the worker thread -------------------------------------------------------------------
     def _work(self):
+        world = None
         try:
             world = World(self._path, self._hand, self._width, self._height)
             if self._shadows:
@@ -116,6 +117,8 @@ class MujocoBackend(Backend):
             self._world = world
             self._note_state()
         except BaseException as exc:  # reported to the constructor
+            if world is not None:
+                world.close()  # in this thread: the EGL context is current here
             self._init_error = exc
             self._started.set()
             return

@@ -76,10 +76,12 @@ class HandParams:
 
     def stiffened(self, factor: float = 100.0) -> "HandParams":
         """A rigid, heavily damped hand (for tests: its t_vib must be about zero)."""
-        return replace(self, bend_stiffness_nm_rad=self.bend_stiffness_nm_rad * factor,
-                       bend_damping_nms_rad=0.05 * math.sqrt(factor),
-                       axial_stiffness_n_m=self.axial_stiffness_n_m * factor,
-                       axial_damping_ns_m=20.0 * math.sqrt(factor))
+        k_bend = self.bend_stiffness_nm_rad * factor
+        k_axial = self.axial_stiffness_n_m * factor
+        # about critical damping: the fingers and cylinder's inertia about a bending joint is
+        # about 1e-3 kg m^2, the mass on the two axial springs about 0.13 kg each
+        return replace(self, bend_stiffness_nm_rad=k_bend, bend_damping_nms_rad=2.0 * math.sqrt(k_bend * 1e-3),
+                       axial_stiffness_n_m=k_axial, axial_damping_ns_m=2.0 * math.sqrt(k_axial * 0.13))
 
 
 @dataclass(frozen=True)
