@@ -111,3 +111,5 @@ def test_run_trial_end_to_end_with_the_camera_node(spawn, caller):
     # each trial has its own draw of the hand: the same setting rings for a different time
     assert results[0] != results[1]
     assert "Traceback" not in driver.output() and "Traceback" not in camera.output()
+    # the camera kept up with the as-fast-as-possible simulation: no frame went missing
+    assert "frame(s) lost" not in camera.output(), camera.output()[-2000:]

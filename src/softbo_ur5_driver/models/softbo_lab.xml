@@ -56,7 +56,7 @@
     </default>
     <default class="finger">
       <!-- calibrated: stiffness, damping, frictionloss are set from HandParams -->
-      <joint type="hinge" axis="0 1 0" stiffness="0.3" damping="0.002" armature="0.00002"/>
+      <joint type="hinge" axis="0 1 0" stiffness="0.04" damping="0.0001" frictionloss="0.00008" armature="0.00002"/>
       <geom type="box" material="silicone" density="1080"/>
     </default>
   </default>
@@ -104,7 +104,7 @@
 
       <!-- Left finger (x < 0). Each finger: an axial bellows stretch and three bending segments. -->
       <body name="l_root" pos="-0.066 0 -0.044">
-        <joint name="l_axial" class="finger" type="slide" axis="0 0 1" stiffness="400" damping="0.05"/>
+        <joint name="l_axial" class="finger" type="slide" axis="0 0 1" stiffness="1500" damping="2" frictionloss="0"/>
         <geom name="l_mount" type="box" size="0.016 0.02 0.004" pos="0 0 0" material="dark" density="1200"/>
         <body name="l_seg1" pos="0 0 -0.004">
           <joint name="l_bend1" class="finger"/>
@@ -134,7 +134,7 @@
 
       <!-- Right finger (x > 0), the mirror image. -->
       <body name="r_root" pos="0.066 0 -0.044">
-        <joint name="r_axial" class="finger" type="slide" axis="0 0 1" stiffness="400" damping="0.05"/>
+        <joint name="r_axial" class="finger" type="slide" axis="0 0 1" stiffness="1500" damping="2" frictionloss="0"/>
         <geom name="r_mount" type="box" size="0.016 0.02 0.004" pos="0 0 0" material="dark" density="1200"/>
         <body name="r_seg1" pos="0 0 -0.004">
           <joint name="r_bend1" class="finger"/>

@@ -51,9 +51,13 @@ class HandParams:
     """The soft hand's nominal mechanics (before a trial's variations).
 
     Each finger is an axial bellows stretch (slide) and three bending segments (hinges about y,
-    the plane of the U-path). Dragon Skin 30 is a low-loss silicone: the defaults give the
-    pinch-swing mode about 2.5 Hz with a damping ratio of about 1.5 %, calibrated in docs/sim.md
-    so that the eq. 28 domain shows the paper's trade-off.
+    the plane of the U-path). With the 0.17 kg cylinder pinched between them the fingers swing
+    together (the cylinder moving along the traverse) at about 2.9 Hz. Dragon Skin 30 itself is
+    a low-loss silicone (viscous damping ratio below 1 %); the bellows' folds and the pads rub,
+    which is dry friction (frictionloss): it makes the ringing die out about linearly in its
+    amplitude rather than exponentially, so a hard stop rings much longer than a soft one, and
+    a small residual motion stops for good. The axial mode (about 17 Hz) is well damped.
+    Calibrated in docs/sim.md.
     """
 
     bend_stiffness_nm_rad: float = 0.04
