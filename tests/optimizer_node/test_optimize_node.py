@@ -74,7 +74,7 @@ def test_campaign_against_the_driver_records_what_it_printed(
     lines = progress(out)
     records = _records(bag)
     _assert_records_match_progress(records, lines)
-    assert all(r.status == 0 for r in records)
+    assert all(r.status == 0 for r in records), out + driver_graph.output()
     # the driver's answers went in whole: t_cy = t_op (computed) + t_vib (camera)
     for r in records:
         assert r.t_cy_s == pytest.approx(r.t_op_s + r.t_vib_s)
@@ -191,17 +191,38 @@ def test_sigterm_stops_cleanly_too_and_images_are_recorded_when_asked(
     assert image_topic['offered_qos_profiles'][0]['reliability'] == 'best_effort'
 
 
-def test_failed_and_rejected_trials_are_recorded_not_dropped(
-        tmp_path, spawn, trial_server, optimize_exe):
+def test_failed_and_rejected_trials_are_recorded_not_dropped_and_published(
+        tmp_path, spawn, trial_server, optimize_exe, ros_context):
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from softbo_msgs.msg import TrialRecord
+    listener = Node('trials_listener', context=ros_context)
+    published = []
+    listener.create_subscription(
+        TrialRecord, 'softbo/trials', published.append,
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
     # ids 2 and 3 fail: trial 2 fails twice (retries=1) and is told failed.
     trial_server('--fail-ids', '2,3', '--reject-v-above', '850')
     bag = str(tmp_path / 'campaign')
     opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=8',
-                 '-p', 'retries:=1', '-p', 'seed:=3', '-p', 'method:=gs1', *SMALL_DOMAIN],
+                 '-p', 'retries:=1', '-p', 'retry_delay_s:=0.1', '-p', 'seed:=3',
+                 '-p', 'method:=gs1', *SMALL_DOMAIN],
                 name='optimize')
-    assert opt.wait(60) == 0, opt.output()
+    deadline = time.monotonic() + 60
+    while opt.proc.poll() is None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert opt.wait(10) == 0, opt.output()
+    executor.shutdown()
+    listener.destroy_node()
     records = _records(bag)
     _assert_records_match_progress(records, progress(opt.output()))
+    # the same records went out on softbo/trials
+    assert [(p.n, p.trial_id, p.status, p.optimizer_state_json) for p in published] == [
+        (r.n, r.trial_id, r.status, r.optimizer_state_json) for r in records]
     failed = [r for r in records if r.status == 1]
     assert failed and failed[0].n == 2 and failed[0].attempts == 2 and failed[0].trial_id == 3
     assert 'camera timed out' in failed[0].reason and math.isnan(failed[0].t_cy_s)

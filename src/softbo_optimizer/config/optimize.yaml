@@ -32,6 +32,7 @@ optimize:
     max_trials: 0               # cap on trials, failed ones included (0 = none)
     max_time_s: 0.0             # cap on campaign time, s (0 = none)
     retries: 2                  # extra attempts of a failed trial, each with a fresh trial id
+    retry_delay_s: 2.0          # wait before each retry, s
     service_wait_s: 30.0        # wait for the driver's softbo/run_trial service, s
     trial_timeout_s: 300.0      # longest wait for one RunTrial answer, s
     record_images: false        # also record camera images (large)

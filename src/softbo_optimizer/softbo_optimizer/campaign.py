@@ -165,7 +165,8 @@ class Campaign:
     def __init__(self, optimizer, run_trial: Callable[[int, object], TrialResult],
                  record: Callable[[TrialOutcome], None], *, method: str,
                  trial_ids: Iterator[int], first_n: int = 1, max_trials: int = 0,
-                 max_time_s: float = 0.0, retries: int = 2,
+                 max_time_s: float = 0.0, retries: int = 2, retry_delay_s: float = 0.0,
+                 sleep: Callable[[float], object] = time.sleep,
                  should_stop: Callable[[], bool] = lambda: False,
                  clock: Callable[[], float] = time.monotonic,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
@@ -185,6 +186,10 @@ class Campaign:
         self.max_trials = int(max_trials)
         self.max_time_s = float(max_time_s)
         self.retries = int(retries)
+        if not retry_delay_s >= 0:
+            raise ValueError(f'retry_delay_s must be >= 0, got {retry_delay_s}')
+        self.retry_delay_s = float(retry_delay_s)
+        self.sleep = sleep
         self.should_stop = should_stop
         self.clock = clock
         self.wall_clock_ns = wall_clock_ns
@@ -218,6 +223,8 @@ class Campaign:
         attempts, ids = 0, []
         result = TrialResult(success=False, message='not run')
         while attempts <= self.retries:
+            if attempts and self.retry_delay_s:
+                self.sleep(self.retry_delay_s)
             trial_id = next(self.trial_ids)
             ids.append(trial_id)
             attempts += 1

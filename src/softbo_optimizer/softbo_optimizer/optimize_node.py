@@ -130,6 +130,9 @@ class OptimizeNode(Node):
         d('service_wait_s', 30.0, _descriptor(
             'how long to wait for the driver\'s softbo/run_trial service, s'))
         d('trial_timeout_s', 300.0, _descriptor('longest wait for one RunTrial answer, s'))
+        d('retry_delay_s', 2.0, _descriptor(
+            'wait before retrying a failed attempt, s (a driver still finishing a timed-out '
+            'trial answers "busy" meanwhile)'))
         d('record_images', False, _descriptor('also record the camera images (large)'))
         d('image_topic', 'camera/image_raw', _descriptor('image topic recorded if record_images'))
         d('image_qos', 'sensor_data', _descriptor('QoS of image_topic: sensor_data or reliable'))
@@ -198,6 +201,7 @@ class OptimizeNode(Node):
                   ('retries', lambda v: isinstance(v, int) and 0 <= v <= 100, 'an integer 0..100'),
                   ('service_wait_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
                   ('trial_timeout_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
+                  ('retry_delay_s', lambda v: _num(v) and v >= 0, 'a number >= 0 s'),
                   ('image_qos', lambda v: v in ('sensor_data', 'reliable'),
                    'sensor_data or reliable')]
         for name, ok, allowed in checks:
@@ -209,6 +213,7 @@ class OptimizeNode(Node):
                 'resume_bag': self._p('resume_bag'),
                 'service_wait_s': float(self._p('service_wait_s')),
                 'trial_timeout_s': float(self._p('trial_timeout_s')),
+                'retry_delay_s': float(self._p('retry_delay_s')),
                 'record_images': bool(self._p('record_images')),
                 'image_topic': self._p('image_topic'), 'image_qos': self._p('image_qos'),
                 'result_file': self._p('result_file')}
@@ -276,8 +281,9 @@ class OptimizeNode(Node):
 
     # ------------------------------------------------------------------ the driver
     def wait_for_driver(self, timeout_s: float):
-        self.client = self.create_client(RunTrial, 'softbo/run_trial',
-                                         callback_group=self._group)
+        if getattr(self, 'client', None) is None:
+            self.client = self.create_client(RunTrial, 'softbo/run_trial',
+                                             callback_group=self._group)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.abort_requested.is_set() or self.stop_requested.is_set():
@@ -291,10 +297,7 @@ class OptimizeNode(Node):
     def run_trial_call(self, cfg):
         def run(trial_id, setting):
             if not self.client.service_is_ready():
-                try:
-                    self.wait_for_driver(cfg['service_wait_s'])
-                except Aborted:
-                    raise
+                self.wait_for_driver(cfg['service_wait_s'])  # DriverUnavailable ends the campaign
             request = RunTrial.Request(trial_id=int(trial_id),
                                        velocity_mm_s=float(setting[0]),
                                        acceleration_mm_s2=float(setting[1]))
@@ -428,6 +431,7 @@ def run_campaign(node: OptimizeNode) -> int:
         optimizer, node.run_trial_call(cfg), node.record, method=method,
         trial_ids=campaign_bag.trial_id_sequence(file_index), first_n=first_n,
         max_trials=cfg['max_trials'], max_time_s=cfg['max_time_s'], retries=cfg['retries'],
+        retry_delay_s=cfg['retry_delay_s'], sleep=node.abort_requested.wait,
         should_stop=node.stop_requested.is_set)
     code = EXIT_OK
     try:
