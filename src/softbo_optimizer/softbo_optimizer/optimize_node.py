@@ -87,6 +87,9 @@ def to_trial_record(o) -> TrialRecord:
 
 
 def _descriptor(text, **kw):
+    # Dynamic typing: rclpy would refuse `max_time_s:=5` (an integer for a double) with a
+    # traceback; config() converts and checks every value itself and says what is allowed.
+    kw.setdefault('dynamic_typing', True)
     return ParameterDescriptor(description=text, **kw)
 
 
@@ -102,7 +105,11 @@ class OptimizeNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
-        d = self.declare_parameter
+        self._defaults = {}
+
+        def d(name, default, descriptor):
+            self._defaults[name] = default
+            self.declare_parameter(name, default, descriptor)
         d('method', 'proposed', _descriptor(
             f'optimisation method: one of {", ".join(METHODS)} (proposed = the paper\'s)'))
         d('seed', 0, _descriptor('seed of the optimiser\'s numpy Generator (>= 0); the same seed '
@@ -144,10 +151,13 @@ class OptimizeNode(Node):
                 if default is None:
                     continue
                 self.declare_parameter(f'options.{name}', default, _descriptor(
-                    f'{method} option {name} (default {default!r})', dynamic_typing=True))
+                    f'{method} option {name} (default {default!r})'))
 
     def _p(self, name):
-        return self.get_parameter(name).value
+        value = self.get_parameter(name).value
+        if name in self._defaults:
+            return _coerce_parameter(name, value, self._defaults[name])
+        return value
 
     def config(self) -> dict:
         """Validated configuration; ConfigError names the parameter and what is allowed."""
@@ -334,6 +344,17 @@ def _num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+def _coerce_parameter(name, value, default):
+    try:
+        return _coerce_option(name, value, default)
+    except ConfigError:
+        raise ConfigError(f'{name} must be {_KIND[type(default)]} (like its default '
+                          f'{default!r}), got {value!r}') from None
+
+
+_KIND = {bool: 'true or false', int: 'an integer', float: 'a number', str: 'a string'}
+
+
 def _coerce_option(name, value, default):
     try:
         if isinstance(default, bool):
@@ -355,7 +376,7 @@ def _coerce_option(name, value, default):
                 return value
             raise TypeError
     except TypeError:
-        raise ConfigError(f'options.{name} must be a {type(default).__name__} '
+        raise ConfigError(f'options.{name} must be {_KIND[type(default)]} '
                           f'like its default {default!r}, got {value!r}') from None
     return value
 
@@ -473,8 +494,13 @@ def main(args=None):
         print('\nusage: optimize [--ros-args -p NAME:=VALUE ... | --params-file FILE]\n'
               'parameters: see config/optimize.yaml and docs/campaigns.md')
         return EXIT_OK
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = OptimizeNode()
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = OptimizeNode()
+    except Exception as error:  # bad --ros-args or params file: say so, no traceback
+        print(f'optimize: bad arguments or parameters: {error}', file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return EXIT_CONFIG
 
     def on_signal(signum, _frame):
         if node.stop_requested.is_set():
