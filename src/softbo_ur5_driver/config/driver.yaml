@@ -1,0 +1,47 @@
+# Parameters of the driver node (ros__parameters format; one file can configure every node).
+#   ros2 run softbo_ur5_driver driver --ros-args --params-file config/driver.yaml
+# Every parameter has a default and a description (docs/driver.md has the table).
+# Run `plan --velocity V --acceleration A` with the same geometry before a real robot moves.
+driver:
+  ros__parameters:
+    backend: urscript              # urscript (a UR controller over TCP) or mujoco (simulation)
+
+    # The U-path P_S -> P_M1 -> P_M2 -> P_E (paper eq. 1-2), robot base frame.
+    p_s_mm: [250.0, -400.0, 150.0]
+    d1_mm: 200.0                   # lift along +z
+    d2_mm: 500.0                   # traverse along -x
+    tool_rotvec_rad: [0.0, 3.141592653589793, 0.0]   # tool pointing down
+
+    # What a request may ask for (covers eq. 28: v 100..900 mm/s, a 1500..3700 mm/s^2).
+    max_velocity_mm_s: 1000.0
+    max_acceleration_mm_s2: 4000.0
+    workspace_min_mm: [-800.0, -800.0, 20.0]
+    workspace_max_mm: [800.0, 800.0, 900.0]
+    max_reach_mm: 850.0            # a UR5's reach
+
+    # After each trial: back to P_S along the U-path, slowly, then let the hand settle.
+    home_velocity_mm_s: 100.0
+    home_acceleration_mm_s2: 500.0
+    home_settle_s: 3.0
+
+    settle_wait_timeout_s: 30.0    # wall clock, for the camera's Settled
+    motion_timeout_margin_s: 10.0  # a motion may take t_op + this before it is aborted
+    start_tolerance_mm: 5.0        # the TCP must be this close to P_S to start
+    ready_wait_s: 3.0              # wait this long for a reconnecting controller
+    camera_frame_id: camera        # mujoco backend's images
+    image_qos: reliable            # reliable or sensor_data
+
+    urscript:
+      robot_host: 192.168.1.102    # the UR controller
+      secondary_port: 30002
+      pc_host: 192.168.1.10        # this PC as the robot sees it (the script connects back)
+      callback_bind_host: 0.0.0.0
+      callback_port: 30010
+      connect_timeout_s: 2.0
+      state_timeout_s: 1.0
+      start_timeout_s: 5.0
+      reconnect_backoff_initial_s: 0.5
+      reconnect_backoff_max_s: 5.0
+      stop_deceleration_mm_s2: 1500.0
+    # mujoco: the simulated backend's parameters (mujoco.*), see docs/driver.md and
+    # `MujocoBackend.PARAMETERS` in softbo_ur5_driver/sim/backend.py.
