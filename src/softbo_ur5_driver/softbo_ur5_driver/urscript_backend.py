@@ -15,6 +15,7 @@ abort it: the program runs on in the controller, and the arrival line still come
 from __future__ import annotations
 
 import math
+import selectors
 import socket
 import threading
 import time
@@ -34,6 +35,7 @@ class _Line:
     word: str          # started / arrived / home
     trial_id: int
     stamp_s: float     # PC system clock when read
+    mono_s: float      # monotonic clock when read (to order it against state packets)
 
 
 class URScriptBackend(Backend):
@@ -80,7 +82,7 @@ class URScriptBackend(Backend):
 
         self._server = socket.create_server(
             (str(self._p["callback_bind_host"]), int(self._p["callback_port"])), reuse_port=False)
-        self._server.settimeout(0.2)
+        self._server.setblocking(False)
         self._threads = [threading.Thread(target=self._link_loop, name="ur-link", daemon=True),
                          threading.Thread(target=self._accept_loop, name="ur-callback", daemon=True)]
         for t in self._threads:
@@ -154,46 +156,58 @@ class URScriptBackend(Backend):
 
     # ---- the callback server --------------------------------------------------------------
     def _accept_loop(self):
-        while not self._stop.is_set():
-            try:
-                conn, _ = self._server.accept()
-            except socket.timeout:
-                continue
-            except OSError:
-                return
-            threading.Thread(target=self._read_lines, args=(conn,), name="ur-callback-conn",
-                             daemon=True).start()
-
-    def _read_lines(self, conn: socket.socket):
-        conn.settimeout(0.5)
-        buf = b""
-        with conn:
+        # One thread for the listening socket and every connection: a line is stamped as soon
+        # as it can be read, with no thread to start first (that costs milliseconds).
+        sel = selectors.DefaultSelector()
+        sel.register(self._server, selectors.EVENT_READ, None)
+        buffers = {}
+        try:
             while not self._stop.is_set():
-                try:
-                    data = conn.recv(4096)
-                except socket.timeout:
-                    continue
-                except OSError:
-                    return
-                if not data:
-                    return
-                buf += data
-                while b"\n" in buf:
-                    raw, buf = buf.split(b"\n", 1)
-                    stamp = time.time()
-                    self._on_line(raw.decode(errors="replace").strip(), stamp)
-                if len(buf) > 4096:
-                    self._warn("callback peer sent a line longer than 4 KiB; closing it")
-                    return
+                for key, _ in sel.select(timeout=0.2):
+                    if key.fileobj is self._server:
+                        try:
+                            conn, _ = self._server.accept()
+                        except OSError:
+                            continue
+                        conn.setblocking(False)
+                        sel.register(conn, selectors.EVENT_READ, None)
+                        buffers[conn] = b""
+                        continue
+                    conn = key.fileobj
+                    try:
+                        data = conn.recv(4096)
+                    except BlockingIOError:
+                        continue
+                    except OSError:
+                        data = b""
+                    stamp, mono = time.time(), time.monotonic()
+                    buf = buffers[conn] + data
+                    while b"\n" in buf:
+                        raw, buf = buf.split(b"\n", 1)
+                        self._on_line(raw.decode(errors="replace").strip(), stamp, mono)
+                    buffers[conn] = buf
+                    if not data or len(buf) > 4096:
+                        if buf:
+                            self._warn("callback peer sent an unterminated or over-long line; closing it")
+                        sel.unregister(conn)
+                        del buffers[conn]
+                        conn.close()
+        except (OSError, ValueError):
+            if not self._stop.is_set():
+                raise
+        finally:
+            for conn in list(buffers):
+                conn.close()
+            sel.close()
 
-    def _on_line(self, text: str, stamp: float):
+    def _on_line(self, text: str, stamp: float, mono: float):
         parts = text.split()
         if (len(parts) != 3 or parts[0] != "softbo" or parts[1] not in ("started", "arrived", "home")
                 or not parts[2].isdigit()):
             self._warn(f"ignoring unexpected callback line {text[:80]!r}")
             return
         with self._cond:
-            self._lines.append(_Line(parts[1], int(parts[2]), stamp))
+            self._lines.append(_Line(parts[1], int(parts[2]), stamp, mono))
             del self._lines[:-100]
             self._cond.notify_all()
 
@@ -302,7 +316,26 @@ class URScriptBackend(Backend):
             raise MotionAborted(f"no arrival within {timeout_s:.2f} s (expected {trajectory.t_op_s:.2f} s)")
         if on_arrived:
             on_arrived(arrived.stamp_s)
+        self._wait_program_end(arrived.mono_s)
         return MotionStamps(started.stamp_s, arrived.stamp_s)
+
+    def _wait_program_end(self, after_mono: float):
+        """Wait for a state packet newer than the arrival line saying no program runs.
+
+        The script ends right after its arrival line, but the state stream says so only in
+        its next packet (10 Hz); the next program must not be refused as "already running".
+        """
+        with self._cond:
+            deadline = time.monotonic() + self._p["state_timeout_s"] + 0.5
+            while True:
+                mode = self._state.mode
+                if self._state_time > after_mono and mode is not None and not mode.is_program_running:
+                    return
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self._warn("the controller still reports a running program after the arrival")
+                    return
+                self._cond.wait(min(left, 0.05))
 
     def _stop_reason_locked(self) -> str:
         """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
