@@ -30,6 +30,8 @@ def _stamp(msg_stamp, ns):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--delay-s', type=float, default=0.1)
+    ap.add_argument('--wait-for-driver', action='store_true',
+                    help='print "camera matched" once the driver publishes motion events')
     args = ap.parse_args()
     rclpy.init()
     node = Node('camera_standin')
@@ -65,6 +67,13 @@ def main():
 
     node.create_subscription(MotionEvent, 'softbo/motion_event', on_event, EVENT_QOS)
     print('camera ready', flush=True)
+    if args.wait_for_driver:
+        # MotionEvents are volatile: the test starts trials only once the driver's publisher
+        # is matched, or the first ARRIVED could be missed.
+        while node.count_publishers('softbo/motion_event') == 0:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        time.sleep(0.5)
+        print('camera matched', flush=True)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):

@@ -60,10 +60,12 @@ def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
         attempts.append(trial_id)
         return TrialResult(success=False, message='camera timed out', t_op_s=1.0,
                            t_op_measured_s=1.0)
-    records, sleeps = [], []
-    c = make(run, records, max_trials=1, retries=2, retry_delay_s=1.5, sleep=sleeps.append)
+    records, sleeps, logged = [], [], []
+    c = make(run, records, max_trials=1, retries=2, retry_delay_s=1.5, sleep=sleeps.append,
+             on_failed_attempt=lambda n, k, i, r: logged.append((n, k, i, r.message)))
     c.run()
     assert attempts == [1, 2, 3]
+    assert logged == [(1, k, k, 'camera timed out') for k in (1, 2, 3)]
     assert sleeps == [1.5, 1.5]  # before each retry, not before the first attempt
     (r,) = records
     assert r.status == STATUS_FAILED and r.attempts == 3 and r.trial_id == 3

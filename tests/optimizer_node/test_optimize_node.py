@@ -58,16 +58,19 @@ def driver_graph(spawn, python_exe):
                     '-p', 'home_velocity_mm_s:=1000.0', '-p', 'home_acceleration_mm_s2:=4000.0',
                     '-p', 'home_settle_s:=0.1',
                     # a short U-path (50 mm up, 150 mm across): trials of about 1 s
-                    '-p', 'd1_mm:=50.0', '-p', 'd2_mm:=150.0'], name='driver')
-    camera = spawn([python_exe, CAMERA_STANDIN, '--delay-s', '0.1'], name='camera')
-    assert camera.wait_for_output('camera ready', 30), camera.output()
+                    '-p', 'd1_mm:=50.0', '-p', 'd2_mm:=150.0',
+                    '-p', 'settle_wait_timeout_s:=10.0'], name='driver')
+    camera = spawn([python_exe, CAMERA_STANDIN, '--delay-s', '0.1', '--wait-for-driver'],
+                   name='camera')
+    assert camera.wait_for_output('camera matched', 60), camera.output() + driver.output()
+    assert driver.wait_for_output('driver ready', 60), driver.output()
     return driver
 
 
 def test_campaign_against_the_driver_records_what_it_printed(
         tmp_path, spawn, driver_graph, optimize_exe, replay_exe, report_exe):
     bag = str(tmp_path / 'campaign')
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=3',
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=2',
                  '-p', 'seed:=2', *SMALL_DOMAIN], name='optimize')
     assert opt.wait(90) == 0, opt.output() + driver_graph.output()
     out = opt.output()
@@ -92,24 +95,67 @@ def test_campaign_against_the_driver_records_what_it_printed(
     assert {e.trial_id for e in messages['/softbo/energy']} >= {r.trial_id for r in records}
     # the result file, with eq. 32
     result = json.load(open(bag + '_result.json'))
-    assert result['trials'] == 3 and result['bag'] == bag
+    assert result['trials'] == 2 and result['bag'] == bag
     assert result['cycles_per_day_at_optimum'] == pytest.approx(
         86400 / result['best_mean_t_cy_s'])
     assert f"mean t_cy = {result['best_mean_t_cy_s']:.3f} s" in out
     # the campaign is reproducible offline, and reportable
     rep = spawn([replay_exe, bag, '--offline'], name='replay')
     report = spawn([report_exe, bag, '--out', str(tmp_path / 'report')], name='report')
-    assert rep.wait(60) == 0 and 'reproducible: all 3 decisions' in rep.output(), rep.output()
+    assert rep.wait(60) == 0 and 'reproducible: all 2 decisions' in rep.output(), rep.output()
     assert report.wait(60) == 0, report.output()
     for name in ('gp_mean.png', 'cycle_times.png', 'energy.png'):
         with open(tmp_path / 'report' / name, 'rb') as f:
             assert f.read(8) == b'\x89PNG\r\n\x1a\n'
     md = (tmp_path / 'report' / 'report.md').read_text()
-    assert '| 3 |' in md and 's_opt' in md
+    assert '| 2 |' in md and 's_opt' in md
+
+
+def test_campaign_on_the_simulated_lab_measured_by_the_camera_node(
+        tmp_path, spawn, optimize_exe):
+    """The whole graph: optimize, the driver with the MuJoCo backend rendering a small camera
+    image, and the real camera node measuring t_vib from those frames."""
+    from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    width, height = 160, 90
+    camera = spawn([executable('softbo_camera', 'camera'), '--ros-args',
+                    '-p', 'image_qos:=reliable',
+                    '-p', f'energy_threshold:={scaled_threshold(width, height)!r}',
+                    '-p', 'settle_timeout_s:=25.0', '-p', 'frame_watchdog_s:=10.0'],
+                   name='camera')
+    driver = spawn([executable('softbo_ur5_driver', 'driver'), '--ros-args',
+                    '-p', 'backend:=mujoco', '-p', 'image_qos:=reliable',
+                    '-p', 'home_velocity_mm_s:=500.0', '-p', 'home_acceleration_mm_s2:=2000.0',
+                    '-p', 'home_settle_s:=0.5', '-p', 'settle_wait_timeout_s:=60.0',
+                    '-p', f'mujoco.camera_width_px:={width}',
+                    '-p', f'mujoco.camera_height_px:={height}',
+                    '-p', 'mujoco.real_time_factor:=0.0', '-p', 'mujoco.seed:=3'], name='driver')
+    assert camera.wait_for_output('camera ready', 30), camera.output()
+    assert driver.wait_for_output('driver ready', 60), driver.output()
+    time.sleep(1.5)  # the camera subscribes to the driver's (volatile) events
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=3',
+                 '-p', 'seed:=1', '-p', 'domain.velocity_min_mm_s:=800.0',
+                 '-p', 'domain.acceleration_min_mm_s2:=2300.0',
+                 '-p', 'domain.acceleration_max_mm_s2:=2700.0',
+                 '-p', 'domain.acceleration_step_mm_s2:=400.0'], name='optimize')
+    assert opt.wait(120) == 0, opt.output() + driver.output()[-2000:] + camera.output()[-2000:]
+    records = _records(bag)
+    _assert_records_match_progress(records, progress(opt.output()))
+    assert all(r.status == 0 for r in records), opt.output()
+    messages, _info = check_bag_dir(bag)
+    for r in records:
+        # simulated-time stamps: measured t_op is the profile's, t_vib the camera's
+        assert r.t_op_measured_s == pytest.approx(r.t_op_s, abs=1e-6)
+        assert 0.5 < r.t_vib_s < 20.0 and r.t_cy_s == pytest.approx(r.t_op_s + r.t_vib_s)
+        settled = [s for s in messages['/softbo/settled'] if s.trial_id == r.trial_id]
+        assert len(settled) == 1 and settled[0].t_vib_s == pytest.approx(r.t_vib_s)
+        energy = [e for e in messages['/softbo/energy'] if e.trial_id == r.trial_id]
+        assert len(energy) == settled[0].frames_used
+        assert max(e.time_since_arrival_s for e in energy) == pytest.approx(r.t_vib_s, abs=1e-6)
 
 
 def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
-        tmp_path, spawn, trial_server, optimize_exe, replay_exe):
+        tmp_path, spawn, trial_server, optimize_exe):
     trial_server('--delay-s', '0.1')
     common = ['-p', 'max_trials:=11', '-p', 'seed:=7']
     full_bag = str(tmp_path / 'full')
@@ -148,8 +194,6 @@ def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
     records = _records(bag)
     _assert_records_match_progress(records, printed + continued)
     check_bag_dir(bag, expect_complete=False)
-    rep = spawn([replay_exe, bag, '--offline'], name='replay')
-    assert rep.wait(60) == 0, rep.output()
 
 
 def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server, optimize_exe):

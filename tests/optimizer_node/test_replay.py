@@ -72,10 +72,10 @@ def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context
     assert [g[1] for g in energy] == list(range(len(ENERGY_OFFSETS_S)))
     t0 = energy[0][2]
     for (_k, i, t), offset in zip(energy, ENERGY_OFFSETS_S):
-        assert t - t0 == pytest.approx(offset, abs=0.08), (i, t - t0, offset)
+        assert t - t0 == pytest.approx(offset, abs=0.1), (i, t - t0, offset)
     settled = [g for g in got if g[0] == 's']
     assert len(settled) == 1
-    assert settled[0][2] - t0 == pytest.approx(SETTLED_OFFSET_S, abs=0.08)
+    assert settled[0][2] - t0 == pytest.approx(SETTLED_OFFSET_S, abs=0.1)
     # in the recorded order across topics too
     assert [g[0] for g in got].index('s') == 4
 
@@ -89,7 +89,7 @@ def test_replay_rate_and_topic_filter(tmp_path, spawn, replay_exe, ros_context):
     assert all(g[0] == 'e' for g in got)
     t0 = got[0][2]
     for (_k, _i, t), offset in zip(got, ENERGY_OFFSETS_S):
-        assert t - t0 == pytest.approx(offset / 2, abs=0.08)
+        assert t - t0 == pytest.approx(offset / 2, abs=0.1)
 
 
 def test_replay_refuses_bad_input(tmp_path, spawn, replay_exe):

@@ -168,6 +168,7 @@ class Campaign:
                  max_time_s: float = 0.0, retries: int = 2, retry_delay_s: float = 0.0,
                  sleep: Callable[[float], object] = time.sleep,
                  should_stop: Callable[[], bool] = lambda: False,
+                 on_failed_attempt: Callable[[int, int, int, 'TrialResult'], None] = None,
                  clock: Callable[[], float] = time.monotonic,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
                  trials_before: int = 0):
@@ -191,6 +192,7 @@ class Campaign:
         self.retry_delay_s = float(retry_delay_s)
         self.sleep = sleep
         self.should_stop = should_stop
+        self.on_failed_attempt = on_failed_attempt
         self.clock = clock
         self.wall_clock_ns = wall_clock_ns
         self.started = clock()
@@ -241,6 +243,10 @@ class Campaign:
                     t_op_s=result.t_op_s, t_op_measured_s=result.t_op_measured_s)
             if result.success or result.rejected:
                 break
+            if self.on_failed_attempt is not None:
+                # (n, attempt, trial id, result): the reasons of retried attempts are logged,
+                # the record keeps the last one.
+                self.on_failed_attempt(n, attempts, trial_id, result)
         if result.success:
             opt.tell(setting, float(result.t_cy_s))
             status, reason = STATUS_OK, ''

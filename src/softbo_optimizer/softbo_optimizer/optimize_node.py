@@ -381,6 +381,15 @@ def _coerce_option(name, value, default):
     return value
 
 
+def _log_failed_attempt(cfg):
+    def log(n, attempt, trial_id, result):
+        more = (f'; retrying in {cfg["retry_delay_s"]:g} s' if attempt <= cfg['retries']
+                else '; no retry left')
+        print(f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}{more}',
+              flush=True)
+    return log
+
+
 def _result_path(cfg, bag_dir):
     if cfg['result_file']:
         return cfg['result_file']
@@ -453,7 +462,7 @@ def run_campaign(node: OptimizeNode) -> int:
         trial_ids=campaign_bag.trial_id_sequence(file_index), first_n=first_n,
         max_trials=cfg['max_trials'], max_time_s=cfg['max_time_s'], retries=cfg['retries'],
         retry_delay_s=cfg['retry_delay_s'], sleep=node.abort_requested.wait,
-        should_stop=node.stop_requested.is_set)
+        should_stop=node.stop_requested.is_set, on_failed_attempt=_log_failed_attempt(cfg))
     code = EXIT_OK
     try:
         campaign.run()
