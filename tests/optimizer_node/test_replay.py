@@ -1,5 +1,6 @@
 """`replay`: the recorded topics come back in order with their recorded spacing; --offline
 catches a campaign whose decisions do not follow from its results."""
+import signal
 import time
 
 import pytest
@@ -36,7 +37,7 @@ def _recorded_bag(path):
     w.close()
 
 
-def _listen(context, spawn, args, expect_energy, expect_settled):
+def _listen(context, spawn, args, expect_energy, expect_settled, interrupt=False):
     node = Node('replay_listener', context=context)
     got = []
     node.create_subscription(VibrationEnergy, '/softbo/energy',
@@ -56,6 +57,8 @@ def _listen(context, spawn, args, expect_energy, expect_settled):
         settled = [g for g in got if g[0] == 's']
         if len(energy) >= expect_energy and len(settled) >= expect_settled:
             break
+    if interrupt:
+        proc.signal_group(signal.SIGINT)
     assert proc.wait(30) == 0, proc.output()
     executor.shutdown()
     node.destroy_node()
@@ -64,8 +67,8 @@ def _listen(context, spawn, args, expect_energy, expect_settled):
 
 def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context):
     _recorded_bag(str(tmp_path / 'bag'))
-    got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'), '--wait-for-subscribers', '20',
-                        '--delay-s', '0.5'],
+    got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'),
+                                            '--wait-for-subscribers', '20', '--delay-s', '0.5'],
                        len(ENERGY_OFFSETS_S), 1)
     assert 'replay: 7 messages on 2 topics' in out
     energy = [g for g in got if g[0] == 'e']
@@ -80,16 +83,19 @@ def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context
     assert [g[0] for g in got].index('s') == 4
 
 
-def test_replay_rate_and_topic_filter(tmp_path, spawn, replay_exe, ros_context):
+def test_replay_rate_topic_filter_and_loop(tmp_path, spawn, replay_exe, ros_context):
     _recorded_bag(str(tmp_path / 'bag'))
-    got, _out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'), '--rate', '2',
-                                             '--topics', 'softbo/energy', '--wait-for-subscribers', '20',
-                                             '--delay-s', '0.5'],
-                        len(ENERGY_OFFSETS_S), 0)
+    n = len(ENERGY_OFFSETS_S)
+    got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'), '--rate', '2',
+                                            '--topics', 'softbo/energy', '--loop',
+                                            '--wait-for-subscribers', '20', '--delay-s', '0.5'],
+                       2 * n, 0, interrupt=True)
     assert all(g[0] == 'e' for g in got)
+    assert [g[1] for g in got[:2 * n]] == list(range(n)) * 2  # played twice, in order
     t0 = got[0][2]
     for (_k, _i, t), offset in zip(got, ENERGY_OFFSETS_S):
         assert t - t0 == pytest.approx(offset / 2, abs=0.1)
+    assert 'interrupted' in out
 
 
 def test_replay_refuses_bad_input(tmp_path, spawn, replay_exe):
