@@ -1,5 +1,4 @@
 """Helpers of the driver tests: paths, free ports, the fake controller's control link."""
-import json
 import os
 import socket
 

@@ -25,7 +25,7 @@ from sensor_msgs.msg import Image
 from softbo_msgs.msg import MotionEvent, Settled
 from softbo_msgs.srv import RunTrial
 
-from .backend import BackendError, MotionAborted, NotReady, load_backend_class
+from .backend import BackendError, NotReady, load_backend_class
 from .geometry import UPath
 from .validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
 
@@ -325,7 +325,7 @@ def main(args=None) -> int:
     rclpy.init(args=args)
     try:
         node = DriverNode()
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, ImportError) as exc:
         print(f"driver: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 1
