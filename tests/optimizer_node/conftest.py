@@ -13,7 +13,8 @@ CAMERA_STANDIN = os.path.join(HERE, 'camera_standin.py')
 
 PROGRESS = re.compile(
     r'^trial n=(?P<n>\d+) id=(?P<trial_id>\d+) v=(?P<v>[\d.]+)mm/s a=(?P<a>[\d.]+)mm/s\^2 '
-    r't_cy=(?P<t_cy>[\d.]+s|nan) \|J\(s\)\|=(?P<count>\d+) (?P<best>best=\S+ mean=[\d.]+s|best=none)'
+    r't_cy=(?P<t_cy>[\d.]+s|nan) \|J\(s\)\|=(?P<count>\d+) '
+    r'(?P<best>best=\S+ mean=[\d.]+s|best=none)'
     r' status=(?P<status>\w+)', re.M)
 
 

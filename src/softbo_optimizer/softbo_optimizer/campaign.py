@@ -107,7 +107,8 @@ class CampaignResult:
             lines.append(f'  s_opt: v = {self.best_velocity_mm_s:g} mm/s, '
                          f'a = {self.best_acceleration_mm_s2:g} mm/s^2, mean t_cy = '
                          f'{self.best_mean_t_cy_s:.3f} s over {self.best_count} trials')
-            lines.append(f'  cycles per day at s_opt (eq. 32): {self.cycles_per_day_at_optimum:,.0f}')
+            lines.append('  cycles per day at s_opt (eq. 32): '
+                         f'{self.cycles_per_day_at_optimum:,.0f}')
         else:
             lines.append('  s_opt: none (no trial gave a cycle time)')
         flat = (f'v = {self.flat_out_velocity_mm_s:g} mm/s, '

@@ -101,6 +101,8 @@ class OptimizeNode(Node):
         self.stop_requested = threading.Event()
         self.abort_requested = threading.Event()
         self.writer = None
+        self.client = None
+        self._topic_of = {}   # subscribed name -> resolved name in the bag
         self._group = ReentrantCallbackGroup()
 
     # ------------------------------------------------------------------ parameters
@@ -265,7 +267,6 @@ class OptimizeNode(Node):
             # Register under the resolved (absolute) name, as rosbag2 does.
             self.writer.add_topic(sub.topic_name, type_name, [q])
             self._subs.append(sub)
-            self._topic_of = getattr(self, '_topic_of', {})
             self._topic_of[name] = sub.topic_name
 
     def _recorder(self, name):
@@ -291,7 +292,7 @@ class OptimizeNode(Node):
 
     # ------------------------------------------------------------------ the driver
     def wait_for_driver(self, timeout_s: float):
-        if getattr(self, 'client', None) is None:
+        if self.client is None:
             self.client = self.create_client(RunTrial, 'softbo/run_trial',
                                              callback_group=self._group)
         deadline = time.monotonic() + timeout_s
@@ -322,7 +323,8 @@ class OptimizeNode(Node):
                 if time.monotonic() > deadline:
                     future.cancel()
                     return TrialResult(success=False, message=(
-                        f'no RunTrial answer within trial_timeout_s = {cfg["trial_timeout_s"]:g} s'))
+                        'no RunTrial answer within trial_timeout_s = '
+                        f'{cfg["trial_timeout_s"]:g} s'))
             response = future.result()
             if response is None:
                 return TrialResult(success=False, message='RunTrial call failed (no response)')
