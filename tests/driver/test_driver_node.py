@@ -3,6 +3,7 @@
 The test process plays the optimiser (RunTrial client, MotionEvent listener); the fake
 controller speaks the UR protocol on 127.0.0.1; settled_peer.py answers ARRIVED with Settled.
 """
+import json
 import math
 
 import numpy as np
@@ -12,7 +13,7 @@ from softbo_msgs.msg import MotionEvent
 from softbo_ur5_driver import urscript
 from softbo_ur5_driver.geometry import Trajectory, UPath
 
-from driver_helpers import (D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, driver_args, free_port,
+from driver_helpers import (D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, Fake, driver_args, free_port,
                             stamp_s)
 
 PATH = UPath(P_S_MM, D1_MM, D2_MM)
@@ -143,3 +144,14 @@ def test_a_path_outside_the_workspace_never_starts(spawn, fake):
     assert driver.wait(30) != 0
     assert "P_M2" in driver.output() and "outside the workspace" in driver.output()
     assert fake.programs() == []
+
+
+def test_a_robot_away_from_p_s_is_refused(spawn, python_exe, caller):
+    away = spawn([python_exe, "-m", "softbo_ur5_driver.fake_controller", "--secondary-port", "0",
+                  "--control-port", "0", "--tcp-mm", "250,-300,150"], name="fake_away")
+    assert away.wait_for_output('"control_port"', 30), away.output()
+    fake = Fake(away, json.loads(next(ln for ln in away.output().splitlines() if ln.startswith("{"))))
+    _start(spawn, python_exe, fake, caller, peer_args=None)
+    r = caller.call(30, 900.0, 3700.0)
+    assert not r.success and r.message.startswith("robot not ready: TCP is 100.0 mm from P_S"), r.message
+    assert fake.programs() == [] and caller.phases(30) == []

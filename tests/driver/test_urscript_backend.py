@@ -64,6 +64,11 @@ def test_protective_stop_aborts_and_blocks_until_cleared(fake, backend):
     assert [p["trial_id"] for p in fake.programs()] == [2]            # nothing sent while stopped
     fake.cmd("clear")
     _wait(lambda: backend.status().ready, 3, "not ready after clear")
+    fake.cmd("emergency_stop")
+    _wait(lambda: backend.status().reason == "emergency stop", 3, "emergency stop not seen")
+    assert not backend.status().transient
+    fake.cmd("clear")
+    _wait(lambda: backend.status().ready, 3, "not ready after clearing the emergency stop")
 
 
 def test_a_dropped_link_is_reconnected_and_a_running_motion_survives(fake, backend):
