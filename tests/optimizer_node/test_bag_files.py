@@ -160,3 +160,20 @@ def test_a_bag_being_written_cannot_be_written_by_a_second_writer(tmp_path):
     w.close()
     BagWriter(str(tmp_path / 'bag'), previous_files=BagReader(str(tmp_path / 'bag')).file_stats()
               ).close()
+
+
+def test_a_file_killed_before_its_first_record_counts_as_empty(tmp_path):
+    w, _ = _write_campaign(str(tmp_path / 'bag'), trials=2)
+    w.close()
+    (tmp_path / 'bag' / 'bag_1.mcap').write_bytes(b'')  # created, then kill -9
+    reader = BagReader(str(tmp_path / 'bag'))
+    assert len(reader.files) == 2 and reader.files[1].empty
+    assert [m.n for _m, m in reader.decoded(['/softbo/trials'])] == [1, 2]
+    w2 = BagWriter(str(tmp_path / 'bag'), previous_files=reader.file_stats())
+    assert w2.file_name == 'bag_2.mcap' and w2.index == 2
+    w2.close()
+    # rosbag2 could not open the empty file: it is not listed
+    import yaml
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert info['rosbag2_bagfile_information']['relative_file_paths'] == ['bag_0.mcap',
+                                                                         'bag_2.mcap']

@@ -81,10 +81,6 @@ class CampaignBag:
             return self.description['initial_state']
         return json.loads(self.trials[-1]['optimizer_state_json'])
 
-    @property
-    def next_file_index(self) -> int:
-        return len(self.reader.files)
-
     def topic_name(self, relative: str) -> Optional[str]:
         """The recorded (absolute) name of a topic given relative, e.g. 'softbo/energy'."""
         for name in self.reader.topics():

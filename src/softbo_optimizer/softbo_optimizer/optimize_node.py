@@ -432,11 +432,11 @@ def run_campaign(node: OptimizeNode) -> int:
                 'recorded ones (the configured seed %r and options %r are ignored)' % (
                     previous.description.get('seed'), previous.description.get('options'),
                     cfg['seed'], cfg['options']))
-        file_index, first_n = previous.next_file_index, len(previous.trials) + 1
+        first_n = len(previous.trials) + 1
         custom_data = None
     else:
         optimizer = make_optimizer(method, domain, seed=cfg['seed'], **cfg['options'])
-        file_index, first_n = 0, 1
+        first_n = 1
         custom_data = {campaign_bag.CAMPAIGN_KEY: campaign_bag.describe(
             method, cfg['seed'], cfg['options'], optimizer.state_dict())}
 
@@ -461,7 +461,7 @@ def run_campaign(node: OptimizeNode) -> int:
 
     campaign = Campaign(
         optimizer, node.run_trial_call(cfg), node.record, method=method,
-        trial_ids=campaign_bag.trial_id_sequence(file_index), first_n=first_n,
+        trial_ids=campaign_bag.trial_id_sequence(node.writer.index), first_n=first_n,
         max_trials=cfg['max_trials'], max_time_s=cfg['max_time_s'], retries=cfg['retries'],
         retry_delay_s=cfg['retry_delay_s'], sleep=node.abort_requested.wait,
         should_stop=node.stop_requested.is_set, on_failed_attempt=_log_failed_attempt(cfg))

@@ -105,6 +105,10 @@ def read_mcap_file(path: str) -> FileContent:
     with f:
         size = os.fstat(f.fileno()).st_size
         magic = f.read(MAGIC_SIZE)
+        if len(magic) < MAGIC_SIZE and MCAP_MAGIC.startswith(magic):
+            # Created, then killed before its first record was on disk: an empty file.
+            content.empty, content.truncated_at = True, 0
+            return content
         if magic != MCAP_MAGIC:
             raise BagReadError(f'{path} is not an MCAP file (bad magic bytes)')
         limit = _complete_prefix_length(f, size)
@@ -192,9 +196,12 @@ class BagReader:
                 raise BagReadError(f'{bag_dir} is a rosbag2 bag with storage {storage!r}; '
                                    'only MCAP bags can be read')
         on_disk = [os.path.basename(p) for p in glob.glob(os.path.join(bag_dir, '*.mcap'))]
-        names = list(dict.fromkeys(listed + sorted(
-            (n for n in on_disk if n not in listed),
-            key=lambda n: int(_INDEXED.match(n).group('index')) if _INDEXED.match(n) else -1)))
+        # Listed files and files not (yet) listed (a process killed before it rewrote
+        # metadata.yaml), in the order of their index, which is the order they were written.
+        names = list(dict.fromkeys(listed + sorted(n for n in on_disk if n not in listed)))
+        position = {n: i for i, n in enumerate(names)}
+        names.sort(key=lambda n: (0, int(_INDEXED.match(n).group('index')))
+                   if _INDEXED.match(n) else (1, position[n]))
         return [os.path.join(bag_dir, n) for n in names if os.path.isfile(os.path.join(bag_dir, n))]
 
     # ------------------------------------------------------------------ contents
@@ -244,8 +251,12 @@ class BagReader:
         return out
 
     def file_stats(self) -> List[FileStats]:
+        """Per-file statistics of the files that hold anything (empty files are skipped, as
+        rosbag2 could not open them)."""
         stats = []
         for content in self.files:
+            if content.empty:
+                continue
             s = FileStats(path=os.path.basename(content.path))
             for message in content.messages:
                 s.add(message.log_time_ns)

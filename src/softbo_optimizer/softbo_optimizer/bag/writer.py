@@ -84,12 +84,14 @@ class BagWriter:
             os.close(self._dir_fd)
             raise BagWriteError(f'bag {self.bag_dir} is being written by another process; '
                                 'stop that one first') from None
+        # The next free index: a file left empty by a process killed as it opened it is not
+        # listed, but keeps its name.
         index = len(self._previous_files)
+        while os.path.exists(os.path.join(self.bag_dir, file_name(self.bag_dir, index))):
+            index += 1
+        self.index = index
         self.file_name = file_name(self.bag_dir, index)
         self.path = os.path.join(self.bag_dir, self.file_name)
-        if os.path.exists(self.path):
-            os.close(self._dir_fd)
-            raise BagWriteError(f'{self.path} already exists; refusing to overwrite it')
         try:
             # 'xb': fail rather than truncate if the file appeared in the meantime.
             self._stream = open(self.path, 'xb')
