@@ -202,13 +202,16 @@ def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server,
     opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}'], name='optimize')
     assert opt.wait_for_output('trial n=1 ', 60), opt.output()
     time.sleep(0.3)  # trial 2 is running
+    done_before = len(progress(opt.output()))
     opt.signal_group(signal.SIGINT)
     assert opt.wait(30) == 0, opt.output()
     out = opt.output()
     assert 'stopping after the current trial' in out
     assert 'campaign finished: stopped on request' in out
     lines = progress(out)
-    assert [p['n'] for p in lines] == [1, 2]
+    # the trial in progress when the signal came was finished, and no other was started
+    assert [p['n'] for p in lines] == list(range(1, len(lines) + 1))
+    assert len(lines) in (done_before, done_before + 1) and len(lines) >= 2
     _assert_records_match_progress(_records(bag), lines)
     check_bag_dir(bag)  # closed properly: summary and footer
 
