@@ -334,6 +334,8 @@ def test_resume_of_a_wrong_bag_is_refused_and_leaves_it_untouched(
          "configured for 'ba'"),
         ([], 'its domain (v 700..900 mm/s x3'),
         (['-p', f'resume_bag:={tmp_path / "nowhere"}', *SMALL_DOMAIN], 'does not exist'),
+        (['-p', f'resume_bag:={bag}/campaign_0.mcap', *SMALL_DOMAIN],
+         'resume_bag must be the bag directory'),
     ]
     # a ROS 2 bag that is not a softbo campaign
     foreign = tmp_path / 'foreign'

@@ -205,6 +205,10 @@ class OptimizeNode(Node):
             make_optimizer(method, domain, seed=seed, **options)
         except (ValueError, TypeError) as error:
             raise ConfigError(f'options for {method}: {error}') from None
+        resume = self._p('resume_bag')
+        if resume and os.path.isfile(resume):
+            raise ConfigError(f'resume_bag must be the bag directory (the one with '
+                              f'metadata.yaml), not the file {resume}')
         if self._p('resume_bag') and self._p('bag_path'):
             raise ConfigError('give bag_path or resume_bag, not both: a resumed campaign goes on '
                               'in the next file of its own bag directory')
