@@ -7,6 +7,7 @@ answered at once ("busy"), and the Settled subscription keeps running while a tr
 """
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 import threading
@@ -321,7 +322,23 @@ class DriverNode(Node):
             super().destroy_node()
 
 
+def _parse_cli(argv):
+    """--help (with every parameter) for the non-ROS arguments; ROS arguments pass through."""
+    from rclpy.utilities import remove_ros_args
+    lines = [f"  {name} (default {default!r}): {description}" for name, (default, description)
+             in PARAMETERS.items()]
+    ap = argparse.ArgumentParser(
+        prog="driver", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="softbo's driver node: serves softbo/run_trial, one U-path trial per call "
+                    "(docs/driver.md).",
+        epilog="parameters (set with --ros-args -p name:=value or --params-file driver.yaml):\n"
+               + "\n".join(lines) + "\n  <backend>.<name>: the chosen backend's own parameters "
+               "(urscript.robot_host, ...; see docs/driver.md)")
+    ap.parse_args(remove_ros_args(argv)[1:])
+
+
 def main(args=None) -> int:
+    _parse_cli(sys.argv if args is None else args)
     rclpy.init(args=args)
     try:
         node = DriverNode()
