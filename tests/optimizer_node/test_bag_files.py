@@ -177,3 +177,26 @@ def test_a_file_killed_before_its_first_record_counts_as_empty(tmp_path):
     info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
     assert info['rosbag2_bagfile_information']['relative_file_paths'] == ['bag_0.mcap',
                                                                          'bag_2.mcap']
+
+
+def test_completing_a_cut_file_keeps_every_message_and_adds_the_summary(tmp_path):
+    from mcap.reader import make_reader
+    from softbo_optimizer.bag.reader import read_mcap_file
+    from softbo_optimizer.bag.repair import complete_file
+    w, sizes = _write_campaign(str(tmp_path / 'bag'), trials=3)
+    data = open(w.path, 'rb').read()
+    w.close()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut_0.mcap').write_bytes(data[:sizes[-2] + 40])  # inside trial 3's chunk
+    before = read_mcap_file(str(cut / 'cut_0.mcap'))
+    assert not before.complete
+    assert complete_file(str(cut / 'cut_0.mcap')) == len(before.messages)
+    after = read_mcap_file(str(cut / 'cut_0.mcap'))
+    assert after.complete and after.has_summary
+    assert [(m.topic, m.data, m.log_time_ns) for m in after.messages] == [
+        (m.topic, m.data, m.log_time_ns) for m in before.messages]
+    with open(cut / 'cut_0.mcap', 'rb') as f:
+        summary = make_reader(f).get_summary()
+    assert summary.statistics.message_count == len(before.messages) == 10  # trials 1 and 2
+    assert complete_file(str(cut / 'cut_0.mcap')) == 0  # complete now: left alone

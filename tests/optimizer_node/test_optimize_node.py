@@ -185,15 +185,18 @@ def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(
     assert resumed.wait(90) == 0, resumed.output()
     assert f'resuming after trial {len(printed)}' in resumed.output()
     after = _digest(bag)
-    assert after['cut_0.mcap'] == before['cut_0.mcap']  # the killed file is left as it was
     assert 'cut_1.mcap' in after
+    # the killed file got its summary and footer, its trials unchanged
+    assert 'cut_0.mcap was cut short by a crash; completed it' in resumed.output()
+    assert after['cut_0.mcap'] != before['cut_0.mcap']
     continued = progress(resumed.output())
     assert [p['n'] for p in continued] == list(range(len(printed) + 1, 12))
     assert min(p['trial_id'] for p in continued) > max(p['trial_id'] for p in printed)
     assert [(p['v'], p['a'], p['t_cy']) for p in printed + continued] == uninterrupted
     records = _records(bag)
     _assert_records_match_progress(records, printed + continued)
-    check_bag_dir(bag, expect_complete=False)
+    messages, _info = check_bag_dir(bag)  # every file complete: mcap's seeking reader opens it
+    assert [r.n for r in messages['/softbo/trials']] == list(range(1, 12))
 
 
 def test_ctrl_c_stops_after_the_trial_in_progress(tmp_path, spawn, trial_server, optimize_exe):

@@ -39,6 +39,7 @@ from softbo_msgs.srv import RunTrial
 from . import campaign_bag
 from .bag import BagWriter, BagWriteError
 from .bag import qos as bag_qos
+from .bag.repair import RepairError, complete_file
 from .campaign import AbortCampaign, Campaign, TrialResult, campaign_result, progress_line
 from .core.domain import Domain
 from .core.methods import METHODS, default_options, load_optimizer, make_optimizer
@@ -387,6 +388,21 @@ def _coerce_option(name, value, default):
     return value
 
 
+def _complete_cut_files(previous, path, log):
+    """Give the files a crash cut short their summary and footer (bag/repair.py), so every
+    rosbag2 tool opens the continued bag; the trials in them are unchanged."""
+    for file_path in previous.reader.truncated:
+        try:
+            kept = complete_file(file_path)
+        except RepairError as error:
+            log.warning(f'{error}; softbo reads it as it is')
+            continue
+        if kept:
+            print(f'optimize: {os.path.basename(file_path)} was cut short by a crash; '
+                  f'completed it with its summary ({kept} messages, all kept)', flush=True)
+    return campaign_bag.read_campaign_bag(path)
+
+
 def _log_failed_attempt(cfg):
     def log(n, attempt, trial_id, result):
         more = (f'; retrying in {cfg["retry_delay_s"]:g} s' if attempt <= cfg['retries']
@@ -453,6 +469,8 @@ def run_campaign(node: OptimizeNode) -> int:
     except Aborted:
         print('optimize: stopped before the campaign started', flush=True)
         return EXIT_OK
+    if previous is not None and previous.reader.truncated:
+        previous = _complete_cut_files(previous, cfg['resume_bag'], log)
     try:
         bag_dir = node.open_bag(cfg, previous, custom_data)
     except (BagWriteError, OSError) as error:

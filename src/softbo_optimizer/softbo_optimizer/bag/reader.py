@@ -44,6 +44,7 @@ class BagMessage:
     sequence: int
     file: str
     schema_key: tuple  # (file, schema id), for decoding
+    channel_id: int = 0
 
 
 @dataclass
@@ -132,7 +133,8 @@ def read_mcap_file(path: str) -> FileContent:
                         topic=channel.topic, type_name=schema.name if schema else '',
                         data=record.data, log_time_ns=record.log_time,
                         publish_time_ns=record.publish_time, sequence=record.sequence,
-                        file=base, schema_key=(base, channel.schema_id)))
+                        file=base, schema_key=(base, channel.schema_id),
+                        channel_id=record.channel_id))
                 elif isinstance(record, Metadata):
                     content.metadata.append(record)
                 elif isinstance(record, Footer):
