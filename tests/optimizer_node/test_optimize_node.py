@@ -255,13 +255,19 @@ def test_failed_and_rejected_trials_are_recorded_not_dropped_and_published(
                    durability=DurabilityPolicy.TRANSIENT_LOCAL))
     executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
     executor.add_node(listener)
-    # ids 2 and 3 fail: trial 2 fails twice (retries=1) and is told failed.
-    trial_server('--fail-ids', '2,3', '--reject-v-above', '850')
     bag = str(tmp_path / 'campaign')
     opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=8',
                  '-p', 'retries:=1', '-p', 'retry_delay_s:=0.1', '-p', 'seed:=3',
                  '-p', 'method:=gs1', *SMALL_DOMAIN],
                 name='optimize')
+    # The node publishes softbo/trials from the start, while it waits for the driver: the
+    # listener matches it before there is anything to miss.
+    deadline = time.monotonic() + 30
+    while listener.count_publishers('softbo/trials') == 0 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert listener.count_publishers('softbo/trials') == 1, opt.output()
+    # ids 2 and 3 fail: trial 2 fails twice (retries=1) and is told failed.
+    trial_server('--fail-ids', '2,3', '--reject-v-above', '850')
     deadline = time.monotonic() + 60
     while opt.proc.poll() is None and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)

@@ -105,6 +105,9 @@ class OptimizeNode(Node):
         self.client = None
         self._topic_of = {}   # subscribed name -> resolved name in the bag
         self._group = ReentrantCallbackGroup()
+        # Created at once, so that subscribers have matched by the first trial.
+        self.trials_pub = self.create_publisher(TrialRecord, 'softbo/trials',
+                                                to_ros_qos(bag_qos.TRIALS))
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
@@ -251,11 +254,9 @@ class OptimizeNode(Node):
         return self.writer.bag_dir
 
     def start_recording(self, cfg):
-        trials_qos = bag_qos.TRIALS
-        self.trials_pub = self.create_publisher(TrialRecord, 'softbo/trials',
-                                                to_ros_qos(trials_qos))
         self.trials_topic = self.trials_pub.topic_name
-        self.writer.add_topic(self.trials_topic, 'softbo_msgs/msg/TrialRecord', [trials_qos])
+        self.writer.add_topic(self.trials_topic, 'softbo_msgs/msg/TrialRecord',
+                              [bag_qos.TRIALS])
         topics = [('softbo/motion_event', MotionEvent, 'softbo_msgs/msg/MotionEvent',
                    bag_qos.MOTION_EVENT),
                   ('softbo/energy', VibrationEnergy, 'softbo_msgs/msg/VibrationEnergy',
