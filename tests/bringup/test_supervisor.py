@@ -117,3 +117,21 @@ def test_ros_args_put_overrides_after_the_shared_file():
     assert args.index("/x/p.yaml") < args.index("max_trials:=5")
     assert "bag_path:='/tmp/r b/bag'" in args
     assert format_param(True) == "true" and format_param(0.5) == "0.5"
+
+
+def test_overrides_beat_the_shared_file_for_a_real_node(tmp_path):
+    """What bringup gives a node on top of the shared file is what the node sees."""
+    import subprocess
+    import yaml
+    from softbo_bringup.graph import NodeSpec, override_yaml
+    shared = tmp_path / "shared.yaml"
+    shared.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"x": 1}},
+                                      "probe": {"ros__parameters": {"x": 150, "y": "file"}}}))
+    spec = NodeSpec("none", "none", "probe", {"x": 3})
+    override = tmp_path / "override.yaml"
+    override.write_text(override_yaml(spec))
+    probe = ("import rclpy, sys\nfrom rclpy.node import Node\nrclpy.init(args=sys.argv)\n"
+             "n = Node('probe')\nprint(n.declare_parameter('x', 0).value, n.declare_parameter('y', '').value)\n")
+    out = subprocess.run([PY, "-c", probe] + ros_args(spec, str(shared), str(override)),
+                         capture_output=True, text=True, timeout=60)
+    assert out.stdout.split() == ["3", "file"], out.stdout + out.stderr

@@ -9,7 +9,7 @@ from softbo_ur5_driver.geometry import UPath
 from softbo_ur5_driver.validation import Limits, validate_request
 
 PATH = UPath(p_s_mm=(250.0, -400.0, 150.0), d1_mm=200.0, d2_mm=500.0, rotvec_rad=(0.0, math.pi, 0.0))
-CB = urscript.Callback("192.168.1.10", 30010)
+CB = urscript.Callback("127.0.0.1", 30010)
 
 
 def _program(trial_id=12, v=900.0, a=2300.0, path=PATH):
@@ -27,7 +27,7 @@ def test_program_has_the_points_and_units_exactly():
         "movel(p[-0.250000, -0.400000, 0.350000, 0.000000, 3.141593, 0.000000], a=2.300000, v=0.900000, r=0)",
         "movel(p[-0.250000, -0.400000, 0.150000, 0.000000, 3.141593, 0.000000], a=2.300000, v=0.900000, r=0)",
     ]
-    assert 'socket_open("192.168.1.10", 30010, "softbo")' in text
+    assert 'socket_open("127.0.0.1", 30010, "softbo")' in text
     # started before the first move, arrived after the last
     i_started = lines.index('  socket_send_line("softbo started 12", "softbo")')
     i_arrived = lines.index('  socket_send_line("softbo arrived 12", "softbo")')

@@ -15,7 +15,7 @@ import subprocess
 import sys
 from typing import List, Optional
 
-from .graph import BACKENDS, build_graph, default_params_file, ros_args
+from .graph import BACKENDS, build_graph, default_params_file, override_yaml, ros_args
 from .supervisor import Child, Supervisor
 
 
@@ -50,8 +50,18 @@ def parse_set(values: List[str]) -> dict:
         if "=" not in item:
             raise SystemExit(f"bringup: --set takes name=value, got {item!r}")
         key, value = item.split("=", 1)
-        out[key.strip()] = value
+        out[key.strip()] = _yaml_scalar(value)
     return out
+
+
+def _yaml_scalar(text: str):
+    """'5' -> 5, '0.5' -> 0.5, 'true' -> True, anything else stays a string."""
+    import yaml
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    return value if isinstance(value, (int, float, bool, str)) else text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -92,10 +102,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     except ValueError as e:
         print(f"bringup: {e}", file=sys.stderr)
         return 2
-    children = [Child(spec.name, [executable(spec.package, spec.executable)] + ros_args(spec, params_file),
-                      os.path.join(run_dir, "logs", f"{spec.name}.log"),
-                      respawn=spec.respawn, main=spec.main, echo=spec.main)
-                for spec in graph]
+    children = []
+    for spec in graph:
+        override = None
+        if spec.ros_node and spec.parameters:
+            override = os.path.join(run_dir, "params", f"{spec.name}.yaml")
+            os.makedirs(os.path.dirname(override), exist_ok=True)
+            with open(override, "w") as f:
+                f.write(override_yaml(spec))
+        argv = [executable(spec.package, spec.executable)] + ros_args(spec, params_file, override)
+        children.append(Child(spec.name, argv, os.path.join(run_dir, "logs", f"{spec.name}.log"),
+                              respawn=spec.respawn, main=spec.main, echo=spec.main))
     sup = Supervisor(children)
     sup.say(f"campaign folder: {run_dir}")
     sup.say(f"parameters: {params_file}")

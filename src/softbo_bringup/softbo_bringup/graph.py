@@ -63,16 +63,39 @@ def build_graph(backend: str = "mujoco", run_dir: Optional[str] = None,
     return nodes
 
 
-def ros_args(spec: NodeSpec, params_file: Optional[str]) -> List[str]:
-    """The `--ros-args` a node gets: its name, the shared file, then its own overrides."""
+def ros_args(spec: NodeSpec, params_file: Optional[str],
+             override_file: Optional[str] = None) -> List[str]:
+    """The `--ros-args` a node gets: its name, the shared file, then its own overrides.
+
+    rcl lets a node-specific entry of a parameter file win over `-p name:=value` (which
+    counts as a `/**` entry) whatever their order, so overrides of a node that the shared
+    file also sets must come as a second, node-specific file: `override_file` (written with
+    `override_yaml`). Without it they are given as `-p`, fine for keys the file leaves alone.
+    """
     if not spec.ros_node:
         return list(spec.args)
     args = list(spec.args) + ["--ros-args", "-r", f"__node:={spec.name}"]
     if params_file:
         args += ["--params-file", params_file]
-    for key, value in spec.parameters.items():
-        args += ["-p", f"{key}:={format_param(value)}"]
+    if override_file and spec.parameters:
+        args += ["--params-file", override_file]
+    else:
+        for key, value in spec.parameters.items():
+            args += ["-p", f"{key}:={format_param(value)}"]
     return args
+
+
+def override_yaml(spec: NodeSpec) -> str:
+    """spec.parameters as a parameter file for that node only (dotted names nested)."""
+    import yaml
+    params: Dict[str, object] = {}
+    for key, value in spec.parameters.items():
+        node = params
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return yaml.safe_dump({spec.name: {"ros__parameters": params}}, sort_keys=True)
 
 
 def format_param(value: object) -> str:

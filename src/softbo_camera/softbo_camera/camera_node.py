@@ -472,7 +472,30 @@ class CameraNode(Node):
         super().destroy_node()
 
 
+def _parse_cli(argv):
+    """--help for the non-ROS arguments (listing every parameter); ROS arguments pass through."""
+    import argparse
+    from rclpy.utilities import remove_ros_args
+    epilog = 'parameters: see config/camera.yaml and docs/camera.md'
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory('softbo_camera'), 'config', 'camera.yaml')
+        with open(path) as f:
+            epilog = (f'parameters (--ros-args -p name:=value or --params-file FILE), with their '
+                      f'defaults, from {path}:\n' + f.read())
+    except (OSError, LookupError):
+        pass
+    ap = argparse.ArgumentParser(
+        prog='camera', formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="softbo's camera node: E_t (eq. 10) of every frame after a trial's ARRIVED, "
+                    'and one Settled (eq. 11) per armed trial (docs/camera.md).',
+        epilog=epilog)
+    ap.parse_args(remove_ros_args(argv)[1:])
+
+
 def main(args=None):
+    import sys
+    _parse_cli(sys.argv if args is None else args)
     rclpy.init(args=args)
     try:
         node = CameraNode()

@@ -32,9 +32,9 @@ driver:
     image_qos: reliable            # reliable or sensor_data
 
     urscript:
-      robot_host: 192.168.1.102    # the UR controller
+      robot_host: 127.0.0.1        # the UR controller: set your robot's address (default: a fake controller here)
       secondary_port: 30002
-      pc_host: 192.168.1.10        # this PC as the robot sees it (the script connects back)
+      pc_host: 127.0.0.1           # this PC as the robot sees it (the script connects back): set it for a real robot
       callback_bind_host: 0.0.0.0
       callback_port: 30010
       connect_timeout_s: 2.0

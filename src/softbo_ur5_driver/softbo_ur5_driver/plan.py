@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     lim.add_argument("--workspace-max-mm", type=_floats(3), default=list(DEFAULT_LIMITS.workspace_max_mm))
     lim.add_argument("--max-reach-mm", type=float, default=DEFAULT_LIMITS.max_reach_mm)
     cb = ap.add_argument_group("the program's callback and start check (the urscript backend's parameters)")
-    cb.add_argument("--pc-host", default="192.168.1.10", help="IPv4 address the robot reports back to")
+    cb.add_argument("--pc-host", default="127.0.0.1", help="IPv4 address the robot reports back to")
     cb.add_argument("--callback-port", type=int, default=30010)
     cb.add_argument("--start-tolerance-mm", type=float, default=5.0)
     ap.add_argument("--home-velocity-mm-s", type=float, default=100.0, help="return velocity, mm/s")

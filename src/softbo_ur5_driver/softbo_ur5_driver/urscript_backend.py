@@ -40,9 +40,9 @@ class _Line:
 
 class URScriptBackend(Backend):
     PARAMETERS = {
-        "robot_host": ("192.168.1.102", "IP address or host name of the UR controller"),
+        "robot_host": ("127.0.0.1", "IP address or host name of the UR controller (set it to your robot's; the default is the fake controller on this machine)"),
         "secondary_port": (30002, "TCP port of the controller's secondary client interface"),
-        "pc_host": ("192.168.1.10", "IPv4 address of this PC as the robot sees it; each program "
+        "pc_host": ("127.0.0.1", "IPv4 address of this PC as the robot sees it (set it for a real robot); each program "
                     "connects back to it to report start and arrival"),
         "callback_bind_host": ("0.0.0.0", "local address the callback server listens on"),
         "callback_port": (30010, "TCP port the callback server listens on (the program connects to it)"),

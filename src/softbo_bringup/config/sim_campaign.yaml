@@ -1,0 +1,37 @@
+# The shared parameter file of a simulated softbo campaign: every node reads it
+# (`bringup --params FILE`, or `ros2 launch softbo_bringup softbo.launch.py params_file:=FILE`).
+# Keys under /** apply to every node; the others to the node of that name.
+# Full-size run: set driver mujoco.camera_width_px/height_px to 640/360 and camera
+# energy_threshold to 150.0 (E_th scales as (W/640)^1.2 in this world, docs/sim.md).
+/**:
+  ros__parameters:
+    image_qos: reliable            # the simulated webcam publishes reliably: no frame is lost
+
+driver:
+  ros__parameters:
+    backend: mujoco
+    home_velocity_mm_s: 200.0      # gentle return to P_S, mm/s
+    home_acceleration_mm_s2: 500.0 # mm/s^2
+    home_settle_s: 2.0             # s of simulated time held still at P_S before the next trial
+    settle_wait_timeout_s: 600.0   # wall-clock s: the simulation may run slower than real time
+    mujoco:
+      camera_width_px: 320
+      camera_height_px: 180
+      camera_fps: 30.0
+      real_time_factor: 0.0        # as fast as the machine allows (stamps stay in simulated time)
+      seed: 0
+
+camera:
+  ros__parameters:
+    energy_threshold: 65.3         # E_th at 320x180 in the simulated world: 150 x (320/640)^1.2
+    settle_timeout_s: 40.0         # s of frame stamps after arrival; the longest ringing is ~20 s
+    frame_watchdog_s: 30.0         # wall-clock s without a frame before an armed trial times out
+
+optimize:
+  ros__parameters:
+    method: proposed
+    seed: 0
+    retries: 2
+    service_wait_s: 120.0
+    trial_timeout_s: 900.0
+    max_trials: 150
