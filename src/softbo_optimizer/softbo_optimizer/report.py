@@ -172,7 +172,7 @@ def figure_energy(bag, trials, path):
             thresholds.add(s.energy_threshold)
         plotted += 1
     for th in sorted(thresholds):
-        ax.axhline(th, color='grey', ls='--', lw=1, label=f'E_th = {th:g}')
+        ax.axhline(th, color='grey', ls='--', lw=1, label=f'E_th = {th:.4g}')
     if not plotted:
         ax.text(0.5, 0.5, 'no VibrationEnergy recorded for these trials', ha='center',
                 va='center', transform=ax.transAxes)
