@@ -183,3 +183,64 @@ def test_bad_caps_are_refused():
                      ({'max_time_s': float('nan')}, 'max_time_s')):
         with pytest.raises(ValueError, match=text):
             make(ok_trial([]), [], **kw)
+
+
+def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
+    """Refusals that say "robot not ready"/"busy" are pauses: no attempt is spent, and the
+    trial runs once the driver accepts it; a real failure still counts."""
+    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.core.domain import Domain
+    from softbo_optimizer.core.methods import make_optimizer
+    answers = ([TrialResult(False, 'robot not ready: protective stop')] * 5
+               + [TrialResult(False, 'busy: trial 3 is running; one trial at a time')]
+               + [TrialResult(True, '', 1.0, 1.0, 2.0, 3.0)] * 3)
+    calls, pauses, resumes, slept = [], [], [], []
+
+    def run(trial_id, setting):
+        calls.append(trial_id)
+        return answers[len(calls) - 1]
+    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
+    records = []
+    camp = Campaign(opt, run, records.append, method='proposed', trial_ids=iter(range(1, 100)),
+                    retries=0, max_trials=2, sleep=slept.append, pause_poll_s=0.5,
+                    on_pause=lambda n, r: pauses.append((n, r)),
+                    on_resume=lambda n, s: resumes.append(n))
+    camp.run()
+    assert [r.status for r in records] == [0, 0]          # retries=0, yet nothing failed
+    assert records[0].trial_id == 7 and records[0].attempts == 1
+    assert len(set(calls)) == len(calls) == 8             # every ask a fresh trial id
+    assert pauses == [(1, 'robot not ready: protective stop')] and resumes == [1]
+    assert slept == [0.5] * 6
+
+
+def test_a_pause_can_be_capped_and_then_fails_the_trial():
+    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.core.domain import Domain
+    from softbo_optimizer.core.methods import make_optimizer
+    t = [0.0]
+
+    def sleep(s):
+        t[0] += s
+    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
+    records = []
+    camp = Campaign(opt, lambda i, s: TrialResult(False, 'robot not ready: emergency stop'),
+                    records.append, method='proposed', trial_ids=iter(range(1, 1000)), retries=1,
+                    max_trials=1, sleep=sleep, clock=lambda: t[0], pause_poll_s=1.0, max_pause_s=5.0)
+    camp.run()
+    assert len(records) == 1 and records[0].status == 1
+    assert records[0].reason == 'robot not ready: emergency stop' and records[0].attempts == 2
+    assert 5.0 <= t[0] <= 8.0
+
+
+def test_stop_request_while_paused_records_nothing():
+    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.core.domain import Domain
+    from softbo_optimizer.core.methods import make_optimizer
+    stop = []
+    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
+    records = []
+    camp = Campaign(opt, lambda i, s: TrialResult(False, 'robot not ready: protective stop'),
+                    records.append, method='proposed', trial_ids=iter(range(1, 1000)),
+                    sleep=lambda s: stop.append(1), should_stop=lambda: len(stop) >= 3)
+    camp.run()
+    assert records == [] and 'while paused' in camp.stop_reason

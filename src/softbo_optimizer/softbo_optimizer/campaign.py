@@ -11,6 +11,11 @@ and the record says STATUS_FAILED with the last reason. A request the driver rej
 validation refused the setting, nothing moved) is not retried: the same request would be
 refused again. It is told as failed and recorded as STATUS_REJECTED. Nothing is dropped.
 
+Pauses: a refusal that says the robot is not ready ("robot not ready: protective stop") or the
+driver is busy ("busy: ...") is no attempt at all (nothing moved): the campaign announces a
+pause, asks again every `pause_poll_s` with a fresh trial id, and goes on when the driver accepts
+(after `max_pause_s`, if set, the refusals count as failed attempts again).
+
 Stopping: the optimiser's own rule (`done`), a cap on trials (counting failed ones), a cap on
 campaign time, or a stop request (Ctrl-C), checked between trials only: a trial that has
 started is always finished and recorded.
@@ -155,6 +160,20 @@ def progress_line(o: TrialOutcome) -> str:
     return line
 
 
+PAUSE_PREFIXES = ('robot not ready:', 'busy:')
+
+
+def is_pause(result: 'TrialResult') -> bool:
+    """A refusal that means "not now" rather than "this trial failed": the driver says the
+    robot is not ready (protective or emergency stop, not running, away from P_S) or that it
+    is busy with another trial. Nothing moved; the campaign waits instead of failing trials."""
+    if result.success or result.rejected:
+        return False
+    t_moved = _finite_or_nan(result.t_op_measured_s)
+    moved = math.isfinite(t_moved) and t_moved > 0
+    return not moved and (result.message or '').lower().startswith(PAUSE_PREFIXES)
+
+
 class AbortCampaign(Exception):
     """Raised by run_trial to end the campaign at once, the trial in progress unrecorded
     (a second Ctrl-C, a driver that went away). The bag then ends at the previous trial."""
@@ -172,7 +191,10 @@ class Campaign:
                  on_failed_attempt: Callable[[int, int, int, 'TrialResult'], None] = None,
                  clock: Callable[[], float] = time.monotonic,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
-                 trials_before: int = 0):
+                 trials_before: int = 0,
+                 pause_poll_s: float = 2.0, max_pause_s: float = 0.0,
+                 on_pause: Callable[[int, str], None] = None,
+                 on_resume: Callable[[int, float], None] = None):
         if retries < 0:
             raise ValueError(f'retries must be >= 0, got {retries}')
         if max_trials < 0:
@@ -191,6 +213,14 @@ class Campaign:
         if not retry_delay_s >= 0:
             raise ValueError(f'retry_delay_s must be >= 0, got {retry_delay_s}')
         self.retry_delay_s = float(retry_delay_s)
+        if not pause_poll_s > 0:
+            raise ValueError(f'pause_poll_s must be > 0, got {pause_poll_s}')
+        if not max_pause_s >= 0:
+            raise ValueError(f'max_pause_s must be >= 0 (0 = wait as long as it takes), got {max_pause_s}')
+        self.pause_poll_s = float(pause_poll_s)
+        self.max_pause_s = float(max_pause_s)
+        self.on_pause = on_pause
+        self.on_resume = on_resume
         self.sleep = sleep
         self.should_stop = should_stop
         self.on_failed_attempt = on_failed_attempt
@@ -224,6 +254,7 @@ class Campaign:
         decision = dict(getattr(opt, 'last_decision', {}) or {})
         n = self.n + 1
         attempts, ids = 0, []
+        paused_since = None
         result = TrialResult(success=False, message='not run')
         while attempts <= self.retries:
             if attempts and self.retry_delay_s:
@@ -242,6 +273,23 @@ class Campaign:
                 result = TrialResult(success=False, message=(
                     f'driver reported success without a finite t_cy ({result.t_cy_s!r})'),
                     t_op_s=result.t_op_s, t_op_measured_s=result.t_op_measured_s)
+            if is_pause(result) and not (self.max_pause_s and paused_since is not None
+                                         and self.clock() - paused_since > self.max_pause_s):
+                # The robot needs a person (a protective stop) or is still busy with a trial
+                # of an earlier run: nothing moved, so this is no attempt. Wait and ask again.
+                attempts -= 1
+                if paused_since is None:
+                    paused_since = self.clock()
+                    if self.on_pause is not None:
+                        self.on_pause(n, result.message)
+                if self.should_stop():
+                    self.stop_reason = f'stopped on request while paused ({result.message})'
+                    return None
+                self.sleep(self.pause_poll_s)
+                continue
+            if paused_since is not None and self.on_resume is not None:
+                self.on_resume(n, self.clock() - paused_since)
+                paused_since = None
             if result.success or result.rejected:
                 break
             if self.on_failed_attempt is not None:

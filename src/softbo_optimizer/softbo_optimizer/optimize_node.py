@@ -143,6 +143,15 @@ class OptimizeNode(Node):
         d('service_wait_s', 30.0, _descriptor(
             'how long to wait for the driver\'s softbo/run_trial service, s'))
         d('trial_timeout_s', 300.0, _descriptor('longest wait for one RunTrial answer, s'))
+        d('pause_poll_s', 2.0, _descriptor(
+            'while the driver says the robot is not ready (a protective stop) or busy, ask again '
+            'this often, s (> 0); such refusals pause the campaign and use up no retry'))
+        d('max_pause_s', 0.0, _descriptor(
+            'after this long paused, refusals count as failed attempts again, s (0 = wait as long '
+            'as it takes for a person to clear the stop)'))
+        d('driver_lost_s', 3.0, _descriptor(
+            'a trial whose driver has had no RunTrial server for this long, or whose driver node '
+            'restarted, is failed (its answer is lost) and retried, s (> 0)'))
         d('retry_delay_s', 2.0, _descriptor(
             'wait before retrying a failed attempt, s (a driver still finishing a timed-out '
             'trial answers "busy" meanwhile)'))
@@ -222,6 +231,9 @@ class OptimizeNode(Node):
                   ('service_wait_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
                   ('trial_timeout_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
                   ('retry_delay_s', lambda v: _num(v) and v >= 0, 'a number >= 0 s'),
+                  ('pause_poll_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
+                  ('max_pause_s', lambda v: _num(v) and v >= 0, 'a number >= 0 s'),
+                  ('driver_lost_s', lambda v: _num(v) and v > 0, 'a number > 0 s'),
                   ('image_qos', lambda v: v in ('sensor_data', 'reliable'),
                    'sensor_data or reliable')]
         for name, ok, allowed in checks:
@@ -234,6 +246,9 @@ class OptimizeNode(Node):
                 'service_wait_s': float(self._p('service_wait_s')),
                 'trial_timeout_s': float(self._p('trial_timeout_s')),
                 'retry_delay_s': float(self._p('retry_delay_s')),
+                'pause_poll_s': float(self._p('pause_poll_s')),
+                'max_pause_s': float(self._p('max_pause_s')),
+                'driver_lost_s': float(self._p('driver_lost_s')),
                 'record_images': bool(self._p('record_images')),
                 'image_topic': self._p('image_topic'), 'image_qos': self._p('image_qos'),
                 'result_file': self._p('result_file')}
@@ -311,6 +326,18 @@ class OptimizeNode(Node):
             f'the driver\'s service {self.client.srv_name} did not appear within {timeout_s:g} s '
             '(is the driver running, in the same ROS_DOMAIN_ID and namespace?)')
 
+    def _driver_endpoints(self):
+        """{node name: endpoint gids} of the publishers of softbo/motion_event (the driver's)."""
+        out = {}
+        try:
+            infos = self.get_publishers_info_by_topic(self.resolve_topic_name('softbo/motion_event'))
+        except Exception:  # the graph is advisory here; never fail a trial because of it
+            return out
+        for info in infos:
+            name = (info.node_namespace.rstrip('/') + '/' + info.node_name)
+            out.setdefault(name, set()).add(bytes(info.endpoint_gid))
+        return out
+
     def run_trial_call(self, cfg):
         def run(trial_id, setting):
             if not self.client.service_is_ready():
@@ -319,18 +346,38 @@ class OptimizeNode(Node):
                                        velocity_mm_s=float(setting[0]),
                                        acceleration_mm_s2=float(setting[1]))
             done = threading.Event()
+            drivers_before = self._driver_endpoints()
             future = self.client.call_async(request)
             future.add_done_callback(lambda _f: done.set())
             deadline = time.monotonic() + cfg['trial_timeout_s']
+            no_server_since = None
+            next_check = time.monotonic() + 1.0
             while not done.wait(0.1):
                 if self.abort_requested.is_set():
                     future.cancel()
                     raise Aborted('stopped twice: trial in progress abandoned')
-                if time.monotonic() > deadline:
+                now = time.monotonic()
+                if now > deadline:
                     future.cancel()
                     return TrialResult(success=False, message=(
                         'no RunTrial answer within trial_timeout_s = '
                         f'{cfg["trial_timeout_s"]:g} s'))
+                if now < next_check:
+                    continue
+                next_check = now + 1.0
+                # A driver that died takes its answer with it: notice it (no server, or the
+                # same driver node back with a new identity) instead of waiting out the timeout.
+                if self.client.service_is_ready():
+                    no_server_since = None
+                else:
+                    no_server_since = no_server_since or now
+                restarted = _restarted(drivers_before, self._driver_endpoints())
+                if restarted or (no_server_since and now - no_server_since >= cfg['driver_lost_s']):
+                    future.cancel()
+                    what = (f'the driver node {restarted} restarted' if restarted
+                            else 'the driver\'s RunTrial server went away')
+                    return TrialResult(success=False, message=(
+                        f'{what} during trial {trial_id}: its answer is lost'))
             response = future.result()
             if response is None:
                 return TrialResult(success=False, message='RunTrial call failed (no response)')
@@ -341,6 +388,29 @@ class OptimizeNode(Node):
                                t_vib_s=response.t_vib_s, t_cy_s=response.t_cy_s,
                                rejected=rejected)
         return run
+
+
+def _announce_pause(cfg):
+    def announce(n, reason):
+        print(f'campaign paused before trial n={n}: the driver says "{reason}". Nothing moved. '
+              f'Clear it at the robot (e.g. release the protective stop); asking again every '
+              f'{cfg["pause_poll_s"]:g} s' + (f' for up to {cfg["max_pause_s"]:g} s'
+                                              if cfg['max_pause_s'] else '') + '.', flush=True)
+    return announce
+
+
+def _announce_resume(n, paused_s):
+    print(f'campaign resumed: the driver accepted trial n={n} after {paused_s:.1f} s paused',
+          flush=True)
+
+
+def _restarted(before, now):
+    """Name of a node that published softbo/motion_event before and does so now under a new
+    identity (a restarted driver), or None."""
+    for name, gids in now.items():
+        if name in before and gids - before[name]:
+            return name
+    return None
 
 
 def _moved(response) -> bool:
@@ -487,6 +557,8 @@ def run_campaign(node: OptimizeNode) -> int:
         trial_ids=campaign_bag.trial_id_sequence(node.writer.index), first_n=first_n,
         max_trials=cfg['max_trials'], max_time_s=cfg['max_time_s'], retries=cfg['retries'],
         retry_delay_s=cfg['retry_delay_s'], sleep=node.abort_requested.wait,
+        pause_poll_s=cfg['pause_poll_s'], max_pause_s=cfg['max_pause_s'],
+        on_pause=_announce_pause(cfg), on_resume=_announce_resume,
         should_stop=node.stop_requested.is_set, on_failed_attempt=_log_failed_attempt(cfg))
     code = EXIT_OK
     try:
