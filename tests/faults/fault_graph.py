@@ -1,0 +1,219 @@
+"""Shared pieces of the fault tests: parameter files, the graph's processes, a MotionEvent
+watcher and process scanning. Reuses the driver and optimize-node test helpers (imported
+from their folders) instead of copying them."""
+import copy
+import importlib.util
+import json
+import os
+import signal
+import threading
+import time
+
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TESTS = os.path.dirname(HERE)
+HOSTILE = os.path.join(HERE, 'hostile.py')
+
+for _folder in ('driver', 'optimizer_node'):
+    _path = os.path.join(TESTS, _folder)
+    if _path not in os.sys.path:
+        os.sys.path.insert(0, _path)
+
+from driver_helpers import SETTLED_PEER, Caller, Fake, driver_args, free_port  # noqa: E402,F401
+from layout import check_bag_dir  # noqa: E402,F401
+
+
+def _load(name, path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# tests/optimizer_node/conftest.py holds progress-line parsing and SMALL_DOMAIN; loaded under
+# its own name so it never shadows the conftest module pytest already knows.
+_opt = _load('optimizer_node_helpers', os.path.join(TESTS, 'optimizer_node', 'conftest.py'))
+progress = _opt.progress
+executable = _opt.executable
+SMALL_DOMAIN = _opt.SMALL_DOMAIN
+
+PHASE_STARTED, PHASE_ARRIVED, PHASE_HOME, PHASE_ABORTED = 0, 1, 2, 3
+
+# A 4-setting domain: the optimiser's first trials come quickly, the settings are all fast.
+SIM_DOMAIN = {'velocity_min_mm_s': 800.0, 'velocity_max_mm_s': 900.0,
+              'acceleration_min_mm_s2': 2300.0, 'acceleration_max_mm_s2': 2700.0,
+              'acceleration_step_mm_s2': 400.0}
+
+
+def _nest(flat):
+    out = {}
+    for key, value in flat.items():
+        node = out
+        parts = key.split('.')
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def _merge(base, extra):
+    for key, value in extra.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            _merge(base[key], value)
+        else:
+            base[key] = value
+    return base
+
+
+def write_params(path, nodes):
+    """nodes: {node name or '/**': {dotted.key: value}} -> a ros__parameters file at path."""
+    doc = {name: {'ros__parameters': _nest(params)} for name, params in nodes.items()}
+    with open(path, 'w') as f:
+        yaml.safe_dump(doc, f, sort_keys=True)
+    return str(path)
+
+
+def sim_params(path, width=96, height=54, driver=None, camera=None, optimize=None):
+    """The shipped sim_campaign.yaml made small and quick for a test, written to path.
+
+    The real file is the base, so a test runs what a user runs, only at a small resolution
+    (E_th scaled as docs/sim.md says), with short wall-clock timeouts and a small domain.
+    """
+    from ament_index_python.packages import get_package_share_directory
+    from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    shipped = os.path.join(get_package_share_directory('softbo_bringup'), 'config',
+                           'sim_campaign.yaml')
+    with open(shipped) as f:
+        doc = copy.deepcopy(yaml.safe_load(f))
+    small = {
+        'driver': {'home_velocity_mm_s': 500.0, 'home_acceleration_mm_s2': 2000.0,
+                   'home_settle_s': 0.5, 'settle_wait_timeout_s': 15.0,
+                   'mujoco.camera_width_px': width, 'mujoco.camera_height_px': height,
+                   'mujoco.real_time_factor': 0.0},
+        'camera': {'energy_threshold': float(scaled_threshold(width, height)),
+                   'settle_timeout_s': 25.0, 'frame_watchdog_s': 5.0},
+        'optimize': {'retry_delay_s': 1.0, 'service_wait_s': 60.0, 'trial_timeout_s': 120.0,
+                     'pause_poll_s': 0.5, 'max_trials': 4,
+                     **{f'domain.{k}': v for k, v in SIM_DOMAIN.items()}},
+    }
+    for name, extra in (('driver', driver), ('camera', camera), ('optimize', optimize)):
+        small[name].update(extra or {})
+    for name, params in small.items():
+        _merge(doc.setdefault(name, {}).setdefault('ros__parameters', {}), _nest(params))
+    with open(path, 'w') as f:
+        yaml.safe_dump(doc, f, sort_keys=True)
+    return str(path)
+
+
+def node_args(package, exe, name, *params_files):
+    args = [executable(package, exe), '--ros-args', '-r', f'__node:={name}']
+    for p in params_files:
+        args += ['--params-file', str(p)]
+    return args
+
+
+def start_fake(spawn):
+    """The fake UR controller on free ports (the only stand-in allowed: the robot itself)."""
+    proc = spawn([executable('softbo_ur5_driver', 'fake_controller'), '--secondary-port', '0',
+                  '--control-port', '0', '--tcp-mm', '250,-400,150'], name='fake_controller')
+    assert proc.wait_for_output('"control_port"', 30), proc.output()
+    line = next(ln for ln in proc.output().splitlines() if ln.startswith('{'))
+    return Fake(proc, json.loads(line))
+
+
+def records(bag_dir):
+    """TrialRecords in the bag, read with softbo's reader (it reads files cut by a kill)."""
+    from softbo_optimizer.bag import BagReader
+    return [m for _msg, m in BagReader(str(bag_dir)).decoded(['/softbo/trials'])]
+
+
+def assert_records_are_the_printed_lines(recs, lines):
+    """Every printed progress line is a TrialRecord in the bag, in order, and nothing else."""
+    assert len(recs) == len(lines) > 0, (len(recs), lines)
+    status = {0: 'ok', 1: 'FAILED', 2: 'REJECTED'}
+    for r, p in zip(recs, lines):
+        assert (r.n, r.trial_id, r.velocity_mm_s, r.acceleration_mm_s2, status[r.status]) == (
+            p['n'], p['trial_id'], p['v'], p['a'], p['status']), (r, p)
+
+
+class MotionWatch:
+    """An in-test node that collects softbo/motion_event (spun in a background thread)."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from softbo_msgs.msg import MotionEvent
+        self.node = rclpy.create_node('fault_test_watch', context=context)
+        self.events = []
+        self._lock = threading.Lock()
+        self.node.create_subscription(MotionEvent, 'softbo/motion_event', self._on_event,
+                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while not self._stop.is_set():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down at teardown
+                return
+
+    def _on_event(self, msg):
+        with self._lock:
+            self.events.append((msg.trial_id, msg.phase, msg.reason))
+
+    def wait_for(self, trial_id, phase, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            with self._lock:
+                if any(e[0] == trial_id and e[1] == phase for e in self.events):
+                    return True
+            time.sleep(0.01)
+        return False
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def pids_with(text):
+    """Pids of live processes whose command line contains text (a test's own tmp path)."""
+    out = []
+    me = os.getpid()
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit() or int(entry) == me:
+            continue
+        try:
+            with open(f'/proc/{entry}/cmdline', 'rb') as f:
+                cmd = f.read().replace(b'\0', b' ').decode(errors='replace')
+            with open(f'/proc/{entry}/stat') as f:
+                state = f.read().rsplit(')', 1)[1].split()[0]
+        except OSError:
+            continue
+        if text in cmd and state != 'Z':
+            out.append(int(entry))
+    return out
+
+
+def kill_group_of(pid):
+    """SIGKILL the process group of pid (a node and the re-executed child of the ROS wheels)."""
+    try:
+        os.killpg(os.getpgid(pid), signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+def wait_until(predicate, timeout_s, step_s=0.05):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(step_s)
+    return predicate()

@@ -1,0 +1,84 @@
+"""The camera or the driver dies mid-trial (SIGKILL) on the simulated lab run by `bringup`,
+which restarts it: the trial is retried, the campaign reaches its cap, nothing recorded is
+lost, and when bringup exits no process of the run is left."""
+import os
+import re
+
+import pytest
+
+from fault_graph import (PHASE_ARRIVED, MotionWatch, assert_records_are_the_printed_lines,
+                         check_bag_dir, executable, kill_group_of, pids_with, progress, records,
+                         sim_params, wait_until)
+
+MAX_TRIALS = 4
+VICTIM_TRIAL = 2   # killed right after this trial's ARRIVED
+
+
+@pytest.fixture
+def watch(ros_context):
+    w = MotionWatch(ros_context)
+    yield w
+    w.close()
+
+
+def _run_bringup_and_kill(tmp_path, spawn, watch, victim):
+    params = sim_params(tmp_path / 'params.yaml')
+    bringup = spawn([executable('softbo_bringup', 'bringup'), '--params', params,
+                     '--runs', str(tmp_path / 'runs'), '--max-trials', str(MAX_TRIALS),
+                     '--no-report'], name='bringup', cwd=str(tmp_path))
+    assert watch.wait_for(VICTIM_TRIAL, PHASE_ARRIVED, 60), bringup.output()
+    # the node's process: its command line names it and this test's parameter file
+    victims = [p for p in pids_with(f'__node:={victim}') if p in pids_with(params)]
+    assert victims, bringup.output()
+    for pid in victims:
+        kill_group_of(pid)
+    assert bringup.wait(80) == 0, bringup.output()
+    out = bringup.output()
+    run_dir = re.search(r'campaign folder: (\S+)', out).group(1)
+    return out, run_dir, params
+
+
+def _check_campaign(out, run_dir, params, victim):
+    assert f'{victim} exited with code -9: restarting it' in out, out
+    lines = progress(out)
+    bag = os.path.join(run_dir, 'bag')
+    recs = records(bag)
+    # everything printed is in the bag, and the campaign went on to its cap
+    assert_records_are_the_printed_lines(recs, lines)
+    assert [r.n for r in recs] == list(range(1, MAX_TRIALS + 1)), out
+    hit = recs[VICTIM_TRIAL - 1]
+    # the killed trial was retried with a fresh id (or, at worst, recorded FAILED with why)
+    assert hit.attempts >= 2 or (hit.status == 1 and hit.reason), hit
+    # the record carries the last attempt's id: a fresh one, never the killed trial's
+    assert hit.trial_id > VICTIM_TRIAL and hit.trial_id not in [r.trial_id for r in recs if r is not hit]
+    assert f'attempt 1 of trial n={VICTIM_TRIAL} (id {VICTIM_TRIAL}) failed' in out, out
+    assert all(r.status == 0 for i, r in enumerate(recs) if i != VICTIM_TRIAL - 1), out
+    # the bag is whole (footer, summary) and holds every trial's events
+    messages, _info = check_bag_dir(bag)
+    assert [r.n for r in messages['/softbo/trials']] == list(range(1, MAX_TRIALS + 1))
+    # bringup left nothing behind: no process names this run's files any more
+    assert wait_until(lambda: not pids_with(params) and not pids_with(run_dir), 5), (
+        pids_with(params), pids_with(run_dir))
+    return recs, messages
+
+
+def test_camera_killed_mid_trial_is_restarted_and_the_campaign_completes(
+        tmp_path, spawn, watch):
+    out, run_dir, params = _run_bringup_and_kill(tmp_path, spawn, watch, 'camera')
+    recs, messages = _check_campaign(out, run_dir, params, 'camera')
+    # the driver waited settle_wait_timeout_s for the dead camera, then disarmed the trial
+    assert f'no Settled for trial {VICTIM_TRIAL} within settle_wait_timeout_s' in out, out
+    aborted = [e for e in messages['/softbo/motion_event']
+               if e.trial_id == VICTIM_TRIAL and e.phase == 3]
+    assert aborted and 'settle_wait_timeout_s' in aborted[0].reason
+
+
+def test_driver_killed_mid_trial_comes_back_and_the_campaign_completes(
+        tmp_path, spawn, watch):
+    out, run_dir, params = _run_bringup_and_kill(tmp_path, spawn, watch, 'driver')
+    recs, _messages = _check_campaign(out, run_dir, params, 'driver')
+    # the optimiser noticed the driver's loss instead of waiting out trial_timeout_s
+    assert re.search(rf'attempt 1 of trial n={VICTIM_TRIAL} \(id {VICTIM_TRIAL}\) failed: the '
+                     r"(driver node \S+ restarted|driver's RunTrial server went away) during "
+                     rf'trial {VICTIM_TRIAL}: its answer is lost', out), out
+    assert recs[VICTIM_TRIAL - 1].status == 0, out
