@@ -1,0 +1,72 @@
+"""The optimiser is killed -9 mid-trial on the simulated lab (driver and camera keep running)
+and restarted on its bag: the campaign resumes, no completed trial is lost, the driver's
+"busy" with the orphaned trial pauses it (no failed attempt), and the decisions after the
+resume are those of an uninterrupted run given the recorded results (`replay --offline`)."""
+import os
+import re
+import signal
+
+from fault_graph import (PHASE_ARRIVED, MotionWatch, assert_records_are_the_printed_lines,
+                         check_bag_dir, executable, node_args, progress, records, sim_params,
+                         write_params)
+
+MAX_TRIALS = 4
+KILLED_IN = 2
+
+
+def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
+        tmp_path, spawn, ros_context):
+    # Real time (real_time_factor 1) and a 3 s hold at P_S: the orphaned trial keeps the
+    # driver busy for a few seconds after the kill, long enough for the resumed optimiser
+    # to meet it.
+    params = sim_params(tmp_path / 'params.yaml', driver={
+        'mujoco.real_time_factor': 1.0, 'home_settle_s': 3.0, 'settle_wait_timeout_s': 40.0})
+    bag = str(tmp_path / 'campaign')
+    first = write_params(tmp_path / 'first.yaml', {'optimize': {
+        'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 5}})
+    again = write_params(tmp_path / 'again.yaml', {'optimize': {
+        'resume_bag': bag, 'max_trials': MAX_TRIALS, 'seed': 5}})
+    watch = MotionWatch(ros_context)
+    try:
+        camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
+        driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
+        assert camera.wait_for_output('camera ready', 30), camera.output()
+        assert driver.wait_for_output('driver ready', 60), driver.output()
+        opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, first),
+                    name='optimize')
+        assert watch.wait_for(KILLED_IN, PHASE_ARRIVED, 90), opt.output() + driver.output()
+        opt.signal_group(signal.SIGKILL)
+        opt.wait(10)
+        printed = progress(opt.output())
+        assert len(printed) == KILLED_IN - 1, opt.output()
+        # every trial it printed (printing comes after the fsync) is in the bag already
+        assert_records_are_the_printed_lines(records(bag), printed)
+
+        resumed = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, again),
+                        name='resumed')
+        assert resumed.wait(120) == 0, resumed.output() + driver.output()[-3000:]
+    finally:
+        watch.close()
+    out = resumed.output()
+    assert f'resuming after trial {KILLED_IN - 1}' in out, out
+    continued = progress(out)
+    assert [p['n'] for p in continued] == list(range(KILLED_IN, MAX_TRIALS + 1)), out
+    # trial ids of the continuation file: never the id the killed process had just sent
+    assert min(p['trial_id'] for p in continued) >= 1_000_000
+    # the orphaned trial made the driver answer "busy": that paused, it cost no attempt
+    assert 'failed: busy' not in out, out
+    if 'busy: trial' in driver.output():
+        assert re.search(r'campaign paused before trial n=\d+: the driver says "busy:', out), out
+        assert 'campaign resumed: the driver accepted trial' in out, out
+    recs = records(bag)
+    assert_records_are_the_printed_lines(recs, printed + continued)
+    assert all(r.status == 0 and r.attempts == 1 for r in recs), out
+    messages, _info = check_bag_dir(bag)  # every file closed, the cut one completed
+    assert [r.n for r in messages['/softbo/trials']] == list(range(1, MAX_TRIALS + 1))
+    # the resumed run decides as the uninterrupted one would, given the recorded results
+    rep = spawn([executable('softbo_optimizer', 'replay'), bag, '--offline'], name='replay')
+    assert rep.wait(60) == 0, rep.output()
+    assert f'reproducible: all {MAX_TRIALS} decisions' in rep.output(), rep.output()
+    for proc in (camera, driver):
+        assert proc.proc.poll() is None and 'Traceback' not in proc.output(), proc.output()
+    assert os.path.isfile(os.path.join(bag, 'campaign_1.mcap'))
