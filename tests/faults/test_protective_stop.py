@@ -1,0 +1,75 @@
+"""A protective stop mid-campaign (urscript backend on the fake UR controller, a stand-in
+Settled publisher since the fake renders no images): the trial in progress is aborted with
+that reason, the campaign pauses with a clear message (nothing recorded, nothing sent, no
+retry used up while paused) and goes on to its cap once the stop is cleared."""
+import re
+import time
+
+from fault_graph import (PHASE_ABORTED, PHASE_STARTED, SETTLED_PEER, MotionWatch,
+                         assert_records_are_the_printed_lines, check_bag_dir, driver_args,
+                         executable, free_port, progress, records, start_fake, wait_until,
+                         write_params)
+
+MAX_TRIALS = 3
+STOPPED_IN = 2   # the protective stop comes while this trial moves
+
+
+def test_protective_stop_aborts_the_trial_pauses_the_campaign_and_clear_resumes_it(
+        tmp_path, spawn, python_exe, ros_context):
+    fake = start_fake(spawn)
+    # a 250 mm U-path at 100-200 mm/s: each motion takes 1.5-3 s, time to stop it midway
+    driver = spawn(driver_args(fake, free_port(), d1_mm=50.0, d2_mm=150.0), name='driver')
+    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.7'], name='settled_peer')
+    assert driver.wait_for_output('driver ready', 60), driver.output()
+    assert peer.wait_for_output('peer ready', 60), peer.output()
+    bag = str(tmp_path / 'campaign')
+    params = write_params(tmp_path / 'optimize.yaml', {'optimize': {
+        'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 1, 'retries': 1,
+        'retry_delay_s': 0.5, 'pause_poll_s': 0.5,
+        'domain.velocity_min_mm_s': 100.0, 'domain.velocity_max_mm_s': 200.0,
+        'domain.velocity_step_mm_s': 100.0, 'domain.acceleration_min_mm_s2': 1500.0,
+        'domain.acceleration_max_mm_s2': 1700.0, 'domain.acceleration_step_mm_s2': 200.0}})
+    watch = MotionWatch(ros_context)
+    try:
+        opt = spawn([executable('softbo_optimizer', 'optimize'), '--ros-args', '-r',
+                     '__node:=optimize', '--params-file', params], name='optimize')
+        assert watch.wait_for(STOPPED_IN, PHASE_STARTED, 60), opt.output() + driver.output()
+        time.sleep(0.3)
+        fake.cmd('protective_stop')
+        assert watch.wait_for(STOPPED_IN, PHASE_ABORTED, 10), driver.output()
+        assert opt.wait_for_output('campaign paused before trial', 20), opt.output()
+        # paused: nothing recorded, nothing sent to the robot, for as long as the stop holds
+        programs = len(fake.programs())
+        lines = len(progress(opt.output()))
+        time.sleep(4.0)
+        assert len(fake.programs()) == programs, fake.programs()[programs:]
+        assert len(progress(opt.output())) == lines == STOPPED_IN - 1, opt.output()
+        assert opt.proc.poll() is None
+        fake.cmd('clear')
+        assert opt.wait(60) == 0, opt.output() + driver.output()[-3000:]
+    finally:
+        watch.close()
+    out = opt.output()
+    aborted = [e for e in watch.events if e[1] == PHASE_ABORTED]
+    assert aborted == [(STOPPED_IN, PHASE_ABORTED, 'protective stop')], watch.events
+    assert (f'attempt 1 of trial n={STOPPED_IN} (id {STOPPED_IN}) failed: aborted: protective '
+            'stop; retrying') in out, out
+    assert re.search(rf'campaign paused before trial n={STOPPED_IN}: the driver says "robot not '
+                     r'ready: protective stop"\. Nothing moved\.', out), out
+    assert out.count('campaign paused') == 1, out      # announced once, not per poll
+    assert re.search(rf'campaign resumed: the driver accepted trial n={STOPPED_IN} after', out)
+    lines = progress(out)
+    recs = records(bag)
+    assert_records_are_the_printed_lines(recs, lines)
+    assert [r.n for r in recs] == list(range(1, MAX_TRIALS + 1)), out
+    assert all(r.status == 0 for r in recs), out
+    # the stopped trial: its aborted attempt plus one that ran; the pause polls cost nothing
+    # (retries = 1 would be used up otherwise)
+    assert recs[STOPPED_IN - 1].attempts == 2, recs[STOPPED_IN - 1]
+    assert [r.attempts for r in recs if r.n != STOPPED_IN] == [1] * (MAX_TRIALS - 1)
+    # the robot was retraced to P_S before the next trial ran
+    assert 'retracing the U-path' in driver.output(), driver.output()
+    messages, _info = check_bag_dir(bag)
+    recorded_aborts = [e for e in messages['/softbo/motion_event'] if e.phase == PHASE_ABORTED]
+    assert [(e.trial_id, e.reason) for e in recorded_aborts] == [(STOPPED_IN, 'protective stop')]
+    assert wait_until(lambda: not fake.cmd('status')['protective_stopped'], 1)
