@@ -22,5 +22,9 @@ export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-egl}"
 export SOFTBO_ROOT="$_softbo_root"
+# No ros2cli here (it is not on PyPI): a stand-in that does `ros2 run` the way ros2cli does.
+if ! command -v ros2 >/dev/null 2>&1; then
+  export PATH="$_softbo_root/scripts/shims:$PATH"
+fi
 unset _softbo_root
 eval "$_softbo_nounset"; unset _softbo_nounset

@@ -38,3 +38,20 @@ def test_console_script_is_where_ros2_run_looks_and_starts(pkg, exe):
     out = subprocess.run([path, "--help"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "usage" in (out.stdout + out.stderr).lower()
+
+
+@pytest.mark.parametrize("pkg,exe", ALL[:1] + ALL[-1:])
+def test_ros2_run_starts_it(pkg, exe):
+    """`ros2 run` (ros2cli's, or softbo's stand-in where ros2cli is missing) finds and starts it."""
+    import shutil
+    assert shutil.which("ros2"), "no ros2 on PATH: scripts/env.sh puts the stand-in there"
+    out = subprocess.run(["ros2", "run", pkg, exe, "--help"], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert f"usage: {exe}" in out.stdout.lower()
+
+
+def test_ros2_run_says_what_is_wrong():
+    out = subprocess.run(["ros2", "run", "softbo_camera", "no_such_exe"], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode != 0 and "no_such_exe" in out.stderr

@@ -13,17 +13,17 @@ driver:
     home_velocity_mm_s: 200.0      # gentle return to P_S, mm/s
     home_acceleration_mm_s2: 500.0 # mm/s^2
     home_settle_s: 2.0             # s of simulated time held still at P_S before the next trial
-    settle_wait_timeout_s: 600.0   # wall-clock s: the simulation may run slower than real time
+    settle_wait_timeout_s: 120.0   # wall-clock s (the simulation may run slower than real time)
     mujoco:
-      camera_width_px: 320
-      camera_height_px: 180
+      camera_width_px: 160        # the resolution the shipped world landscape was measured at
+      camera_height_px: 90
       camera_fps: 30.0
       real_time_factor: 0.0        # as fast as the machine allows (stamps stay in simulated time)
       seed: 0
 
 camera:
   ros__parameters:
-    energy_threshold: 65.3         # E_th at 320x180 in the simulated world: 150 x (320/640)^1.2
+    energy_threshold: 28.4         # E_th at 160x90 in the simulated world: 150 x (160/640)^1.2
     settle_timeout_s: 40.0         # s of frame stamps after arrival; the longest ringing is ~20 s
     frame_watchdog_s: 30.0         # wall-clock s without a frame before an armed trial times out
 
