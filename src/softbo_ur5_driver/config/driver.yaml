@@ -15,6 +15,8 @@ driver:
     # What a request may ask for (covers eq. 28: v 100..900 mm/s, a 1500..3700 mm/s^2).
     max_velocity_mm_s: 1000.0
     max_acceleration_mm_s2: 4000.0
+    min_velocity_mm_s: 1.0         # floors: a tiny setting would take for ever (URScript: 0 m/s)
+    min_acceleration_mm_s2: 1.0
     workspace_min_mm: [-800.0, -800.0, 20.0]
     workspace_max_mm: [800.0, 800.0, 900.0]
     max_reach_mm: 850.0            # a UR5's reach

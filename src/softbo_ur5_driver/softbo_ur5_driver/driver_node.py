@@ -52,6 +52,9 @@ PARAMETERS = {
     "tool_rotvec_rad": ([0.0, math.pi, 0.0], "tool orientation as a UR rotation vector, rad (same at every point)"),
     "max_velocity_mm_s": (1000.0, "largest velocity a request may ask for, mm/s"),
     "max_acceleration_mm_s2": (4000.0, "largest acceleration a request may ask for, mm/s^2"),
+    "min_velocity_mm_s": (1.0, "smallest velocity a request may ask for, mm/s (a tiny one would "
+                               "take for ever and is written into URScript as 0)"),
+    "min_acceleration_mm_s2": (1.0, "smallest acceleration a request may ask for, mm/s^2"),
     "workspace_min_mm": ([-800.0, -800.0, 20.0], "lower corner of the box every U-path point must be in, mm"),
     "workspace_max_mm": ([800.0, 800.0, 900.0], "upper corner of the box every U-path point must be in, mm"),
     "max_reach_mm": (850.0, "largest distance of a U-path point from the base origin, mm"),
@@ -87,7 +90,8 @@ class DriverNode(Node):
                           tuple(float(x) for x in p["tool_rotvec_rad"]))
         self.limits = Limits(float(p["max_velocity_mm_s"]), float(p["max_acceleration_mm_s2"]),
                              tuple(float(x) for x in p["workspace_min_mm"]),
-                             tuple(float(x) for x in p["workspace_max_mm"]), float(p["max_reach_mm"]))
+                             tuple(float(x) for x in p["workspace_max_mm"]), float(p["max_reach_mm"]),
+                             float(p["min_velocity_mm_s"]), float(p["min_acceleration_mm_s2"]))
         for key in ("home_settle_s", "settle_wait_timeout_s", "motion_timeout_margin_s",
                     "start_tolerance_mm", "ready_wait_s"):
             if not (math.isfinite(float(p[key])) and float(p[key]) >= 0):

@@ -32,6 +32,11 @@ class Limits:
     workspace_min_mm: Tuple[float, float, float] = (-800.0, -800.0, 20.0)
     workspace_max_mm: Tuple[float, float, float] = (800.0, 800.0, 900.0)
     max_reach_mm: float = 850.0
+    # Floors, not only "> 0": a tiny positive setting (1e-300 mm/s) passed every check, gave a
+    # motion of 1e302 s (the driver busy for ever) or t_op = 0 from a denormal acceleration,
+    # and is written into URScript as "0.000000" m/s. Found by tests/faults (hostile peer).
+    min_velocity_mm_s: float = 1.0
+    min_acceleration_mm_s2: float = 1.0
 
     def __post_init__(self):
         values = [self.max_velocity_mm_s, self.max_acceleration_mm_s2, self.max_reach_mm,
@@ -42,6 +47,13 @@ class Limits:
             raise ValueError(f"limits must be finite, got {values}")
         if self.max_velocity_mm_s <= 0 or self.max_acceleration_mm_s2 <= 0 or self.max_reach_mm <= 0:
             raise ValueError("max_velocity_mm_s, max_acceleration_mm_s2 and max_reach_mm must be > 0")
+        if not (math.isfinite(float(self.min_velocity_mm_s))
+                and 0 < self.min_velocity_mm_s <= self.max_velocity_mm_s):
+            raise ValueError(f"min_velocity_mm_s must be in (0, max_velocity_mm_s], got {self.min_velocity_mm_s}")
+        if not (math.isfinite(float(self.min_acceleration_mm_s2))
+                and 0 < self.min_acceleration_mm_s2 <= self.max_acceleration_mm_s2):
+            raise ValueError("min_acceleration_mm_s2 must be in (0, max_acceleration_mm_s2], "
+                             f"got {self.min_acceleration_mm_s2}")
         if any(lo >= hi for lo, hi in zip(self.workspace_min_mm, self.workspace_max_mm)):
             raise ValueError(f"workspace_min_mm {self.workspace_min_mm} must be below "
                              f"workspace_max_mm {self.workspace_max_mm} on every axis")
@@ -67,6 +79,12 @@ def check_setting(velocity_mm_s, acceleration_mm_s2, limits: Limits) -> Tuple[fl
     if not 0.0 < a <= limits.max_acceleration_mm_s2:
         raise RequestRejected(f"acceleration_mm_s2={a:g} is outside the allowed range "
                               f"(0, {limits.max_acceleration_mm_s2:g}] mm/s^2 (max_acceleration_mm_s2)")
+    if v < limits.min_velocity_mm_s:
+        raise RequestRejected(f"velocity_mm_s={v:g} is below min_velocity_mm_s="
+                              f"{limits.min_velocity_mm_s:g} mm/s")
+    if a < limits.min_acceleration_mm_s2:
+        raise RequestRejected(f"acceleration_mm_s2={a:g} is below min_acceleration_mm_s2="
+                              f"{limits.min_acceleration_mm_s2:g} mm/s^2")
     return v, a
 
 
