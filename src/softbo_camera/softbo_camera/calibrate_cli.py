@@ -9,35 +9,14 @@ writes a ROS 2 parameter file for the camera node: `--params-file` it, or set th
 """
 import argparse
 import json
-import math
 import os
 import sys
 import time
 
 from .calibration import CalibrationError, noise_floor, params_yaml
-from .cli_options import add_preprocess_options, preprocess_config
+from .cli_options import add_preprocess_options, finite_positive, fraction, preprocess_config
 from .energy import EnergyMeter, FrameError
 from .offline import VideoError, video_frames
-
-
-def _fraction(text):
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not 0.0 < v <= 1.0:
-        raise argparse.ArgumentTypeError(f'must be in (0, 1], got {text!r}')
-    return v
-
-
-def _positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f'must be a finite number > 0, got {text!r}')
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,11 +26,11 @@ def build_parser() -> argparse.ArgumentParser:
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument('video', nargs='?', help='video file of the still hand')
     src.add_argument('--topic', help='read sensor_msgs/Image frames from this topic instead (e.g. camera/image_raw)')
-    ap.add_argument('--duration-s', type=_positive, default=10.0, help='with --topic: how long to record, s (10)')
+    ap.add_argument('--duration-s', type=finite_positive, default=10.0, help='with --topic: how long to record, s (10)')
     ap.add_argument('--image-qos', choices=('sensor_data', 'reliable'), default='sensor_data',
                     help='with --topic: QoS of the image subscription')
-    ap.add_argument('--quantile', type=_fraction, default=0.99, help='quantile of still E_t (default 0.99)')
-    ap.add_argument('--margin', type=_positive, default=1.5, help='factor >= 1 on the quantile (default 1.5)')
+    ap.add_argument('--quantile', type=fraction, default=0.99, help='quantile of still E_t (default 0.99)')
+    ap.add_argument('--margin', type=finite_positive, default=1.5, help='factor >= 1 on the quantile (default 1.5)')
     ap.add_argument('--output', '-o', default='camera_calibration.yaml', help='parameter file to write')
     ap.add_argument('--node-name', default='camera', help='node name key in the parameter file (camera)')
     add_preprocess_options(ap)

@@ -1,7 +1,35 @@
 """Command-line options shared by `measure` and `calibrate` (the core's preprocessing options)."""
 import argparse
+import math
 
 from .energy import PreprocessConfig
+
+
+def _number(text: str, ok, allowed: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not ok(value):
+        raise argparse.ArgumentTypeError(f'must be {allowed}, got {text!r}')
+    return value
+
+
+def positive(text: str) -> float:
+    """A number > 0 (inf allowed: "no limit")."""
+    return _number(text, lambda v: v > 0, 'a number > 0')
+
+
+def finite_positive(text: str) -> float:
+    return _number(text, lambda v: math.isfinite(v) and v > 0, 'a finite number > 0')
+
+
+def nonnegative(text: str) -> float:
+    return _number(text, lambda v: math.isfinite(v) and v >= 0, 'a finite number >= 0')
+
+
+def fraction(text: str) -> float:
+    return _number(text, lambda v: 0.0 < v <= 1.0, 'in (0, 1]')
 
 
 def parse_roi(text: str):

@@ -10,29 +10,10 @@ import math
 import os
 import sys
 
-from .cli_options import add_preprocess_options, positive_int, preprocess_config
+from .cli_options import (add_preprocess_options, nonnegative, positive, positive_int,
+                          preprocess_config)
 from .energy import FrameError
 from .offline import VideoError, measure_video
-
-
-def _nonneg(text):
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text!r}')
-    return v
-
-
-def _positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (v > 0):
-        raise argparse.ArgumentTypeError(f'must be a number > 0, got {text!r}')
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,13 +21,13 @@ def build_parser() -> argparse.ArgumentParser:
         prog='measure', description='Measure t_vib (paper eq. 10-11) on a video file of the hand at P_E; '
                                     'prints a JSON report on stdout.')
     ap.add_argument('video', help='video file (anything OpenCV/FFmpeg decodes)')
-    ap.add_argument('--arrival-s', type=_nonneg, required=True,
+    ap.add_argument('--arrival-s', type=nonnegative, required=True,
                     help='time of the arrival at P_E within the clip, s (frame stamps start at 0)')
-    ap.add_argument('--threshold', type=_positive, required=True, help='E_th, grey levels of M_t')
+    ap.add_argument('--threshold', type=positive, required=True, help='E_th, grey levels of M_t')
     ap.add_argument('--debounce', type=positive_int, default=1,
                     help='K consecutive frames below E_th to count as settled (default 1, the paper)')
-    ap.add_argument('--min-wait-s', type=_nonneg, default=0.0, help='no settle earlier than this after arrival, s')
-    ap.add_argument('--timeout-s', type=_positive, default=math.inf,
+    ap.add_argument('--min-wait-s', type=nonnegative, default=0.0, help='no settle earlier than this after arrival, s')
+    ap.add_argument('--timeout-s', type=positive, default=math.inf,
                     help='time out when not settled this long after arrival, s (default: the whole clip)')
     ap.add_argument('--stamps', choices=('index', 'msec'), default='index',
                     help='frame stamps: frame index / fps (default) or the container\'s CAP_PROP_POS_MSEC')
