@@ -37,6 +37,9 @@ from .settle import EnergySample, SettleDetector, SettleResult
 EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 ENERGY_QOS = EVENT_QOS
+# A frame stamped this much before the previous one means the image source's clock restarted
+# (s); smaller steps back are late or duplicate frames, skipped.
+CLOCK_RESTART_S = 1.0
 SETTLED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 IMAGE_QOS = {
@@ -311,6 +314,7 @@ class CameraNode(Node):
 
     def _handle_frame(self, stamp_s: float, frame, encoding: str, frame_id: str):
         with self._lock:
+            self._check_clock_restart(stamp_s)
             self._sample_published = False
             self._sample_frame_id = frame_id
             arrival_s = self.detector.arrival_s
@@ -333,6 +337,24 @@ class CameraNode(Node):
             self._frame_index += 1
             if result is not None:
                 self._publish_settled(result)
+
+    def _check_clock_restart(self, stamp_s: float):
+        # A frame stamped well before the previous one means the image source started again
+        # (the MuJoCo driver's clock restarts at 0 s when the driver is restarted). Skipping
+        # such frames, as for a late or duplicate frame, is not enough: the new clock's
+        # arrivals would be measured on the old clock's buffered frames and settle at once
+        # with a t_vib of another trial (found by tests/faults, driver killed mid-trial).
+        last = self._last_frame_stamp_s
+        if math.isnan(last) or stamp_s >= last - CLOCK_RESTART_S:
+            return
+        why = (f'frame stamps went back from {last:.6f} s to {stamp_s:.6f} s: the image source '
+               'restarted; frames of its old clock are forgotten')
+        self.get_logger().warning(why)
+        result = self.detector.restart_clock(why)
+        self._intervals.clear()
+        self._last_frame_stamp_s = math.nan
+        if result is not None:
+            self._publish_settled(result)
 
     def _check_gap(self, stamp_s: float):
         # Lost frames (best-effort transport, a busy camera) are not an error, but a lab should

@@ -166,6 +166,17 @@ class SettleDetector:
             return None
         return self._timeout(reason, self._timeout_stamp() if stamp_s is None else stamp_s)
 
+    def restart_clock(self, reason: str) -> Optional[SettleResult]:
+        """The frames' clock went back (a restarted simulation starts at 0 s again, as may a
+        restarted camera driver): forget the old clock's frames, so that no trial of the new
+        clock is measured on them. The armed trial, whose arrival is on the old clock, is timed
+        out with `reason` (returned), or None if none was armed."""
+        result = self._timeout(reason, self._timeout_stamp()) if self._armed is not None else None
+        self._history.clear()
+        self._last_stamp = -math.inf
+        self.meter.reset()
+        return result
+
     # -- feeding ----------------------------------------------------------------------------
     def push_frame(self, stamp_s: float, frame: np.ndarray, encoding: Optional[str] = None,
                    index: Optional[int] = None) -> Tuple[Optional[float], Optional[SettleResult]]:
