@@ -82,3 +82,11 @@ def test_driver_killed_mid_trial_comes_back_and_the_campaign_completes(
                      r"(driver node \S+ restarted|driver's RunTrial server went away) during "
                      rf'trial {VICTIM_TRIAL}: its answer is lost', out), out
     assert recs[VICTIM_TRIAL - 1].status == 0, out
+    # the new driver's simulated clock starts at 0 s again: the camera forgot the old clock's
+    # frames instead of measuring the new trials on them
+    with open(os.path.join(run_dir, 'logs', 'camera.log')) as f:
+        camera_log = f.read()
+    assert 'the image source restarted; frames of its old clock are forgotten' in camera_log
+    for r in recs:
+        if r.n > VICTIM_TRIAL:
+            assert r.attempts == 1 and r.status == 0, r
