@@ -8,8 +8,12 @@ runs). Writes the landscape CSV (velocity_mm_s,acceleration_mm_s2,mean_s,std_s o
 t_cy = t_op + t_vib; std is the sample S.D., ddof = 1), a CSV of every trial, and a PNG heat map.
 
     . scripts/env.sh
-    python scripts/sim_landscape.py --out src/softbo_optimizer/softbo_optimizer/landscapes/mujoco_world.csv \
+    python scripts/sim_landscape.py --debounce-frames 2 \
+        --out src/softbo_optimizer/softbo_optimizer/landscapes/mujoco_world.csv \
         --trials-out docs/mujoco_world_trials.csv --png docs/mujoco_world.png
+
+(the shipped file; K = 2 because K = 1 settles early at the swing's turning points in this
+world, docs/sim.md).
 
 Only frames from the one before the arrival on are rendered (the motion before is simulated
 without images), and the simulation of a trial stops when the camera code says it settled.

@@ -24,6 +24,9 @@ driver:
 camera:
   ros__parameters:
     energy_threshold: 28.4         # E_th at 160x90 in the simulated world: 150 x (160/640)^1.2
+    debounce_frames: 2             # K: one frame below E_th is not enough in this world (docs/sim.md):
+                                   # the 2.9 Hz swing, sampled at 30 fps, can show two near-identical
+                                   # frames at a turning point while it still swings by millimetres
     settle_timeout_s: 40.0         # s of frame stamps after arrival; the longest ringing is ~20 s
     frame_watchdog_s: 30.0         # wall-clock s without a frame before an armed trial times out
 
