@@ -11,7 +11,9 @@ Prints:
   3. Frame-to-published-E_t latency through the camera node: a publisher process sends stamped
      640x360 rgb8 Images at 30 fps (stamp = system time at publish), the node (its own process)
      publishes VibrationEnergy, this process receives it; latency = receipt time - frame stamp.
-     Median and p99.
+     Median and p99, and how many frames got through: best effort with Fast DDS's default
+     transports (the baseline: 512 KB shared-memory segment), best effort with softbo's
+     fastdds_large_frames.xml profile, and reliable (with the profile).
 """
 import argparse
 import os
@@ -23,6 +25,7 @@ import cv2
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+LARGE_FRAMES_PROFILE = os.path.join(ROOT, 'src', 'softbo_camera', 'config', 'fastdds_large_frames.xml')
 
 
 def frames(rng, n, h, w):
@@ -113,7 +116,7 @@ def publisher(n_frames, fps, qos):
     rclpy.try_shutdown()
 
 
-def bench_latency(n_frames, fps, qos):
+def bench_latency(n_frames, fps, qos, profile):
     import rclpy
     from ament_index_python.packages import get_package_prefix
     from rclpy.node import Node
@@ -125,6 +128,11 @@ def bench_latency(n_frames, fps, qos):
     env.setdefault('ROS_DOMAIN_ID', str(201 + os.getpid() % 30))  # away from test sessions (1..200)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.update(env)
+    # The profile is the publisher's and the node's business (their processes), not this one's.
+    env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+    if profile:
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = profile
+    transport = 'softbo profile' if profile else 'Fast DDS default transports'
     camera = os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera', 'camera')
     procs = []
     try:
@@ -164,7 +172,7 @@ def bench_latency(n_frames, fps, qos):
         return
     lat = np.array(latencies) * 1e3
     print(f'[3] frame-to-published-E_t latency through the camera node (640x360 rgb8 at {fps:g} fps, '
-          f'publisher and node in their own processes, {qos} QoS): median {np.median(lat):.2f} ms, '
+          f'publisher and node in their own processes, {qos} QoS, {transport}): median {np.median(lat):.2f} ms, '
           f'p99 {np.quantile(lat, 0.99):.2f} ms, max {lat.max():.2f} ms over {lat.size} of {n_frames} frames '
           f'(E_t needs two frames: first one has none)')
 
@@ -185,8 +193,11 @@ def main():
           f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f})')
     bench_core()
     if not args.no_latency:
-        for qos in (('sensor_data', 'reliable') if args.qos == 'both' else (args.qos,)):
-            bench_latency(args.latency_frames, args.fps, qos)
+        if args.qos in ('sensor_data', 'both'):
+            bench_latency(args.latency_frames, args.fps, 'sensor_data', None)
+            bench_latency(args.latency_frames, args.fps, 'sensor_data', LARGE_FRAMES_PROFILE)
+        if args.qos in ('reliable', 'both'):
+            bench_latency(args.latency_frames, args.fps, 'reliable', LARGE_FRAMES_PROFILE)
     return 0
 
 

@@ -18,6 +18,11 @@ export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 # shellcheck disable=SC1091
 . "$_softbo_root/ros2_ws/install/setup.bash"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Fast DDS drops best-effort frames over its 512 KB shared-memory segment (a 640x360 rgb8 frame
+# is 691 KB): a larger segment for every process of the graph, unless a lab set its own profile.
+if [ "$RMW_IMPLEMENTATION" = rmw_fastrtps_cpp ] && [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_softbo_root/src/softbo_camera/config/fastdds_large_frames.xml"
+fi
 # Offscreen rendering for the MuJoCo camera: EGL is the back end that works headless here.
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-egl}"

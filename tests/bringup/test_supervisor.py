@@ -135,3 +135,16 @@ def test_overrides_beat_the_shared_file_for_a_real_node(tmp_path):
     out = subprocess.run([PY, "-c", probe] + ros_args(spec, str(shared), str(override)),
                          capture_output=True, text=True, timeout=60)
     assert out.stdout.split() == ["3", "file"], out.stdout + out.stderr
+
+
+def test_graph_gets_the_large_frames_fastdds_profile_unless_one_is_set():
+    from softbo_bringup.graph import large_frames_env
+
+    env = large_frames_env({'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp'})
+    profile = env['FASTRTPS_DEFAULT_PROFILES_FILE']
+    assert profile.endswith('share/softbo_camera/config/fastdds_large_frames.xml')
+    with open(profile) as f:
+        assert '<segment_size>16777216</segment_size>' in f.read()
+    assert large_frames_env({}) == env  # Fast DDS is the default RMW
+    assert large_frames_env({'FASTRTPS_DEFAULT_PROFILES_FILE': '/lab/own.xml'}) == {}
+    assert large_frames_env({'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}) == {}

@@ -29,6 +29,7 @@ camera:
                                    # frames at a turning point while it still swings by millimetres
     settle_timeout_s: 40.0         # s of frame stamps after arrival; the longest ringing is ~20 s
     frame_watchdog_s: 30.0         # wall-clock s without a frame before an armed trial times out
+    expected_fps: 30.0             # = the driver's mujoco.camera_fps: a lower rate is warned about
 
 optimize:
   ros__parameters:

@@ -5,11 +5,11 @@ installs that have launch (the lab). backend:=mujoco (default) runs the simulate
 backend:=urscript drives a real UR5 with the same optimiser and parameter file.
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from softbo_bringup.graph import BACKENDS, build_graph, default_params_file
+from softbo_bringup.graph import BACKENDS, build_graph, default_params_file, large_frames_env
 
 
 def _nodes(context):
@@ -17,7 +17,7 @@ def _nodes(context):
     params_file = LaunchConfiguration("params_file").perform(context)
     run_dir = LaunchConfiguration("run_dir").perform(context) or None
     fake = LaunchConfiguration("fake_controller").perform(context).lower() in ("1", "true", "yes")
-    actions = []
+    actions = [SetEnvironmentVariable(k, v) for k, v in large_frames_env().items()]
     for spec in build_graph(backend, run_dir=run_dir, fake_controller=fake):
         if not spec.ros_node:
             from launch.actions import ExecuteProcess

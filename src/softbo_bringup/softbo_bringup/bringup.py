@@ -15,7 +15,8 @@ import subprocess
 import sys
 from typing import List, Optional
 
-from .graph import BACKENDS, build_graph, default_params_file, override_yaml, ros_args
+from .graph import (BACKENDS, build_graph, default_params_file, large_frames_env, override_yaml,
+                    ros_args)
 from .supervisor import Child, Supervisor
 
 
@@ -113,7 +114,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         argv = [executable(spec.package, spec.executable)] + ros_args(spec, params_file, override)
         children.append(Child(spec.name, argv, os.path.join(run_dir, "logs", f"{spec.name}.log"),
                               respawn=spec.respawn, main=spec.main, echo=spec.main))
-    sup = Supervisor(children)
+    sup = Supervisor(children, env={**os.environ, **large_frames_env()})
     sup.say(f"campaign folder: {run_dir}")
     sup.say(f"parameters: {params_file}")
     code = sup.run(main_timeout_s=args.timeout_s)

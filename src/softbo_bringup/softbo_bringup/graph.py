@@ -36,6 +36,20 @@ def default_params_file() -> str:
     return os.path.join(get_package_share_directory("softbo_bringup"), "config", "sim_campaign.yaml")
 
 
+def large_frames_env(environ=os.environ) -> Dict[str, str]:
+    """Environment the graph's processes need on top of `environ`: Fast DDS's profile with a
+    shared-memory segment big enough for camera frames over 512 KB (docs/camera.md), unless
+    another RMW is used or a profile file is already set."""
+    if environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return {}
+    if environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+        return {}
+    from ament_index_python.packages import get_package_share_directory
+    profile = os.path.join(get_package_share_directory("softbo_camera"), "config",
+                           "fastdds_large_frames.xml")
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": profile}
+
+
 def build_graph(backend: str = "mujoco", run_dir: Optional[str] = None,
                 fake_controller: bool = False,
                 optimize_parameters: Optional[Dict[str, object]] = None) -> List[NodeSpec]:

@@ -8,6 +8,7 @@ camera:
     min_wait_s: 0.0             # s after arrival before a frame may settle
     settle_timeout_s: 10.0      # s of frame stamps after arrival; 0 = never
     frame_watchdog_s: 2.0       # wall-clock s without a frame of the armed trial -> timed out
+    expected_fps: 30.0          # 1/s by frame stamps; below 0.8 of it a warning (lost frames?); 0 = off
     roi: [0, 0, 0, 0]           # x, y, width, height px; 0 width/height = to the edge
     grayscale: true             # colour -> one grey channel (the paper's W x H image)
     blur: 0                     # Gaussian kernel px (odd), 0 = off

@@ -50,10 +50,13 @@ IMAGE_QOS = {
 }
 # Parameters that change the detector between trials; the rest need a restart.
 RUNTIME_PARAMS = ('energy_threshold', 'debounce_frames', 'min_wait_s', 'settle_timeout_s',
-                  'frame_watchdog_s', 'publish_always')
+                  'frame_watchdog_s', 'publish_always', 'expected_fps')
 
 
-FLOAT_PARAMS = {'energy_threshold', 'min_wait_s', 'settle_timeout_s', 'frame_watchdog_s', 'capture_fps'}
+FLOAT_PARAMS = {'energy_threshold', 'min_wait_s', 'settle_timeout_s', 'frame_watchdog_s', 'capture_fps',
+                'expected_fps'}
+# Fast DDS's default shared-memory segment: best-effort samples larger than this lose frames.
+FASTDDS_DEFAULT_SHM_SEGMENT_BYTES = 512 * 1024
 
 
 def _as_float(name, value) -> float:
@@ -70,6 +73,9 @@ class CameraNode(Node):
         self.frame_id = p['frame_id']
         self.publish_always = p['publish_always']
         self.frame_watchdog_s = p['frame_watchdog_s']
+        self.expected_fps = p['expected_fps']
+        self._best_effort_topic = p['source'] == 'topic' and p['image_qos'] == 'sensor_data'
+        self._frame_bytes = 0
         config = PreprocessConfig(roi=p['roi'], grayscale=p['grayscale'], blur=p['blur'],
                                   downscale=p['downscale'])
         threshold = p['energy_threshold']
@@ -162,6 +168,10 @@ class CameraNode(Node):
                           '(Image frames keep their own)', read_only=True),
             'image_qos': d('image_qos', 'sensor_data', "QoS of camera/image_raw: 'sensor_data' (best effort, "
                            "keep-last 5) or 'reliable' (keep-last 100)", read_only=True),
+            'expected_fps': d('expected_fps', 30.0,
+                              'frame rate the camera should deliver, by the frame stamps, 1/s: a rate '
+                              'below 0.8 of it is warned about (t_vib is resolved only to the frame '
+                              'interval; lost frames are the usual cause); 0 = no check'),
             'publish_always': d('publish_always', False,
                                 'also publish VibrationEnergy (trial_id 0) while no trial is armed'),
             'calibration_file': d('calibration_file', '',
@@ -194,6 +204,8 @@ class CameraNode(Node):
             errors.append(f'min_wait_s must be >= 0 s, got {p["min_wait_s"]}')
         if 'settle_timeout_s' in p and not p['settle_timeout_s'] >= 0:
             errors.append(f'settle_timeout_s must be >= 0 s (0 = never), got {p["settle_timeout_s"]}')
+        if 'expected_fps' in p and not (math.isfinite(p['expected_fps']) and p['expected_fps'] >= 0):
+            errors.append(f'expected_fps must be >= 0 1/s (0 = no check), got {p["expected_fps"]}')
         if 'frame_watchdog_s' in p and not p['frame_watchdog_s'] > 0:
             errors.append(f'frame_watchdog_s must be > 0 s, got {p["frame_watchdog_s"]}')
         return errors
@@ -223,7 +235,7 @@ class CameraNode(Node):
         if errors:
             return SetParametersResult(successful=False, reason='; '.join(errors))
         with self._lock:
-            if self.detector.armed_trial is not None and set(values) - {'publish_always', 'frame_watchdog_s'}:
+            if self.detector.armed_trial is not None and set(values) - {'publish_always', 'frame_watchdog_s', 'expected_fps'}:
                 return SetParametersResult(successful=False,
                                            reason=f'trial {self.detector.armed_trial} is armed; change the '
                                                   'detector between trials')
@@ -240,6 +252,8 @@ class CameraNode(Node):
                 self.publish_always = bool(values['publish_always'])
             if 'frame_watchdog_s' in values:
                 self.frame_watchdog_s = float(values['frame_watchdog_s'])
+            if 'expected_fps' in values:
+                self.expected_fps = float(values['expected_fps'])
         return SetParametersResult(successful=True)
 
     # -- trial events ----------------------------------------------------------------------
@@ -304,6 +318,7 @@ class CameraNode(Node):
         except FrameError as exc:
             self._log_rejected('frame rejected', exc)
             return
+        self._frame_bytes = len(msg.data)
         self._on_frame(stamp_to_s(msg.header.stamp), frame, encoding, msg.header.frame_id or self.frame_id)
 
     def _on_frame(self, stamp_s: float, frame, encoding: str, frame_id: str):
@@ -372,7 +387,21 @@ class CameraNode(Node):
                                    f'{typical * 1e3:.1f} ms): about {lost} frame(s) lost in transport or '
                                    f'never captured, {self.frames_lost} since start; the next E_t spans the gap')
                 return
+            self._check_rate(typical)
         self._intervals.append(dt)
+
+    def _check_rate(self, typical_s: float):
+        if not self.expected_fps > 0 or not typical_s > 0 or 1.0 / typical_s >= 0.8 * self.expected_fps:
+            return
+        why = (f'frames arrive at about {1.0 / typical_s:.1f} fps by their stamps, expected '
+               f'{self.expected_fps:g} (parameter expected_fps): t_vib is resolved only to '
+               f'{typical_s * 1e3:.0f} ms')
+        if self._best_effort_topic and self._frame_bytes > FASTDDS_DEFAULT_SHM_SEGMENT_BYTES:
+            why += (f'. Frames of {self._frame_bytes} bytes over best-effort QoS: Fast DDS drops frames '
+                    f'over its {FASTDDS_DEFAULT_SHM_SEGMENT_BYTES} byte shared-memory segment unless the '
+                    'camera driver runs with FASTRTPS_DEFAULT_PROFILES_FILE=<share of softbo_camera>/'
+                    'config/fastdds_large_frames.xml (see docs/camera.md)')
+        self._log_rejected('slow frames', why)
 
     def _log_rejected(self, what: str, why):
         # Throttled per kind of problem (the message without its numbers), so that one flood of
