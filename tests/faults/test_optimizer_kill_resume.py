@@ -53,11 +53,14 @@ def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
     assert [p['n'] for p in continued] == list(range(KILLED_IN, MAX_TRIALS + 1)), out
     # trial ids of the continuation file: never the id the killed process had just sent
     assert min(p['trial_id'] for p in continued) >= 1_000_000
-    # the orphaned trial made the driver answer "busy": that paused, it cost no attempt
+    # The orphaned trial made the driver answer "busy" (seed 5: for about 26 s of its settle,
+    # return and hold, while the resumed optimiser needs a few s to start): that paused the
+    # campaign, it cost no attempt.
     assert 'failed: busy' not in out, out
-    if 'busy: trial' in driver.output():
-        assert re.search(r'campaign paused before trial n=\d+: the driver says "busy:', out), out
-        assert 'campaign resumed: the driver accepted trial' in out, out
+    assert 'busy: trial' in driver.output(), driver.output()
+    assert re.search(r'campaign paused before trial n=\d+: the driver says "busy:.*Waiting for it '
+                     r'to finish that trial; asking again', out), out
+    assert 'campaign resumed: the driver accepted trial' in out, out
     recs = records(bag)
     assert_records_are_the_printed_lines(recs, printed + continued)
     assert all(r.status == 0 and r.attempts == 1 for r in recs), out

@@ -55,7 +55,7 @@ def test_protective_stop_aborts_the_trial_pauses_the_campaign_and_clear_resumes_
     assert (f'attempt 1 of trial n={STOPPED_IN} (id {STOPPED_IN}) failed: aborted: protective '
             'stop; retrying') in out, out
     assert re.search(rf'campaign paused before trial n={STOPPED_IN}: the driver says "robot not '
-                     r'ready: protective stop"\. Nothing moved\.', out), out
+                     r'ready: protective stop"\. Nothing moved\. Clear it at the robot', out), out
     assert out.count('campaign paused') == 1, out      # announced once, not per poll
     assert re.search(rf'campaign resumed: the driver accepted trial n={STOPPED_IN} after', out)
     lines = progress(out)

@@ -392,8 +392,12 @@ class OptimizeNode(Node):
 
 def _announce_pause(cfg):
     def announce(n, reason):
+        # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
+        # nothing to do at the robot, unlike a stop.
+        todo = ('Waiting for it to finish that trial' if reason.lower().startswith('busy:')
+                else 'Clear it at the robot (e.g. release the protective stop)')
         print(f'campaign paused before trial n={n}: the driver says "{reason}". Nothing moved. '
-              f'Clear it at the robot (e.g. release the protective stop); asking again every '
+              f'{todo}; asking again every '
               f'{cfg["pause_poll_s"]:g} s' + (f' for up to {cfg["max_pause_s"]:g} s'
                                               if cfg['max_pause_s'] else '') + '.', flush=True)
     return announce
