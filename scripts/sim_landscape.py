@@ -47,7 +47,7 @@ def _parse_list(text: str, name: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from softbo_ur5_driver.sim.camera_defaults import DEFAULT_ENERGY_THRESHOLD_640x360, scaled_threshold
+    from softbo_ur5_driver.sim.camera_defaults import DEFAULT_ENERGY_THRESHOLD_640x360
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--velocities", type=lambda s: _parse_list(s, "--velocities"),

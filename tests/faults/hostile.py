@@ -11,7 +11,6 @@ Randomness from a seeded numpy Generator, so a failure can be replayed.
 """
 import argparse
 import json
-import math
 import time
 
 import numpy as np

@@ -1,6 +1,5 @@
 """t_vib measured from rendered frames by softbo_camera's code: about zero for a stiff hand,
 growing with the acceleration for the soft one; reproducible per seed, different across seeds."""
-import math
 
 import numpy as np
 import pytest
@@ -8,7 +7,7 @@ import pytest
 from softbo_ur5_driver.geometry import Trajectory
 from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
 from softbo_ur5_driver.sim.trial import FrameClock, measure_trial, reset_to, run_setting
-from softbo_ur5_driver.sim.world import HandParams, TrialVariation, Variations, World, trial_rng
+from softbo_ur5_driver.sim.world import HandParams, Variations, World, trial_rng
 
 WIDTH, HEIGHT = 160, 90  # the CI resolution
 THRESHOLD = scaled_threshold(WIDTH, HEIGHT)

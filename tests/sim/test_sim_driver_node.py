@@ -1,6 +1,5 @@
 """End to end: the driver node with the mujoco backend and the camera node, each in its own
 process, over real DDS; the test calls RunTrial like the optimiser would."""
-import math
 import os
 import time
 

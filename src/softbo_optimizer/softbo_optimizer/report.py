@@ -57,7 +57,6 @@ def figure_gp_mean(bag, opt, path):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    import numpy as np
     domain = opt.domain
     mean, _std, label = _posterior(bag, opt)
     nv, na = domain.shape

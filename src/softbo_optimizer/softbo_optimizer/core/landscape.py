@@ -17,7 +17,7 @@ from typing import Union
 
 import numpy as np
 
-from .domain import Domain, Setting
+from .domain import Domain
 
 HEADER = ("velocity_mm_s", "acceleration_mm_s2", "mean_s", "std_s")
 LANDSCAPE_DIR = Path(__file__).resolve().parent.parent / "landscapes"

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field, replace
-from typing import Callable, Optional, Tuple
+from dataclasses import dataclass, replace
+from typing import Optional, Tuple
 
 import mujoco
 import numpy as np

@@ -12,8 +12,6 @@ Our reading, with every constant an option:
 """
 from __future__ import annotations
 
-import numpy as np
-
 from .population import PopulationOptimizer
 
 
