@@ -136,10 +136,8 @@ def test_campaign_on_the_simulated_lab_measured_by_the_camera_node(
                     '-p', 'mujoco.real_time_factor:=0.0', '-p', 'mujoco.seed:=3'], name='driver')
     assert camera.wait_for_output('camera ready', 30), camera.output()
     assert driver.wait_for_output('driver ready', 60), driver.output()
-    # The driver arms the camera before any motion, but the optimiser does not yet wait for its
-    # own recording subscriptions to match before the first trial: without this pause the bag
-    # missed 69 of trial 1's 182 energy frames once (a known gap, in the closing note).
-    time.sleep(1.5)
+    # No pause here: the optimiser waits for its recording subscriptions before each trial
+    # (recording_gate.py); without that wait the bag once missed 69 of trial 1's 182 frames.
     bag = str(tmp_path / 'campaign')
     opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=3',
                  '-p', 'seed:=1', '-p', 'domain.velocity_min_mm_s:=800.0',
@@ -160,6 +158,44 @@ def test_campaign_on_the_simulated_lab_measured_by_the_camera_node(
         energy = [e for e in messages['/softbo/energy'] if e.trial_id == r.trial_id]
         assert len(energy) == settled[0].frames_used
         assert max(e.time_since_arrival_s for e in energy) == pytest.approx(r.t_vib_s, abs=1e-6)
+
+
+def test_the_first_trial_waits_until_the_bag_hears_a_camera_that_started_late(
+        tmp_path, spawn, trial_server, optimize_exe):
+    """The camera's topics appear 2 s after the driver's service (the camera node started
+    after the driver): trial 1 is asked for only once the bag's subscriptions have matched them,
+    so its energy frames and Settled are in the bag."""
+    trial_server('--camera-topics-after-s', '2.0')
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=2',
+                 *SMALL_DOMAIN], name='optimize')
+    assert opt.wait(60) == 0, opt.output()
+    assert 'recording: after' not in opt.output(), opt.output()
+    records = _records(bag)
+    assert [r.status for r in records] == [TrialRecord.STATUS_OK] * 2
+    messages, _info = check_bag_dir(bag)
+    for r in records:
+        assert len([e for e in messages['/softbo/energy'] if e.trial_id == r.trial_id]) == 3
+        assert [s.t_vib_s for s in messages['/softbo/settled'] if s.trial_id == r.trial_id] == [
+            pytest.approx(r.t_vib_s)]
+
+
+def test_a_camera_that_never_comes_is_named_once_and_the_campaign_goes_on(
+        tmp_path, spawn, trial_server, optimize_exe):
+    """With no energy publisher in the graph the first trial waits recording_wait_s, the log
+    names the topic, and the later trials do not wait again."""
+    trial_server('--camera-topics-after-s', '1000')  # never, within this test
+    bag = str(tmp_path / 'campaign')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=1',
+                 '-p', 'recording_wait_s:=1.0', '-p', 'trial_timeout_s:=4.0',
+                 '-p', 'retries:=2', '-p', 'retry_delay_s:=0.1', *SMALL_DOMAIN],
+                name='optimize')
+    assert opt.wait(60) == 0, opt.output()
+    out = opt.output()
+    # the stand-in never answers without its camera topics: 3 attempts time out
+    assert out.count('recording: after 1 s') == 1, out
+    assert '/softbo/energy (no publisher)' in out and '/softbo/settled (no publisher)' in out
+    assert [r.status for r in _records(bag)] == [TrialRecord.STATUS_FAILED]
 
 
 def test_kill_9_then_resume_loses_no_trial_and_decides_as_an_uninterrupted_run(

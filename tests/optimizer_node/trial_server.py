@@ -2,6 +2,7 @@
 
     trial_server.py [--noise] [--seed S] [--delay-s D] [--fail-requests 3,7] [--reject-v-above V]
                     [--invalid-requests 4] [--not-ready-first K] [--busy-first K]
+                    [--camera-topics-after-s T]
 
 It publishes what the real graph publishes for each trial (MotionEvent STARTED, ARRIVED and
 HOME on softbo/motion_event; a few VibrationEnergy frames on softbo/energy; one Settled on
@@ -16,12 +17,16 @@ Answers carry RunTrial's status codes as the driver's contract says: REJECTED ab
 --reject-v-above (nothing moved), NOT_READY / BUSY for the first K requests (nothing moved),
 SETTLE_TIMEOUT for the --fail-requests and INVALID_MEASUREMENT for the --invalid-requests
 (both moved; requests numbered 1, 2, ... as they arrive, since trial ids are random).
+With --camera-topics-after-s the energy and Settled publishers (the camera's, in the real
+graph) appear only T s after the service, in a second DDS participant, as when the camera node
+starts after the driver; a request that comes earlier waits for them and publishes at once.
 It prints "serving" when the service is up and one JSON line per request it answered.
 """
 import argparse
 import json
 import math
 import sys
+import threading
 import time
 
 import numpy as np
@@ -57,6 +62,9 @@ def main(argv=None) -> int:
                    help='answer the first K requests BUSY (another trial running)')
     p.add_argument('--images', action='store_true',
                    help='publish a tiny rgb8 image on camera/image_raw at each arrival')
+    p.add_argument('--camera-topics-after-s', type=float, default=0.0,
+                   help='create the energy and Settled publishers only this long after the '
+                   'service')
     args = p.parse_args(argv)
     fail_ids = {int(x) for x in args.fail_requests.split(',') if x}
     invalid_ids = {int(x) for x in args.invalid_requests.split(',') if x}
@@ -65,10 +73,22 @@ def main(argv=None) -> int:
     node = Node('trial_server')
     events = node.create_publisher(MotionEvent, contract.MOTION_EVENT_TOPIC,
                                    contract.MOTION_EVENT_QOS.to_rclpy())
-    energy = node.create_publisher(VibrationEnergy, contract.ENERGY_TOPIC,
-                                   contract.ENERGY_QOS.to_rclpy())
-    settled = node.create_publisher(Settled, contract.SETTLED_TOPIC,
-                                    contract.SETTLED_QOS.to_rclpy())
+    camera_topics = {}
+    camera_ready = threading.Event()
+
+    def create_camera_topics(own_participant: bool):
+        # A second rclpy context is a second DDS participant, which the optimiser must discover
+        # afresh, as it must a camera node that starts after the driver.
+        owner = node
+        if own_participant:
+            context = rclpy.Context()
+            rclpy.init(context=context)
+            owner = camera_topics['node'] = Node('late_camera', context=context)
+        camera_topics['energy'] = owner.create_publisher(
+            VibrationEnergy, contract.ENERGY_TOPIC, contract.ENERGY_QOS.to_rclpy())
+        camera_topics['settled'] = owner.create_publisher(
+            Settled, contract.SETTLED_TOPIC, contract.SETTLED_QOS.to_rclpy())
+        camera_ready.set()
     images = node.create_publisher(Image, contract.IMAGE_TOPIC,
                                    contract.IMAGE_QOS['sensor_data'].to_rclpy())
     requests = {}
@@ -99,6 +119,9 @@ def main(argv=None) -> int:
             return refuse(resp, Response.STATUS_NOT_READY, False, 'protective stop (test)')
         if answered[0] <= args.not_ready_first + args.busy_first:
             return refuse(resp, Response.STATUS_BUSY, False, 'another trial is running (test)')
+        camera_ready.wait(60.0)
+        energy, settled = camera_topics['energy'], camera_topics['settled']
+
         mean = landscape_mean_s(v, a)
         k = requests.get((v, a), 0)
         requests[(v, a)] = k + 1
@@ -155,6 +178,10 @@ def main(argv=None) -> int:
         return resp
 
     node.create_service(RunTrial, 'softbo/run_trial', handle)
+    if args.camera_topics_after_s > 0:
+        threading.Timer(args.camera_topics_after_s, create_camera_topics, (True,)).start()
+    else:
+        create_camera_topics(False)
     print('serving', flush=True)
     try:
         rclpy.spin(node)

@@ -48,7 +48,7 @@ class CameraNode(Node):
         self.core = CameraCore(v, self.get_logger(), self._publish_settled, self._publish_energy,
                                best_effort_frames=v['source'] == 'topic' and v['image_qos'] == 'sensor_data')
         self._event_sub = self.create_subscription(MotionEvent, ifc.MOTION_EVENT_TOPIC, self._on_motion_event,
-                                                   ifc.MOTION_EVENT_QOS.to_rclpy())
+                                                   ifc.MOTION_EVENT_QOS.live_only().to_rclpy())
         self.create_service(ArmCamera, ifc.ARM_CAMERA_SERVICE, self._on_arm)
         # The watchdog runs on the steady clock: frames that stop coming stop sim time too.
         self.create_timer(0.05, self.core.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -8,7 +8,7 @@ Status codes and field lists come from the generated message classes, never rety
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 # --- names (relative) ------------------------------------------------------------------
 RUN_TRIAL_SERVICE = 'softbo/run_trial'
@@ -48,9 +48,19 @@ class QosSpec:
             durability={'volatile': DurabilityPolicy.VOLATILE,
                         'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}[self.durability])
 
+    def live_only(self) -> 'QosSpec':
+        """The same profile for a subscriber that acts on what is published from now on and
+        must never be handed a durable publisher's history (the camera, the frame gate)."""
+        return replace(self, durability='volatile')
 
-MOTION_EVENT_QOS = QosSpec(depth=100)
-ENERGY_QOS = QosSpec(depth=100)
+
+# Motion events and energy are published transient-local so that the bag (the optimiser's
+# recorder, a durable subscriber) gets a trial's first messages even when the publisher matched
+# its subscription only after they were sent: matching is discovered separately on each side,
+# and a reader that has matched says nothing about the writer (docs/interfaces.md). Subscribers
+# that act on them listen with live_only().
+MOTION_EVENT_QOS = QosSpec(depth=100, durability='transient_local')
+ENERGY_QOS = QosSpec(depth=100, durability='transient_local')
 SETTLED_QOS = QosSpec(depth=10, durability='transient_local')
 TRIALS_QOS = QosSpec(depth=1000, durability='transient_local')
 LATEST_TRIAL_QOS = QosSpec(depth=1, durability='transient_local')

@@ -40,6 +40,7 @@
     pause_poll_s: 2.0           # robot not ready / driver busy: pause the campaign, ask again this often, s
     max_pause_s: 0.0            # after this long paused, refusals count as failed attempts (0 = wait for a person)
     driver_lost_s: 3.0          # a trial whose driver vanished (or restarted) this long is failed and retried, s
+    recording_wait_s: 5.0       # before each trial, wait this long at most for the bag's subscriptions to match, s
     service_wait_s: 30.0        # wait for the driver's softbo/run_trial service, s
     trial_timeout_s: 300.0      # longest wait for one RunTrial answer, s
     record_images: false        # also record camera images (large)

@@ -18,6 +18,7 @@ from .bag.repair import RepairError, complete_file
 from .campaign import Campaign, campaign_result
 from .node_parameters import ConfigError
 from .recorder import RecordingFailed, new_bag_dir
+from .recording_gate import RecordingGate, StoppedWaiting
 from .result_file import check_writable, result_path, save_atomically
 from .trial_client import Aborted, DriverUnavailable
 from .trial_ids import TrialIds, new_campaign_id
@@ -134,8 +135,12 @@ def run_campaign(node) -> int:
         ids = TrialIds.resuming(campaign_id, previous.reserved_through, previous.trial_ids,
                                 reserve=recorder.reserve_ids)
     live = node.parameters.live()
+    gate = RecordingGate(
+        recorder.not_ready, lambda: node.parameters.live()['recording_wait_s'],
+        sleep=lambda s: node.flags.abort_requested.wait(s) or node.flags.stop_requested.is_set(),
+        warn=node.get_logger().warning)
     campaign = Campaign(
-        optimizer, node.trials.run, _announcing(recorder.record, reporter),
+        optimizer, _recorded(gate, node.trials.run), _announcing(recorder.record, reporter),
         method=cfg['method'], campaign_id=campaign_id, trial_ids=recorder.issued(ids),
         first_n=first_n, max_trials=live['max_trials'], max_time_s=live['max_time_s'],
         retries=live['retries'], retry_delay_s=live['retry_delay_s'],
@@ -184,6 +189,17 @@ def run_campaign(node) -> int:
     return code
 
 
+def _recorded(gate, run_trial):
+    """run_trial, once the bag will hear the trial's motion events, energy and Settled."""
+    def run_when_recorded(trial_id, setting):
+        try:
+            gate.wait()
+        except StoppedWaiting as stopped:
+            raise Aborted(str(stopped)) from None
+        return run_trial(trial_id, setting)
+    return run_when_recorded
+
+
 def _announcing(record, reporter):
     def record_and_print(outcome):
         record(outcome)             # on disk before it is printed
@@ -193,6 +209,6 @@ def _announcing(record, reporter):
 
 def _apply_live(campaign, reporter, name, value):
     if name in ('max_trials', 'max_time_s', 'retries', 'retry_delay_s', 'pause_poll_s',
-                'max_pause_s'):
+                'max_pause_s'):   # the others (timeouts, recording_wait_s) are read when used
         campaign.update(**{name: value})
     reporter.parameter_changed(name, value)

@@ -113,6 +113,10 @@ SPECS: Dict[str, Spec] = {
     'driver_lost_s': _positive('a trial whose driver has had no RunTrial server for this long, '
                                'or whose driver node restarted, is failed and retried, s; live',
                                True, 3.0),
+    'recording_wait_s': _positive('before each trial, wait at most this long for the recorded '
+                                  'topics (motion events, energy, Settled) to match their '
+                                  'publishers, so the bag gets the whole trial; s; live', True,
+                                  5.0),
     'record_images': Spec(False, 'also record the camera images (large)'),
     'image_topic': Spec(IMAGE_TOPIC, 'image topic recorded if record_images'),
     'image_qos': Spec('sensor_data', 'QoS of image_topic', 'sensor_data or reliable',

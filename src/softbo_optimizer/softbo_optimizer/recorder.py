@@ -4,10 +4,12 @@ Each TrialOutcome becomes a TrialRecord that is written to the bag and flushed t
 (fsync) before it is published on softbo/trials (every record, transient-local history) and
 softbo/latest_trial (depth 1, transient-local: `ros2 topic echo --once` shows the newest), and
 before the next trial is asked for. softbo/motion_event, softbo/energy, softbo/settled (and
-the camera images if asked) are recorded as they arrive. Settled is transient-local: a
-subscriber that joins late (a resumed optimiser) is handed the publisher's last results,
-which belong to earlier sessions and are already in the bag; only a Settled of a trial id this
-session sent is recorded.
+the camera images if asked) are recorded as they arrive. All but the images are transient-local
+and subscribed so: a publisher that matched this subscription only after a trial began still
+hands over that trial's first messages (recording_gate.py waits for the matches). A durable
+publisher also hands a late subscriber (a resumed optimiser) what it sent in earlier sessions,
+already in their bags: a Settled is recorded only for a trial id this session sent, a motion
+event or energy frame only if it was published after this recording started.
 
 A write that fails (a full disk) raises RecordingFailed naming the file; what is flushed stays
 readable and resumable.
@@ -19,6 +21,7 @@ import os
 import threading
 import time
 
+from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image
 from softbo_common import interfaces as contract
@@ -26,6 +29,7 @@ from softbo_msgs.msg import MotionEvent, Settled, TrialRecord, VibrationEnergy
 
 from .bag import BagWriter, BagWriteError
 from .bag import qos as bag_qos
+from . import recording_gate
 from .campaign import AbortCampaign
 from .trial_ids import CUSTOM_DATA_KEY, reservation_text
 
@@ -59,7 +63,7 @@ class Recorder:
         self._group = callback_group
         self.writer = None
         self._topic_of = {}
-        self._subs = []
+        self._subs = {}               # resolved topic -> (subscription, its QoS profile)
         self._lock = threading.Lock()
         self.session_ids = set()      # trial ids this session sent (for the Settled filter)
         # Created at once, so that subscribers have matched by the first trial.
@@ -81,6 +85,7 @@ class Recorder:
         return self.writer.bag_dir
 
     def start(self, record_images: bool, image_topic: str, image_qos: str):
+        self._started_ns = time.time_ns()
         self.trials_topic = self.trials_pub.topic_name
         self.writer.add_topic(self.trials_topic, 'softbo_msgs/msg/TrialRecord',
                               [bag_qos.TRIALS])
@@ -97,22 +102,39 @@ class Recorder:
             topic = self._node.resolve_topic_name(name)
             self.writer.add_topic(topic, type_name, [q])
             self._topic_of[name] = topic
-            self._subs.append(self._node.create_subscription(
-                cls, name, self._recorder(name, cls), contract.QosSpec(
-                    depth=q.depth, reliability=q.reliability,
-                    durability=q.durability).to_rclpy(),
-                raw=True, callback_group=self._group))
+            profile = contract.QosSpec(depth=q.depth, reliability=q.reliability,
+                                       durability=q.durability).to_rclpy()
+            self._subs[topic] = (self._node.create_subscription(
+                cls, name, self._recorder(name, cls), profile, raw=True,
+                callback_group=self._group), profile)
+
+    def not_ready(self) -> dict:
+        """The recorded topics that would lose a trial's messages now (recording_gate.py)."""
+        return recording_gate.not_ready(
+            self._subs, lambda topic: self._subs[topic][0].get_publisher_count(),
+            self._compatible_publishers)
+
+    def _compatible_publishers(self, topic: str) -> int:
+        # An incompatible publisher (say best-effort against this reliable subscription) can
+        # never match; rclpy already warns about it, and waiting for it would be waiting forever.
+        profile = self._subs[topic][1]
+        return sum(1 for info in self._node.get_publishers_info_by_topic(topic)
+                   if qos_check_compatible(info.qos_profile, profile)[0]
+                   != QoSCompatibility.ERROR)
 
     def _recorder(self, name, cls):
         settled = cls is Settled
+        durable = cls in (MotionEvent, VibrationEnergy)
 
         def on_message(data, info):
             writer = self.writer
             if writer is None:
                 return
+            publish_ns = info.get('source_timestamp') if isinstance(info, dict) else None
             if settled and deserialize_message(data, Settled).trial_id not in self.session_ids:
                 return  # history of an earlier session (transient-local), already recorded
-            publish_ns = info.get('source_timestamp') if isinstance(info, dict) else None
+            if durable and publish_ns and publish_ns < self._started_ns:
+                return  # likewise; the orphaned trial's frames sent since are still recorded
             try:
                 writer.write(self._topic_of[name], data, time.time_ns(),
                              publish_time_ns=publish_ns or None)

@@ -43,7 +43,8 @@ class CameraLink:
                                  interfaces.SETTLED_QOS.to_rclpy(), callback_group=group)
         if gate is not None:
             node.create_subscription(VibrationEnergy, interfaces.ENERGY_TOPIC, self._on_energy,
-                                     interfaces.ENERGY_QOS.to_rclpy(), callback_group=group)
+                                     interfaces.ENERGY_QOS.live_only().to_rclpy(),
+                                     callback_group=group)
 
     # ---- trust ------------------------------------------------------------------------------
     def untrusted_publishers(self, resolve_s: float = 1.0) -> list:
