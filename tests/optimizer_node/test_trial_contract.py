@@ -170,6 +170,32 @@ def test_the_record_has_every_message_field_typed_from_the_message():
     assert json.loads(msg.optimizer_state_json)['failures']
 
 
+def test_the_outcome_is_the_message_field_for_field_and_round_trips():
+    from dataclasses import fields
+
+    from softbo_optimizer.trial_outcome import TrialOutcome
+    names = [f.name for f in fields(TrialOutcome)]
+    message = list(TrialRecord.get_fields_and_field_types())
+    assert sorted(n for n in names if n not in ('stamp_ns', 'trial_ids')) == \
+        sorted(n for n in message if n != 'stamp')
+    o = TrialOutcome(n=4, trial_id=(7 << 24) | 3, method='nbo', velocity_mm_s=700.0,
+                     acceleration_mm_s2=2100.0, t_vib_s=2.5, t_cy_s=3.189,
+                     stamp_ns=1_700_000_000_250_000_000)
+    # what no one set is "not known", in the message's own types
+    assert math.isnan(o.t_op_s) and o.status == TrialRecord.STATUS_OK and o.attempts == 1
+    assert o.reason == '' and o.done is False and o.count_at_setting == 0
+    msg = to_trial_record(o)
+    assert (msg.stamp.sec, msg.stamp.nanosec) == (1_700_000_000, 250_000_000)
+    for name in message:
+        if name == 'stamp':
+            continue
+        want, got = getattr(o, name), getattr(msg, name)
+        assert (math.isnan(want) and math.isnan(got)) if isinstance(want, float) and \
+            math.isnan(want) else got == want, name
+    with pytest.raises(TypeError):
+        TrialOutcome(n=1, trial_id=1, method='proposed')   # the setting is required
+
+
 def test_a_resumed_campaign_announces_its_last_record_on_latest_trial():
     import time
 

@@ -103,3 +103,14 @@ def status_name(code: int, table: dict) -> str:
 def message_fields(cls) -> tuple:
     """The field names of a generated message class, in declaration order."""
     return tuple(cls.get_fields_and_field_types().keys())
+
+
+_PYTHON_TYPE = {'double': float, 'float': float, 'boolean': bool, 'string': str}
+_INTEGERS = ('int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32', 'int64', 'uint64')
+
+
+def message_field_types(cls) -> dict:
+    """{field: the Python type of its value} for a message's scalar fields, in declaration
+    order; a nested message (builtin_interfaces/Time) maps to None."""
+    return {name: _PYTHON_TYPE.get(t, int if t in _INTEGERS else None)
+            for name, t in cls.get_fields_and_field_types().items()}

@@ -33,8 +33,7 @@ from . import recording_gate
 from .campaign import AbortCampaign
 from .trial_ids import CUSTOM_DATA_KEY, reservation_text
 
-_TRIAL_TYPES = TrialRecord.get_fields_and_field_types()
-_CONVERT = {'double': float, 'float': float, 'boolean': bool, 'string': str}
+_TRIAL_TYPES = contract.message_field_types(TrialRecord)
 
 
 class RecordingFailed(AbortCampaign):
@@ -44,10 +43,9 @@ class RecordingFailed(AbortCampaign):
 def to_trial_record(o) -> TrialRecord:
     msg = TrialRecord()
     msg.stamp.sec, msg.stamp.nanosec = divmod(int(o.stamp_ns), 1_000_000_000)
-    for name, type_name in _TRIAL_TYPES.items():
-        if name == 'stamp':
-            continue
-        setattr(msg, name, _CONVERT.get(type_name, int)(getattr(o, name)))
+    for name, kind in _TRIAL_TYPES.items():
+        if name != 'stamp':
+            setattr(msg, name, kind(getattr(o, name)))
     return msg
 
 
@@ -178,9 +176,9 @@ class Recorder:
         """On resume: the last recorded trial on softbo/latest_trial before the next runs."""
         msg = TrialRecord()
         msg.stamp.sec, msg.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        for name, type_name in _TRIAL_TYPES.items():
-            if name in fields and fields[name] is not None:
-                setattr(msg, name, _CONVERT.get(type_name, int)(fields[name]))
+        for name, kind in _TRIAL_TYPES.items():
+            if name != 'stamp' and fields.get(name) is not None:
+                setattr(msg, name, kind(fields[name]))
         self.latest_pub.publish(msg)
 
     def close(self) -> str:

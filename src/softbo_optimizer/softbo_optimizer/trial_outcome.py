@@ -20,10 +20,12 @@ t_cy is INVALID_MEASUREMENT: neither is ever told to the optimiser as a cycle ti
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, make_dataclass
 from typing import List
 
-from softbo_common.interfaces import run_trial_status, status_name, trial_record_status
+from softbo_common.interfaces import (message_field_types, run_trial_status, status_name,
+                                      trial_record_status)
+from softbo_msgs.msg import TrialRecord
 
 RUN_TRIAL_STATUS = run_trial_status()
 RECORD_STATUS = trial_record_status()
@@ -102,41 +104,33 @@ def finite_or_nan(x) -> float:
         return NAN
 
 
-@dataclass
-class TrialOutcome:
-    """Everything a TrialRecord holds (same field names, plain Python)."""
+# TrialOutcome is TrialRecord as plain Python, made from the generated class so that a field
+# added to TrialRecord.msg is a field here: the message's names, types and order, its
+# stamp as stamp_ns, plus trial_ids (every id the trial used; not in the message).
+_REQUIRED = ('n', 'trial_id', 'method', 'velocity_mm_s', 'acceleration_mm_s2')
+_DEFAULTS = {'status': STATUS_OK, 'attempts': 1, 'run_trial_status': RT_OK}
+_EMPTY = {float: NAN, bool: False, str: '', int: 0}   # a value not known (yet)
 
-    n: int
-    trial_id: int
-    method: str
-    velocity_mm_s: float
-    acceleration_mm_s2: float
-    campaign_id: str = ''
-    t_op_s: float = NAN
-    t_op_measured_s: float = NAN
-    t_vib_s: float = NAN
-    t_cy_s: float = NAN
-    status: int = STATUS_OK
-    reason: str = ''
-    attempts: int = 1
-    run_trial_status: int = RT_OK
-    acquisition_value: float = NAN
-    theta: float = NAN
-    delta: bool = False
-    tau_th: float = NAN
-    posterior_mean_s: float = NAN
-    posterior_std_s: float = NAN
-    count_at_setting: int = 0
-    best_velocity_mm_s: float = NAN
-    best_acceleration_mm_s2: float = NAN
-    best_mean_t_cy_s: float = NAN
-    done: bool = False
-    optimizer_state_json: str = ''
-    stamp_ns: int = 0
-    trial_ids: List[int] = field(default_factory=list)  # every id this trial used (not in msg)
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+def _outcome_fields() -> list:
+    required, optional = [], []
+    for name, kind in message_field_types(TrialRecord).items():
+        if name == 'stamp':
+            optional.append(('stamp_ns', int, 0))          # when the record was made, ns
+        elif name in _REQUIRED:
+            required.append((name, kind))
+        else:
+            optional.append((name, kind, _DEFAULTS.get(name, _EMPTY[kind])))
+    optional.append(('trial_ids', List[int], field(default_factory=list)))
+    return required + optional
+
+
+TrialOutcome = make_dataclass(
+    'TrialOutcome', _outcome_fields(),
+    namespace={'__doc__': 'Everything a TrialRecord holds (its field names, plain Python), '
+                          'stamp as stamp_ns, and trial_ids.',
+               'to_dict': lambda self: asdict(self)})
+TrialOutcome.__module__ = __name__   # pickles and reprs name this module
 
 
 def progress_line(o: TrialOutcome) -> str:
