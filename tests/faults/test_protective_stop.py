@@ -63,7 +63,8 @@ def test_protective_stop_aborts_the_trial_pauses_the_campaign_and_clear_resumes_
                      r'retrying in .*\(status PROTECTIVE_STOP\)', out), out
     # ... which the stop refuses before anything moves: a pause
     assert re.search(rf'campaign paused before trial n={STOPPED_IN}: .*protective stop.*Nothing '
-                     r'moved\. Clear it at the robot.*\(status (NOT_READY|PROTECTIVE_STOP)\)\.',
+                     r'moved\. (Clear it at the robot|Fix what it names \(the robot).*'
+                     r'\(status (NOT_READY|PROTECTIVE_STOP)\)\.',
                      out), out
     assert out.count('campaign paused') == 1, out      # announced once, not per poll
     assert re.search(rf'campaign resumed: the driver accepted trial n={STOPPED_IN} after', out)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from .trial_outcome import TrialOutcome, TrialResult, progress_line, run_trial_status_name
-from .trial_outcome import RT_BUSY
+from .trial_outcome import RT_BUSY, RT_PROTECTIVE_STOP
 
 
 class Reporter:
@@ -45,9 +45,11 @@ class Reporter:
 
     def paused(self, n, result: TrialResult, pause_poll_s, max_pause_s):
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
-        # nothing to do at the robot, unlike a stop.
-        todo = ('Waiting for it to finish that trial' if result.status == RT_BUSY
-                else 'Clear it at the robot (e.g. release the protective stop)')
+        # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,
+        # an untrusted publisher, a clock offset), so its hint cannot send people to the robot.
+        todo = {RT_BUSY: 'Waiting for it to finish that trial',
+                RT_PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)'}.get(
+            result.status, 'Fix what it names (the robot, the camera or the graph)')
         self.say(f'campaign paused before trial n={n}: the driver says "{result.message}". '
                  f'Nothing moved. {todo}; asking again every {pause_poll_s:g} s'
                  + (f' for up to {max_pause_s:g} s' if max_pause_s else '')

@@ -8,6 +8,8 @@ first move and "softbo arrived|home <id> <nonce>" after its last. The server
 - accepts a line only when it names the program now expected and carries its nonce, a
   fresh random secret per program (`secrets`), compared in constant time. Anything else is
   logged and ignored, so a forged or stale line is never recorded.
+Refusals are logged at most once per WARN_EVERY_S of each kind, with a count of those left
+out: a peer that floods the port must not flood the log (or slow the thread that stamps).
 Each line is stamped with this PC's system clock when read (the MotionEvent stamps) and
 with the monotonic clock (to order it against robot-state packets).
 """
@@ -23,6 +25,30 @@ from typing import Callable, List, Optional, Set, Tuple
 
 WORDS = ("started", "arrived", "home")
 MAX_LINE_BYTES = 4096
+WARN_EVERY_S = 5.0
+
+
+class ThrottledWarn:
+    """warn(kind, text): the first of a kind at once, then at most one per period_s, each
+    saying how many of that kind were left out since the one before."""
+
+    def __init__(self, warn: Callable[[str], None], period_s: float = WARN_EVERY_S,
+                 clock: Callable[[], float] = time.monotonic):
+        self._warn = warn
+        self._period_s = period_s
+        self._clock = clock
+        self._last = {}     # kind -> (when last logged, how many left out since)
+
+    def __call__(self, kind: str, text: str):
+        now = self._clock()
+        last = self._last.get(kind)
+        if last is not None and now - last[0] < self._period_s:
+            self._last[kind] = (last[0], last[1] + 1)
+            return
+        if last is not None and last[1]:
+            text += f" ({last[1]} more like it in the {now - last[0]:.0f} s before, not logged)"
+        self._last[kind] = (now, 0)
+        self._warn(text)
 
 
 @dataclass(frozen=True)
@@ -45,7 +71,7 @@ class CallbackServer:
     def __init__(self, bind_host: str, port: int, robot_host: str, cond: threading.Condition,
                  warn: Callable[[str], None]):
         self._cond = cond              # shared with the backend; guards lines/expected
-        self._warn = warn
+        self._warn = ThrottledWarn(warn)
         self._robot_host = robot_host
         self._robot_addrs = resolve_ipv4(robot_host)
         self._expected: Optional[Tuple[int, str]] = None
@@ -112,7 +138,8 @@ class CallbackServer:
                     buffers[conn] = buf
                     if not data or len(buf) > MAX_LINE_BYTES:
                         if buf:
-                            self._warn("callback peer sent an unterminated or over-long line; closing it")
+                            self._warn("long", "callback peer sent an unterminated or over-long "
+                                       "line; closing it")
                         sel.unregister(conn)
                         del buffers[conn]
                         conn.close()
@@ -132,7 +159,7 @@ class CallbackServer:
         if not self._peer_allowed(addr[0]):
             with self._cond:
                 self.rejected += 1
-            self._warn(f"refused a callback connection from {addr[0]}: only the robot "
+            self._warn("peer", f"refused a callback connection from {addr[0]}: only the robot "
                        f"({self._robot_host}) may report")
             conn.close()
             return
@@ -158,7 +185,7 @@ class CallbackServer:
         why = ("no nonce" if no_nonce else "not a softbo report" if not well_formed else
                "no program is running" if expected is None else
                "another program's id" if int(parts[2]) != expected[0] else "wrong nonce")
-        self._warn(f"rejected callback line {' '.join(parts[:3])[:60]!r} ({why}): "
+        self._warn("line", f"rejected callback line {' '.join(parts[:3])[:60]!r} ({why}): "
                    f"it does not come from the program now running; ignored")
 
     def close(self):
