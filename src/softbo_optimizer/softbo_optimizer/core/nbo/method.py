@@ -26,7 +26,7 @@ from ..optimizer import Optimizer
 from .acquisition import (augmented_ei, knowledge_gradient, knowledge_gradient_star, maximin_next,
                           thompson)
 from .features import features
-from .model import TRANSFORMS, Data, Posterior, fit
+from .model import PRIOR_SETTING_SD, TRANSFORMS, Data, Posterior, fit
 from .stopping import STATISTICS, belief, regret_draws, should_stop
 
 
@@ -41,7 +41,7 @@ class NBOOptimizer(Optimizer):
                 "min_trials": 20, "n_init": 12, "use_v_over_a": True, "calibrate": True,
                 "acquisition": "kg*", "confirm_trials": 2, "transform": "relative", "beta": 2.0,
                 "design_space": "features", "ts_every": 0, "prior_length": 0.25,
-                "noise_shrink_dof": 0.0}
+                "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD}
 
     def _setup(self):
         o = self.options
@@ -59,8 +59,9 @@ class NBOOptimizer(Optimizer):
                 raise ValueError(f"{key} must be one of {allowed}, got {o[key]!r}")
         if not (math.isfinite(float(o["noise_shrink_dof"])) and float(o["noise_shrink_dof"]) >= 0):
             raise ValueError(f"noise_shrink_dof must be a finite number >= 0, got {o['noise_shrink_dof']!r}")
-        if not float(o["prior_length"]) > 0:
-            raise ValueError(f"prior_length must be > 0, got {o['prior_length']!r}")
+        for key in ("prior_length", "prior_setting_sd"):
+            if not (math.isfinite(float(o[key])) and float(o[key]) > 0):
+                raise ValueError(f"{key} must be a finite number > 0, got {o[key]!r}")
         self.x = features(self.domain, bool(o["use_v_over_a"]))
         self._theta: Optional[np.ndarray] = None
         self._belief: Optional[dict] = None
@@ -104,7 +105,8 @@ class NBOOptimizer(Optimizer):
         if self.n_told >= int(self.options["n_init"]) and np.count_nonzero(self._counts) >= 2:
             self._theta = fit(self.x, self._data(), start=self._theta,
                               restart=self.n_told % 5 == 0,
-                              prior_length=float(self.options["prior_length"]))
+                              prior_length=float(self.options["prior_length"]),
+                              prior_setting_sd=float(self.options["prior_setting_sd"]))
             self._post_n = -1
             post = self.model()
             o = self.options

@@ -37,7 +37,8 @@ PRIOR_LOG_LENGTH = (np.log(0.25), 0.5)
 PRIOR_LOG_SIGNAL_VAR = (np.log(0.3 ** 2), 1.5)
 PRIOR_LOG_NOISE_VAR = (np.log(0.1 ** 2), 1.5)
 #: Per-setting effect variance tau^2 (see the module docstring): small a priori.
-PRIOR_LOG_SETTING_VAR = (np.log(0.03 ** 2), 1.5)
+PRIOR_SETTING_SD = 0.03
+PRIOR_LOG_SETTING_VAR = (np.log(PRIOR_SETTING_SD ** 2), 1.5)
 LOG_LENGTH_BOUNDS = (np.log(0.05), np.log(0.6))
 LOG_VAR_BOUNDS = (np.log(1e-6), np.log(10.0))
 TRANSFORMS = ("log", "relative")
@@ -89,9 +90,11 @@ class Hyper:
 
 
 def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
-                      prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0]))):
+                      prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0])),
+                      prior_setting_sd: float = PRIOR_SETTING_SD):
     """MAP objective and its gradient (both in theta's coordinates)."""
     length_prior = (float(np.log(prior_length)), PRIOR_LOG_LENGTH[1])
+    setting_prior = (float(np.log(prior_setting_sd ** 2)), PRIOR_LOG_SETTING_VAR[1])
     dim = x.shape[1]
     lengths = np.exp(theta[:dim])
     sv, nv, m = np.exp(theta[dim]), np.exp(theta[dim + 1]), theta[dim + 2]
@@ -122,14 +125,15 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
     grad[dim + 3] = 0.5 * np.sum(np.diag(w)) * tv
     for j, (mu, sd) in [(d, length_prior) for d in range(dim)] + [
             (dim, PRIOR_LOG_SIGNAL_VAR), (dim + 1, PRIOR_LOG_NOISE_VAR),
-            (dim + 3, PRIOR_LOG_SETTING_VAR)]:
+            (dim + 3, setting_prior)]:
         nll += 0.5 * ((theta[j] - mu) / sd) ** 2
         grad[j] += (theta[j] - mu) / sd ** 2
     return float(nll), grad
 
 
 def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: int = 60,
-        restart: bool = True, prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0]))) -> np.ndarray:
+        restart: bool = True, prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0])),
+        prior_setting_sd: float = PRIOR_SETTING_SD) -> np.ndarray:
     """MAP hyperparameters; deterministic (no random restarts).
 
     start: the previous fit (warm start); restart: also try the prior's centre and keep the
@@ -143,12 +147,13 @@ def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: 
     if restart or not starts:
         s0 = Hyper.default(dim, data)
         s0[:dim] = np.log(prior_length)
+        s0[dim + 3] = np.log(prior_setting_sd ** 2)
         starts.append(s0)
     best = None
     for s0 in starts:
         s0 = np.array([np.clip(v, lo if lo is not None else -np.inf, hi if hi is not None else np.inf)
                        for v, (lo, hi) in zip(s0, bounds)])
-        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length), jac=True, method="L-BFGS-B",
+        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length, prior_setting_sd), jac=True, method="L-BFGS-B",
                      bounds=bounds, options={"maxiter": maxiter})
         if best is None or r.fun < best.fun:
             best = r
