@@ -79,3 +79,25 @@ def thompson(mean: np.ndarray, cov: np.ndarray, allowed: np.ndarray, rng: np.ran
     w, u = np.linalg.eigh(0.5 * (cov + cov.T))
     f = mean + u @ (np.sqrt(np.clip(w, 0.0, None)) * rng.standard_normal(mean.size))
     return int(np.flatnonzero(allowed)[np.argmin(f[allowed])])
+
+
+def ocba_next(mean: np.ndarray, noise_var: np.ndarray, counts: np.ndarray,
+              candidates: np.ndarray) -> int:
+    """The candidate furthest below its OCBA share of the trials (Chen et al. 2000), for a minimum.
+
+    Shares: N_i ~ (sigma_i / delta_i)^2 for every candidate i but the leader b (delta_i = its mean
+    minus the leader's), N_b = sigma_b sqrt(sum_i N_i^2 / sigma_i^2). Under noise that hides
+    the gaps, this puts most trials on the leader and its closest rivals, which is what telling
+    them apart needs; a rival far behind gets few. mean: the model's means; noise_var: per-trial
+    variance; counts: trials so far (all three indexed over the grid).
+    """
+    cand = np.asarray(candidates, dtype=int)
+    mu, var = np.asarray(mean, dtype=float)[cand], np.asarray(noise_var, dtype=float)[cand]
+    b = int(np.argmin(mu))
+    gap = np.maximum(mu - mu[b], 1e-3 * np.sqrt(var.mean()))
+    share = var / gap ** 2
+    others = np.arange(cand.size) != b
+    share[b] = np.sqrt(var[b] * np.sum(share[others] ** 2 / var[others]))
+    total = float(np.sum(counts[cand])) + 1.0
+    deficit = total * share / share.sum() - counts[cand]
+    return int(cand[int(np.argmax(deficit))])

@@ -24,7 +24,7 @@ import numpy as np
 from ..acquisition import argmin_random_ties
 from ..optimizer import Optimizer
 from .acquisition import (augmented_ei, knowledge_gradient, knowledge_gradient_star, maximin_next,
-                          thompson)
+                          ocba_next, thompson)
 from .features import features
 from .model import PRIOR_SETTING_SD, TRANSFORMS, Data, Posterior, fit
 from .stopping import STATISTICS, belief, regret_draws, should_stop
@@ -35,13 +35,20 @@ from .stopping import STATISTICS, belief, regret_draws, should_stop
 ACQUISITIONS = ("kg*", "kg", "ts", "lcb", "aei")
 
 
+#: Options added after the first saved campaigns, with the value that reproduces the behaviour
+#: of a state saved without them (a missing key must not silently take a newer default).
+LEGACY_OPTIONS = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
+                  "select_share": 1.0, "recommend_kappa": 0.0}
+
+
 class NBOOptimizer(Optimizer):
     method = "nbo"
     DEFAULTS = {"epsilon_s": 0.05, "stop_statistic": "mean", "budget_trials": 60,
                 "min_trials": 20, "n_init": 12, "use_v_over_a": True, "calibrate": True,
                 "acquisition": "kg*", "confirm_trials": 2, "transform": "relative", "beta": 2.0,
                 "design_space": "features", "ts_every": 0, "prior_length": 0.25,
-                "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD}
+                "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD,
+                "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0}
 
     def _setup(self):
         o = self.options
@@ -50,7 +57,8 @@ class NBOOptimizer(Optimizer):
             raise ValueError(f"epsilon_s must be a finite number of seconds >= 0, got {o['epsilon_s']!r}")
         if o["stop_statistic"] not in STATISTICS:
             raise ValueError(f"stop_statistic must be one of {STATISTICS}, got {o['stop_statistic']!r}")
-        for key, low in (("budget_trials", 1), ("min_trials", 0), ("n_init", 1)):
+        for key, low in (("budget_trials", 1), ("min_trials", 0), ("n_init", 1), ("select_from", 0),
+                         ("select_top_k", 2)):
             if int(o[key]) != o[key] or int(o[key]) < low:
                 raise ValueError(f"{key} must be an integer >= {low}, got {o[key]!r}")
         for key, allowed in (("acquisition", ACQUISITIONS), ("transform", TRANSFORMS),
@@ -59,6 +67,10 @@ class NBOOptimizer(Optimizer):
                 raise ValueError(f"{key} must be one of {allowed}, got {o[key]!r}")
         if not (math.isfinite(float(o["noise_shrink_dof"])) and float(o["noise_shrink_dof"]) >= 0):
             raise ValueError(f"noise_shrink_dof must be a finite number >= 0, got {o['noise_shrink_dof']!r}")
+        if not (math.isfinite(float(o["recommend_kappa"])) and float(o["recommend_kappa"]) >= 0):
+            raise ValueError(f"recommend_kappa must be a finite number >= 0, got {o['recommend_kappa']!r}")
+        if not 0.0 < float(o["select_share"]) <= 1.0:
+            raise ValueError(f"select_share must be in (0, 1], got {o['select_share']!r}")
         for key in ("prior_length", "prior_setting_sd"):
             if not (math.isfinite(float(o[key])) and float(o[key]) > 0):
                 raise ValueError(f"{key} must be a finite number > 0, got {o[key]!r}")
@@ -99,7 +111,8 @@ class NBOOptimizer(Optimizer):
         tried = (self._counts > 0) & self._allowed
         if not tried.any():
             return -1
-        return int(np.flatnonzero(tried)[np.argmin(post.mean[tried])])
+        score = post.mean + float(self.options["recommend_kappa"]) * np.sqrt(post.var)
+        return int(np.flatnonzero(tried)[np.argmin(score[tried])])
 
     def _after_tell(self, index, value):
         if self.n_told >= int(self.options["n_init"]) and np.count_nonzero(self._counts) >= 2:
@@ -152,6 +165,10 @@ class NBOOptimizer(Optimizer):
             # single trial cannot stay the answer, and repeats are what pin the noise down.
             return rec, {"acquisition_value": float("nan"), "posterior_mean_s": float(t_all[rec]),
                          "posterior_std_s": float(post.std_s()[rec])}
+        if self._selection_turn():
+            i = self._select(post)
+            return i, {"acquisition_value": float("nan"), "posterior_mean_s": float(t_all[i]),
+                       "posterior_std_s": float(post.std_s()[i])}
         every = int(self.options["ts_every"])
         if self.options["acquisition"] == "ts" or (every > 0 and self.n_told % every == 0):
             i = thompson(post.mean, post.cov, self._allowed, self.rng)
@@ -178,6 +195,22 @@ class NBOOptimizer(Optimizer):
             value = 0.0
         return i, {"acquisition_value": value, "posterior_mean_s": float(t_all[i]),
                    "posterior_std_s": float(post.std_s()[i])}
+
+    def _selection_turn(self) -> bool:
+        """From select_from trials on, a share select_share of the trials is spent on selection."""
+        start, share = int(self.options["select_from"]), float(self.options["select_share"])
+        if start <= 0 or self.n_told < start:
+            return False
+        k = self.n_told - start
+        return math.floor((k + 1) * share) > math.floor(k * share)
+
+    def _select(self, post: Posterior) -> int:
+        """OCBA among the top-k tried settings by posterior mean (acquisition.ocba_next)."""
+        tried = np.flatnonzero((self._counts > 0) & self._allowed)
+        top = tried[np.argsort(post.mean[tried], kind="stable")[:int(self.options["select_top_k"])]]
+        if top.size < 2:
+            return int(top[0])
+        return ocba_next(post.mean, post.noise_var_at, self._counts, top)
 
     # --- results ---------------------------------------------------------------------------
     def _best_index(self) -> int:
@@ -207,6 +240,13 @@ class NBOOptimizer(Optimizer):
                 "noise_sd_s": b.get("noise_sd_s")}
 
     # --- state -----------------------------------------------------------------------------
+    @classmethod
+    def from_state(cls, state: dict) -> "NBOOptimizer":
+        """A state saved before an option existed resumes with the value that version used."""
+        if isinstance(state, dict) and isinstance(state.get("options"), dict):
+            state = {**state, "options": {**LEGACY_OPTIONS, **state["options"]}}
+        return super().from_state(state)
+
     def _extra_state(self) -> dict:
         return {"theta": None if self._theta is None else [float(v) for v in self._theta],
                 "belief": self._belief, "entropy": str(self._entropy),
