@@ -69,3 +69,20 @@ def test_calibration_factor_flags_a_model_surprised_by_its_data(x):
     stiff[dim] = np.log(0.01)
     assert Posterior(x, data, stiff).calibration_factor() > 3.0
     assert Posterior(x, data, fitted).calibration_factor() < 3.0
+
+
+def test_linear_trend_carries_a_slope_to_the_untried_edge(x):
+    # Trials only at the slow half of the grid, cycle time falling with velocity: a constant
+    # prior mean pulls the untried fast edge back to the average, a fitted trend continues it.
+    d = Domain.eq28()
+    v = d.settings[:, 0]
+    rng = np.random.default_rng(2)
+    idx = np.flatnonzero(v <= 500.0)
+    idx = np.concatenate([idx, idx])
+    t = 14.0 - 0.01 * v[idx] + 0.2 * rng.standard_normal(idx.size)
+    data = Data.from_trials(idx, t, "relative")
+    fast = np.flatnonzero(v == 900.0)
+    flat = Posterior(x, data, fit(x, data)).expected_t_cy_s()[fast].mean()
+    sloped = Posterior(x, data, fit(x, data, trend=True)).expected_t_cy_s()[fast].mean()
+    assert sloped < flat - 0.5
+    assert sloped == pytest.approx(14.0 - 9.0, abs=1.0)

@@ -38,7 +38,8 @@ ACQUISITIONS = ("kg*", "kg", "ts", "lcb", "aei")
 #: Options added after the first saved campaigns, with the value that reproduces the behaviour
 #: of a state saved without them (a missing key must not silently take a newer default).
 LEGACY_OPTIONS = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
-                  "select_share": 1.0, "recommend_kappa": 0.0}
+                  "select_share": 1.0, "recommend_kappa": 0.0,
+                  "linear_trend": False}
 
 
 class NBOOptimizer(Optimizer):
@@ -48,7 +49,8 @@ class NBOOptimizer(Optimizer):
                 "acquisition": "kg*", "confirm_trials": 2, "transform": "relative", "beta": 2.0,
                 "design_space": "features", "ts_every": 0, "prior_length": 0.25,
                 "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD,
-                "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0}
+                "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0,
+                  "linear_trend": False}
 
     def _setup(self):
         o = self.options
@@ -119,7 +121,8 @@ class NBOOptimizer(Optimizer):
             self._theta = fit(self.x, self._data(), start=self._theta,
                               restart=self.n_told % 5 == 0,
                               prior_length=float(self.options["prior_length"]),
-                              prior_setting_sd=float(self.options["prior_setting_sd"]))
+                              prior_setting_sd=float(self.options["prior_setting_sd"]),
+                              trend=bool(self.options["linear_trend"]))
             self._post_n = -1
             post = self.model()
             o = self.options

@@ -39,9 +39,20 @@ PRIOR_LOG_NOISE_VAR = (np.log(0.1 ** 2), 1.5)
 #: Per-setting effect variance tau^2 (see the module docstring): small a priori.
 PRIOR_SETTING_SD = 0.03
 PRIOR_LOG_SETTING_VAR = (np.log(PRIOR_SETTING_SD ** 2), 1.5)
+#: Linear-trend variance (option linear_trend): slope S.D. per unit input, relative scale.
+PRIOR_LOG_TREND_VAR = (np.log(0.2 ** 2), 1.5)
 LOG_LENGTH_BOUNDS = (np.log(0.05), np.log(0.6))
 LOG_VAR_BOUNDS = (np.log(1e-6), np.log(10.0))
 TRANSFORMS = ("log", "relative")
+
+
+def linear_kernel(xa: np.ndarray, xb: np.ndarray, trend_var: float) -> np.ndarray:
+    """Bayesian linear trend through the middle of the [0, 1] inputs (slopes ~ N(0, trend_var))."""
+    return trend_var * (xa - 0.5) @ (xb - 0.5).T
+
+
+def has_trend(theta: np.ndarray, dim: int) -> bool:
+    return len(theta) == dim + 5
 
 
 def matern52(xa: np.ndarray, xb: np.ndarray, lengths: np.ndarray, signal_var: float) -> np.ndarray:
@@ -82,11 +93,12 @@ class Hyper:
     """theta = [log l_1..l_d, log s^2, log sigma_n^2, m, log tau^2] as a flat array."""
 
     @staticmethod
-    def default(dim: int, data: Optional[Data] = None) -> np.ndarray:
+    def default(dim: int, data: Optional[Data] = None, trend: bool = False) -> np.ndarray:
         m = float(np.average(data.mean, weights=data.count)) if data is not None and data.mean.size else 0.0
         return np.array([PRIOR_LOG_LENGTH[0]] * dim + [PRIOR_LOG_SIGNAL_VAR[0],
                                                        PRIOR_LOG_NOISE_VAR[0], m,
-                                                       PRIOR_LOG_SETTING_VAR[0]])
+                                                       PRIOR_LOG_SETTING_VAR[0]]
+                        + ([PRIOR_LOG_TREND_VAR[0]] if trend else []))
 
 
 def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
@@ -104,7 +116,9 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
     r = np.sqrt(np.sum(diff2, axis=-1))
     e = np.exp(-SQRT5 * r)
     k = sv * (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e
-    a = k + np.diag(tv + nv / data.count)
+    trend = has_trend(theta, dim)
+    k_lin = linear_kernel(xo, xo, float(np.exp(theta[dim + 4]))) if trend else 0.0
+    a = k + k_lin + np.diag(tv + nv / data.count)
     try:
         chol = cho_factor(a, lower=True, check_finite=False)
     except np.linalg.LinAlgError:
@@ -123,9 +137,12 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
     grad[dim + 1] = 0.5 * np.sum(np.diag(w) * nv / data.count) + 0.5 * r_rep - 0.5 * ss / nv
     grad[dim + 2] = -np.sum(alpha)
     grad[dim + 3] = 0.5 * np.sum(np.diag(w)) * tv
-    for j, (mu, sd) in [(d, length_prior) for d in range(dim)] + [
-            (dim, PRIOR_LOG_SIGNAL_VAR), (dim + 1, PRIOR_LOG_NOISE_VAR),
-            (dim + 3, setting_prior)]:
+    priors = [(d, length_prior) for d in range(dim)] + [
+        (dim, PRIOR_LOG_SIGNAL_VAR), (dim + 1, PRIOR_LOG_NOISE_VAR), (dim + 3, setting_prior)]
+    if trend:
+        grad[dim + 4] = 0.5 * np.sum(w * k_lin)
+        priors.append((dim + 4, PRIOR_LOG_TREND_VAR))
+    for j, (mu, sd) in priors:
         nll += 0.5 * ((theta[j] - mu) / sd) ** 2
         grad[j] += (theta[j] - mu) / sd ** 2
     return float(nll), grad
@@ -133,19 +150,20 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
 
 def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: int = 60,
         restart: bool = True, prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0])),
-        prior_setting_sd: float = PRIOR_SETTING_SD) -> np.ndarray:
+        prior_setting_sd: float = PRIOR_SETTING_SD, trend: bool = False) -> np.ndarray:
     """MAP hyperparameters; deterministic (no random restarts).
 
     start: the previous fit (warm start); restart: also try the prior's centre and keep the
     better optimum (the caller does this every few trials, so a poor local optimum is left).
     """
     dim = x.shape[1]
-    bounds = [LOG_LENGTH_BOUNDS] * dim + [LOG_VAR_BOUNDS, LOG_VAR_BOUNDS, (None, None), LOG_VAR_BOUNDS]
+    bounds = ([LOG_LENGTH_BOUNDS] * dim + [LOG_VAR_BOUNDS, LOG_VAR_BOUNDS, (None, None), LOG_VAR_BOUNDS]
+              + ([LOG_VAR_BOUNDS] if trend else []))
     starts = []
-    if start is not None and np.all(np.isfinite(start)) and len(start) == dim + 4:
+    if start is not None and np.all(np.isfinite(start)) and len(start) == len(bounds):
         starts.append(np.asarray(start, dtype=float))
     if restart or not starts:
-        s0 = Hyper.default(dim, data)
+        s0 = Hyper.default(dim, data, trend)
         s0[:dim] = np.log(prior_length)
         s0[dim + 3] = np.log(prior_setting_sd ** 2)
         starts.append(s0)
@@ -183,7 +201,10 @@ class Posterior:
         lengths, sv = np.exp(self.theta[:dim]), float(np.exp(self.theta[dim]))
         self.noise_var, self.prior_mean = float(np.exp(self.theta[dim + 1])), float(self.theta[dim + 2])
         self.signal_var, self.setting_var = sv, float(np.exp(self.theta[dim + 3]))
+        self.trend_var = float(np.exp(self.theta[dim + 4])) if has_trend(self.theta, dim) else 0.0
         k_all = matern52(x, x[data.index], lengths, sv)                     # (N, M)
+        if self.trend_var > 0:
+            k_all += linear_kernel(x, x[data.index], self.trend_var)
         k_all[data.index, np.arange(data.index.size)] += self.setting_var
         self.noise_var_at = np.full(x.shape[0], self.noise_var)
         if shrink_dof > 0:
@@ -194,7 +215,10 @@ class Posterior:
         alpha = cho_solve((low, True), res, check_finite=False)
         self.mean = self.prior_mean + k_all @ alpha
         v = solve_triangular(low, k_all.T, lower=True, check_finite=False)    # (M, N)
-        self.cov = matern52(x, x, lengths, sv) + self.setting_var * np.eye(x.shape[0]) - v.T @ v
+        prior_cov = matern52(x, x, lengths, sv) + self.setting_var * np.eye(x.shape[0])
+        if self.trend_var > 0:
+            prior_cov += linear_kernel(x, x, self.trend_var)
+        self.cov = prior_cov - v.T @ v
         self.var = np.clip(np.diag(self.cov), 1e-12, None)
         # Leave-one-out check (closed form): z_i = alpha_i / sqrt([A^-1]_ii). If the model is
         # calibrated, mean z^2 is about 1; a narrow valley the kernel smooths over shows up as
