@@ -96,3 +96,27 @@ def test_posterior_gives_mean_and_sd_in_seconds_like_the_other_gp_methods(world)
     assert np.all(np.isfinite(mean)) and np.all(std > 0)
     assert 1.0 < float(np.median(mean)) < 20.0     # seconds, not the model's internal scale
     assert opt.best().mean_s == pytest.approx(mean[world.domain.index_of(opt.best().setting)])
+
+
+def test_default_model_continues_a_slope_to_the_untried_fast_edge():
+    # Cycle time falls with velocity on every landscape here (shorter moves); with trials only
+    # on the slow half, the default model (linear trend on) expects the fast edge to be faster
+    # still, so its untried settings there are worth a trial. A constant prior mean would
+    # believe them average (about 10 s here instead of 5 s).
+    d = Domain.eq28()
+    v = d.settings[:, 0]
+    rng = np.random.default_rng(2)
+    opt = make_optimizer("nbo", d, seed=0, budget_trials=500)
+    for i in np.concatenate([np.flatnonzero(v <= 500.0)] * 2):
+        opt.tell(d.setting(i), 14.0 - 0.01 * v[i] + 0.2 * rng.standard_normal())
+    mean, _ = opt.posterior()
+    assert float(np.mean(mean[v == 900.0])) == pytest.approx(5.0, abs=1.0)
+
+
+def test_model_takes_over_after_eight_space_filling_settings(world):
+    opt = make_optimizer("nbo", world.domain, seed=1)
+    rng = np.random.default_rng(0)
+    for n in range(9):
+        s = opt.ask()
+        assert (opt.model() is None) == (n < 8), n
+        opt.tell(s, world.sample(s, rng))

@@ -45,12 +45,12 @@ LEGACY_OPTIONS = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
 class NBOOptimizer(Optimizer):
     method = "nbo"
     DEFAULTS = {"epsilon_s": 0.05, "stop_statistic": "mean", "budget_trials": 60,
-                "min_trials": 20, "n_init": 12, "use_v_over_a": True, "calibrate": True,
+                "min_trials": 20, "n_init": 8, "use_v_over_a": True, "calibrate": True,
                 "acquisition": "kg*", "confirm_trials": 2, "transform": "relative", "beta": 2.0,
                 "design_space": "features", "ts_every": 0, "prior_length": 0.25,
                 "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD,
                 "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0,
-                  "linear_trend": False}
+                  "linear_trend": True}
 
     def _setup(self):
         o = self.options

@@ -12,6 +12,10 @@
   time, so on the log scale one noise level (a relative noise) fits most of the grid.
 - The prior mean m is a hyperparameter (not 0 s): an untried setting is believed to be about
   as good as the average tried one, not infinitely fast.
+- Optional linear trend (theta gets one more entry, the trend variance): slopes in every input
+  ~ N(0, trend_var), integrated out, so the kernel gains trend_var (x - 0.5).(x' - 0.5). Why:
+  on every landscape here the cycle time has a large smooth part that falls with velocity (a
+  shorter move); a constant mean forgets it between trials, a trend carries it to untried edges.
 - The noise is learned from the data. Trials of one setting are merged exactly: c trials with
   mean ybar are one observation ybar with noise sigma_n^2/c, plus the within-setting scatter
   SS = sum (y - ybar)^2, which is what pins sigma_n down:
