@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from testing_support import Discovery, Spawned, allocate_port, real_ros2  # noqa: F401
+from testing_support import Discovery, RunAlone, Spawned, allocate_port, real_ros2  # noqa: F401
 
 
 def pytest_configure(config):
@@ -34,6 +34,27 @@ def pytest_collection_modifyitems(config, items):
         if MULTI_PROCESS_FIXTURES & set(getattr(item, "fixturenames", ())) or \
                 os.sep + os.path.join("tests", "faults") + os.sep in path:
             item.add_marker(pytest.mark.slow)
+
+
+_run_alone = None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """In a parallel run (pytest -n), a test marked `alone` waits until the other workers'
+    tests are done, and they wait for it: set-up and teardown included."""
+    global _run_alone
+    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if not os.environ.get("PYTEST_XDIST_WORKER") or not run_id:
+        yield
+        return
+    if _run_alone is None:
+        _run_alone = RunAlone(run_id)
+    _run_alone.hold(item.get_closest_marker("alone") is not None)
+    try:
+        yield
+    finally:
+        _run_alone.release()
 
 
 @pytest.fixture

@@ -3,7 +3,8 @@
 Every test session gets its own DDS domain, limited to this machine, so that test runs
 started side by side (or a campaign running in the background) never see each other's
 topics: the domain id is held with an flock on a file in /tmp for the whole session (an
-externally set ROS_DOMAIN_ID is used as it is). Ports come from the same kind of registry.
+externally set ROS_DOMAIN_ID is used as it is by a serial run; each parallel worker of
+`pytest -n N` holds an id of its own). Ports come from the same kind of registry.
 Processes started with `spawn` run in their own process group and are killed, group and all,
 at teardown: the PyPI ROS wheels re-execute every Python process once at start-up, so the pid
 you start is not always the pid that runs.
@@ -69,12 +70,53 @@ def allocate_port() -> int:
     raise RuntimeError("no free port could be claimed")
 
 
-if not os.environ.get("ROS_DOMAIN_ID"):
+# Who chose this process's domain id. Parallel test workers (pytest-xdist) inherit the
+# controller's environment, and tests running side by side in one domain would see each
+# other's nodes: a worker that finds the controller's id takes its own. The processes a test
+# starts inherit the worker's id and keep it (they are the same session's).
+_HOLDER = "SOFTBO_TEST_DOMAIN_HOLDER"
+_worker = os.environ.get("PYTEST_XDIST_WORKER")
+if _worker and os.environ.get(_HOLDER) == "controller":
     os.environ["ROS_DOMAIN_ID"] = str(allocate_domain_id())
+    os.environ[_HOLDER] = f"worker {_worker}"
+elif not os.environ.get("ROS_DOMAIN_ID"):
+    os.environ["ROS_DOMAIN_ID"] = str(allocate_domain_id())
+    os.environ[_HOLDER] = f"worker {_worker}" if _worker else "controller"
+elif not _worker:
+    os.environ.setdefault(_HOLDER, "controller")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 os.environ.setdefault("PYTHONUNBUFFERED", "1")
+
+
+class RunAlone:
+    """A test marked `alone` runs while no other test of the same parallel run does.
+
+    Two flock'd files per run (pytest-xdist's run id names them): every test holds `main`
+    shared; an `alone` test holds it exclusive. A worker waiting for exclusive first holds
+    `gate`, which every test passes through on its way to `main`, so the workers that keep
+    starting short tests cannot starve it (flock itself gives a waiting writer no priority).
+    """
+
+    def __init__(self, run_id):
+        folder = os.path.join(_REGISTRY, "alone")
+        os.makedirs(folder, exist_ok=True)
+        self._gate = open(os.path.join(folder, f"{run_id}.gate"), "a")
+        self._main = open(os.path.join(folder, f"{run_id}.main"), "a")
+
+    def hold(self, alone: bool):
+        if alone:
+            fcntl.flock(self._gate, fcntl.LOCK_EX)
+            fcntl.flock(self._main, fcntl.LOCK_EX)
+        else:
+            fcntl.flock(self._gate, fcntl.LOCK_SH)
+            fcntl.flock(self._main, fcntl.LOCK_SH)
+            fcntl.flock(self._gate, fcntl.LOCK_UN)
+
+    def release(self):
+        fcntl.flock(self._main, fcntl.LOCK_UN)
+        fcntl.flock(self._gate, fcntl.LOCK_UN)
 
 
 _live_groups = set()  # process groups started by Spawned and not yet stopped

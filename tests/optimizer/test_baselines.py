@@ -13,7 +13,9 @@ def paper():
     return Landscape.from_csv(landscape_path("paper_shaped"))
 
 
-@pytest.mark.parametrize("method", METHODS)
+# nbo's campaign to its stop is 60 GP fits (15 s on the 2-core machine): in the full suite only.
+@pytest.mark.parametrize("method", [pytest.param(m, marks=[pytest.mark.slow] if m == "nbo" else [])
+                                    for m in METHODS])
 def test_every_method_stops_inside_the_domain(method, paper):
     opt = run_one(make_optimizer(method, paper.domain, seed=3), paper, np.random.default_rng(3),
                   max_trials=20000)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.landscape import Landscape, landscape_path
-from softbo_optimizer.core.methods import METHODS, load_optimizer, make_optimizer
+from softbo_optimizer.core.methods import METHODS, default_options, load_optimizer, make_optimizer
 
 
 @pytest.fixture(scope="module")
@@ -19,10 +19,29 @@ def _step(opt, land, rng):
     return s
 
 
-@pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize("steps", [0, 5, 23])
+# nbo fits its GP at every tell after its first n_init trials (0.1-1 s each on the 2-core
+# machine): running the original and the clone to the end of a campaign takes 15-40 s a case.
+# Those cases stay, as `slow`; the fast loop checks nbo's round trip on the decisions right
+# after a reload, at its start and where its model has just taken over from the random design.
+EXPENSIVE = {"nbo"}
+DECISIONS_AFTER_RELOAD = 4
+
+
+def _cases():
+    for method in METHODS:
+        for steps in (0, 5, 23):
+            marks = [pytest.mark.slow] if method in EXPENSIVE else []
+            yield pytest.param(method, steps, None, marks=marks, id=f"{steps}-{method}")
+        if method in EXPENSIVE:
+            for steps in (0, default_options(method)["n_init"]):
+                yield pytest.param(method, steps, DECISIONS_AFTER_RELOAD,
+                                   id=f"{steps}-{method}-first{DECISIONS_AFTER_RELOAD}")
+
+
+@pytest.mark.parametrize("method,steps,decisions", list(_cases()))
 @pytest.mark.parametrize("pending", [False, True])
-def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pending, paper):
+def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, decisions, pending,
+                                                             paper):
     opt = make_optimizer(method, paper.domain, seed=17)
     rng = np.random.default_rng(5)
     for k in range(steps):
@@ -37,7 +56,9 @@ def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pen
     clone = load_optimizer(json.loads(text))
     assert json.dumps(clone.state_dict()) == text
     r1, r2 = np.random.default_rng(9), np.random.default_rng(9)
-    for _ in range(2000 if method in ("gs10", "pso", "ssa") else 300):
+    if decisions is None:   # to the end of the campaign
+        decisions = 2000 if method in ("gs10", "pso", "ssa") else 300
+    for _ in range(decisions):
         assert opt.done == clone.done
         if opt.done:
             break
