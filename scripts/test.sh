@@ -2,6 +2,10 @@
 # Set softbo up if needed, then run every test. Extra arguments go to pytest
 # (for example: scripts/test.sh tests/optimizer -x).
 #   --fast   only the in-process tests (deselects those marked slow): the edit-test loop.
+# Tests run in parallel worker processes (pytest-xdist): SOFTBO_TEST_WORKERS of them (default
+# 3 for the whole suite, whose multi-process tests mostly wait on wall-clock
+# simulation and discovery, 2 for --fast, which computes); `-n 0` runs them in this
+# one process, `-n N` overrides. Tests marked `alone` run while no other does.
 # Tests that need the real ROS 2 command line (`ros2 launch`, `ros2 param`, tests/cli) use a
 # system ROS 2 where /opt/ros/jazzy exists; otherwise the upstream ros2cli/launch wheels from
 # SOFTBO_ROS2_CLI_DIR (default: ../shared/vendor/ros2-jazzy-cli beside the clone, as CI has it)
@@ -28,6 +32,12 @@ if ! command -v ros2 >/dev/null 2>&1 || [ "$(command -v ros2)" = "$ROOT/scripts/
     echo "[test] no real ROS 2 command line (no /opt/ros/jazzy, no wheels in $cli_dir): tests/cli are skipped" >&2
   fi
 fi
+WORKERS_FULL=3
+WORKERS_FAST=2
 markers=()
-if [ "$fast" = 1 ]; then markers=(-m "not slow"); fi
-exec python -m pytest -p no:cacheprovider "${markers[@]}" "${args[@]:-tests}"
+workers="${SOFTBO_TEST_WORKERS:-$WORKERS_FULL}"
+if [ "$fast" = 1 ]; then markers=(-m "not slow"); workers="${SOFTBO_TEST_WORKERS:-$WORKERS_FAST}"; fi
+# worksteal: an idle worker takes queued tests from a busy one, so one long campaign test does
+# not leave the tests queued behind it waiting.
+exec python -m pytest -p no:cacheprovider -n "$workers" --dist worksteal "${markers[@]}" \
+  "${args[@]:-tests}"

@@ -111,6 +111,7 @@ def inproc_fake():
     fake.close()
 
 
+@pytest.mark.alone   # wall-clock timing within 50 ms
 def test_a_wrong_driver_profile_is_caught(inproc_fake, monkeypatch):
     # The paper's eq. 4 sign error makes every segment take L/v. A driver with that bug
     # computes a wrong t_op; the fake, timing moves with its own model, disagrees.
@@ -161,6 +162,7 @@ end
 """
 
 
+@pytest.mark.alone   # wall-clock timing within 50 ms
 def test_sends_exactly_what_the_script_says_and_the_slider_slows_it(inproc_fake):
     assert _run_raw(inproc_fake, HAND_WRITTEN) == ["go any text at all", "there"]
     full = inproc_fake.programs[-1]

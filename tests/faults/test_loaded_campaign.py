@@ -16,7 +16,8 @@ import pytest
 from fault_graph import executable, records
 
 HOGS = 2
-pytestmark = pytest.mark.slow
+# alone: its hogs are the load it is about; beside other tests they would load those too.
+pytestmark = [pytest.mark.slow, pytest.mark.alone]
 
 
 def test_reference_campaign_under_two_cpu_hogs_gives_the_readme_result(tmp_path, spawn,
