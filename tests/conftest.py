@@ -87,8 +87,11 @@ def spawn(tmp_path):
         return child
 
     yield _spawn
+    running = [child for child in children if child.proc.poll() is None]
+    for child in running:
+        child.signal_group(signal.SIGINT)
     for child in reversed(children):
-        child.stop()
+        child.stop(interrupted=child in running)
 
 
 @pytest.fixture

@@ -180,11 +180,15 @@ class Spawned:
     def wait(self, timeout_s=30.0):
         return self.proc.wait(timeout=timeout_s)
 
-    def stop(self, timeout_s=10.0):
+    def stop(self, timeout_s=10.0, interrupted=False):
+        """SIGINT, then SIGTERM, then SIGKILL, each after timeout_s; `interrupted`: the
+        SIGINT was sent already (the spawn fixture interrupts every child at once, so that
+        their shutdowns overlap instead of adding up)."""
         for sig in (signal.SIGINT, signal.SIGTERM):
             if self.proc.poll() is not None:
                 break
-            self.signal_group(sig)
+            if not (interrupted and sig == signal.SIGINT):
+                self.signal_group(sig)
             try:
                 self.proc.wait(timeout=timeout_s)
             except subprocess.TimeoutExpired:

@@ -37,11 +37,14 @@ def main():
     rclpy.init()
     node = Node(args.name)
     pub = node.create_publisher(Settled, "softbo/settled", SETTLED_QOS)
+    # --arm silent holds its answer until shutdown: a callback asleep for good would keep the
+    # executor's worker thread, and with it the process, alive past SIGINT and SIGTERM.
+    stopping = threading.Event()
 
     def on_arm(request, response):
         print(json.dumps({"arm": request.trial_id, "settle_timeout_s": request.settle_timeout_s}), flush=True)
         if args.arm == "silent":
-            time.sleep(3600.0)
+            stopping.wait(3600.0)
         response.accepted = args.arm == "accept"
         response.message = "" if response.accepted else "no frames in test"
         response.frame_rate_hz = 30.0
@@ -89,6 +92,7 @@ def main():
     except KeyboardInterrupt:
         pass
     finally:
+        stopping.set()
         node.destroy_node()
         rclpy.try_shutdown()
 

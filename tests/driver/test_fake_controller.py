@@ -156,7 +156,7 @@ HAND_WRITTEN = """def hand():
     halt
   end
   socket_send_line("go any text at all", "s")
-  movel(p[0.25, -0.4, 0.35, 0, 3.1416, 0], a=1.0, v=0.5)
+  movel(p[0.25, -0.4, 0.2, 0, 3.1416, 0], a=1.0, v=0.5)
   socket_send_line("there", "s")
 end
 """
@@ -166,14 +166,14 @@ end
 def test_sends_exactly_what_the_script_says_and_the_slider_slows_it(inproc_fake):
     assert _run_raw(inproc_fake, HAND_WRITTEN) == ["go any text at all", "there"]
     full = inproc_fake.programs[-1]
-    # 0.2 m at 0.5 m/s, 1 m/s^2: a triangle, 2 sqrt(0.2) = 0.894 s.
-    assert full["arrived_true_s"] - full["started_true_s"] == pytest.approx(2 * math.sqrt(0.2), abs=1e-6)
+    # 0.05 m at 0.5 m/s, 1 m/s^2: a triangle, 2 sqrt(0.05) = 0.447 s.
+    assert full["arrived_true_s"] - full["started_true_s"] == pytest.approx(2 * math.sqrt(0.05), abs=1e-6)
     assert full["sent"][1][0] - full["arrived_true_s"] < 0.05
     inproc_fake.command("speed 0.5")
-    back = HAND_WRITTEN.replace("0.35", "0.15")
+    back = HAND_WRITTEN.replace("0.2,", "0.15,")
     assert _run_raw(inproc_fake, back) == ["go any text at all", "there"]
     half = inproc_fake.programs[-1]
-    assert half["arrived_true_s"] - half["started_true_s"] == pytest.approx(4 * math.sqrt(0.2), abs=0.01)
+    assert half["arrived_true_s"] - half["started_true_s"] == pytest.approx(4 * math.sqrt(0.05), abs=0.01)
 
 
 def test_a_rejected_program_does_not_run(inproc_fake):
