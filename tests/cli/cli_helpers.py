@@ -55,8 +55,8 @@ class TerminalLaunch(Spawned):
         _live_groups.add(self.proc.pid)
         os.close(slave)
 
-    def stop(self, timeout_s=10.0):
-        super().stop(timeout_s)
+    def stop(self, timeout_s=10.0, interrupted=False):
+        super().stop(timeout_s, interrupted)
         os.close(self._master)
 
 

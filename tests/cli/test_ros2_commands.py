@@ -43,7 +43,12 @@ def run_trial(ros2_cli, trial_id, v_mm_s, a_mm_s2, timeout_s=120):
 
 
 def test_service_call_runs_a_trial_and_topic_echo_shows_its_settled(driver_and_camera, ros2_cli):
-    echo = subprocess.Popen([ros2_cli, "topic", "echo", "--once", "/softbo/settled"],
+    # The type and durable QoS given: echo subscribes at once, whether or not it has discovered
+    # the camera yet (without them it gives up on a topic it does not know), and a Settled
+    # published before it matched the camera still reaches it (the camera's is durable).
+    echo = subprocess.Popen([ros2_cli, "topic", "echo", "--once", "--qos-reliability", "reliable",
+                             "--qos-durability", "transient_local", "/softbo/settled",
+                             "softbo_msgs/msg/Settled"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         status, response = run_trial(ros2_cli, 7001, 400.0, 2000.0)

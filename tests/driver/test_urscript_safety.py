@@ -43,6 +43,7 @@ def test_forged_callback_lines_are_never_recorded(fake, backend):
     assert backend.rejected_callbacks >= 4
 
 
+@pytest.mark.alone   # t_op measured on the wall clock within 0.3 s
 def test_forged_lines_from_the_controller_side_are_rejected_too(fake, backend):
     traj = validate_request(2, 50.0, 1500.0, PATH, Limits())
     fake.cmd("forge")             # the next program also sends its arrival early, with a wrong/no nonce

@@ -68,6 +68,7 @@ def _listen(context, spawn, args, expect_energy, expect_settled, interrupt=False
     return got, proc.output()
 
 
+@pytest.mark.alone   # spacing measured on the wall clock within 0.1 s
 def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context):
     _recorded_bag(str(tmp_path / 'bag'))
     got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'),

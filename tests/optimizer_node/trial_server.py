@@ -179,7 +179,9 @@ def main(argv=None) -> int:
 
     node.create_service(RunTrial, 'softbo/run_trial', handle)
     if args.camera_topics_after_s > 0:
-        threading.Timer(args.camera_topics_after_s, create_camera_topics, (True,)).start()
+        late = threading.Timer(args.camera_topics_after_s, create_camera_topics, (True,))
+        late.daemon = True   # a camera that never came must not keep the process from exiting
+        late.start()
     else:
         create_camera_topics(False)
     print('serving', flush=True)
