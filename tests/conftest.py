@@ -52,6 +52,11 @@ def pytest_collection_modifyitems(config, items):
                 os.sep + os.path.join("tests", "faults") + os.sep in path or \
                 item.nodeid in SLOW_IN_PROCESS:
             item.add_marker(pytest.mark.slow)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        # Parallel runs start the long tests first and leave the short ones to fill in at the
+        # end, instead of one campaign test starting last while the other workers idle. (Every
+        # worker sorts alike: xdist checks that they all collected the same order.)
+        items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 _run_alone = None

@@ -47,7 +47,7 @@ def test_protective_stop_aborts_the_trial_pauses_the_campaign_and_clear_resumes_
         # paused: nothing recorded, nothing sent to the robot, for as long as the stop holds
         programs = len(fake.programs())
         lines = len(progress(opt.output()))
-        time.sleep(4.0)
+        time.sleep(2.0)         # 4 of the optimiser's pause polls (pause_poll_s 0.5)
         assert len(fake.programs()) == programs, fake.programs()[programs:]
         assert len(progress(opt.output())) == lines == STOPPED_IN - 1, opt.output()
         assert opt.proc.poll() is None

@@ -20,16 +20,18 @@ def _step(opt, land, rng):
 
 
 # nbo fits its GP at every tell after its first n_init trials (0.1-1 s each on the 2-core
-# machine): running the original and the clone to the end of a campaign takes 15-40 s a case.
-# Those cases stay, as `slow`; the fast loop checks nbo's round trip on the decisions right
-# after a reload, at its start and where its model has just taken over from the random design.
+# machine): running the original and the clone to the end of a campaign takes 15-60 s a case.
+# Those cases stay, as `slow`, from inside its random initial design (5 trials; 0 would be the
+# same kind of state with fewer draws made) and from past its min_trials (23); the fast loop
+# checks nbo's round trip on the decisions right after a reload, at its start and where its
+# model has just taken over from the random design.
 EXPENSIVE = {"nbo"}
 DECISIONS_AFTER_RELOAD = 4
 
 
 def _cases():
     for method in METHODS:
-        for steps in (0, 5, 23):
+        for steps in (5, 23) if method in EXPENSIVE else (0, 5, 23):
             marks = [pytest.mark.slow] if method in EXPENSIVE else []
             yield pytest.param(method, steps, None, marks=marks, id=f"{steps}-{method}")
         if method in EXPENSIVE:
