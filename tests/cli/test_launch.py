@@ -16,6 +16,9 @@ from cli_helpers import (LAUNCH, TerminalLaunch, ctrl_c, group_gone, launch, par
 pytestmark = pytest.mark.slow
 
 
+# alone: `ros2 param get` must find each cell's optimiser in the few seconds its 2 trials
+# last; beside 3 other tests on a loaded machine it did not (discovery, CLI start-up).
+@pytest.mark.alone
 def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spawn, ros2_cli):
     """Item 1: the launch never ended after optimize; item 6: under a namespace the camera ran
     with E_th 150 instead of the shared file's 28.4; items 2: launch arguments lost to the file."""
