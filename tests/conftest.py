@@ -17,34 +17,10 @@ from testing_support import Discovery, RunAlone, Spawned, allocate_port, real_ro
 
 
 def pytest_configure(config):
-    # SIGTERM (a CI time-out, `timeout`) ends the session like Ctrl-C: teardown runs. The
-    # controller of a parallel run passes it on to its workers first: xdist would otherwise
-    # SIGKILL a worker still in a test after 10 s, and the processes that test started, each in
-    # a session of its own, would live on.
-    parallel_controller = bool(getattr(config.option, "numprocesses", None)) and \
-        not os.environ.get("PYTEST_XDIST_WORKER")
-
+    # SIGTERM (a CI time-out, `timeout`) ends the session like Ctrl-C: teardown runs.
     def _interrupt(signum, frame):
-        if parallel_controller:
-            for pid in _children_of(os.getpid()):
-                try:
-                    os.kill(pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
         raise KeyboardInterrupt(f"signal {signum}")
     signal.signal(signal.SIGTERM, _interrupt)
-
-
-def _children_of(pid):
-    """Child pids of pid (Linux /proc): a parallel run's controller has only its workers."""
-    children = []
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/children") as f:
-                children += [int(c) for c in f.read().split()]
-        except OSError:
-            pass
-    return children
 
 
 # Fixtures that start other processes (ROS nodes, a launch): a test using one is `slow`.
