@@ -37,6 +37,7 @@ SLOW_IN_PROCESS = {
     "test_resume_from_json_state_gives_identical_next_decisions[False-13]",
     "tests/optimizer/test_nbo_method.py::"
     "test_resume_from_json_state_gives_identical_next_decisions[True-13]",
+    "tests/optimizer/test_nbo_method.py::test_excluded_setting_is_never_asked_nor_recommended",
     "tests/optimizer/test_nbo_budget_noise.py::"
     "test_default_campaign_does_not_stop_at_30_trials_while_believing_it_is_far_off",
 }
