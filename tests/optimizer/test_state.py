@@ -27,6 +27,9 @@ def _step(opt, land, rng):
 # model has just taken over from the random design.
 EXPENSIVE = {"nbo"}
 DECISIONS_AFTER_RELOAD = 4
+# ... and they run a 30-trial campaign (nbo's budget rule still ends it, past min_trials 20)
+# instead of the default 60: the later GP fits are the costly ones and test nothing new here.
+OPTIONS = {"nbo": {"budget_trials": 30}}
 
 
 def _cases():
@@ -44,7 +47,7 @@ def _cases():
 @pytest.mark.parametrize("pending", [False, True])
 def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, decisions, pending,
                                                              paper):
-    opt = make_optimizer(method, paper.domain, seed=17)
+    opt = make_optimizer(method, paper.domain, seed=17, **OPTIONS.get(method, {}))
     rng = np.random.default_rng(5)
     for k in range(steps):
         if opt.done:
