@@ -57,3 +57,52 @@ def test_discovery_waits_for_a_match_instead_of_sleeping(discovery, ros_context)
         assert discovery.subscribers("fixture_topic", 1, timeout_s=10)
     finally:
         other.destroy_node()
+
+
+def test_each_parallel_worker_takes_a_domain_id_of_its_own_and_its_children_keep_it():
+    # What pytest-xdist hands a worker: the controller's environment, its domain id included.
+    env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
+    controller = subprocess.Popen([sys.executable, "-c", HOLDER], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        ours = controller.stdout.readline().strip()
+        worker_env = {**env, "ROS_DOMAIN_ID": ours, "SOFTBO_TEST_DOMAIN_HOLDER": "controller",
+                      "PYTEST_XDIST_WORKER": "gw0"}
+        keep = HOLDER.replace("os.environ.pop('ROS_DOMAIN_ID', None)\n", "")
+        worker = subprocess.run([sys.executable, "-c", keep], input="\n", capture_output=True,
+                                text=True, env=worker_env, timeout=30)
+        # a process a worker's test starts: the worker's id, whatever the controller's was
+        child_env = {**worker_env, "ROS_DOMAIN_ID": "171",
+                     "SOFTBO_TEST_DOMAIN_HOLDER": "worker gw0"}
+        child = subprocess.run([sys.executable, "-c", keep], input="\n", capture_output=True,
+                               text=True, env=child_env, timeout=30)
+    finally:
+        controller.communicate("\n", timeout=30)
+    assert worker.stdout.split()[0] != ours and 120 <= int(worker.stdout.split()[0]) < 230
+    assert child.stdout.split()[0] == "171"
+
+
+def test_an_alone_test_waits_for_the_others_and_they_wait_for_it(tmp_path):
+    import threading
+    import time
+    from testing_support import RunAlone
+    run_id = f"test-{os.getpid()}-{time.monotonic_ns()}"
+    running, alone, late = RunAlone(run_id), RunAlone(run_id), RunAlone(run_id)
+    running.hold(False)                                   # a test of another worker runs
+    got = []
+    waiter = threading.Thread(target=lambda: (alone.hold(True), got.append("alone")))
+    waiter.start()
+    time.sleep(0.3)
+    assert got == []                                      # it waits for that test to end
+    starter = threading.Thread(target=lambda: (late.hold(False), got.append("late")))
+    starter.start()
+    time.sleep(0.3)
+    assert got == []              # and a test starting meanwhile waits behind it, not before
+    running.release()
+    waiter.join(5)
+    time.sleep(0.3)
+    assert got == ["alone"]
+    alone.release()
+    starter.join(5)
+    assert got == ["alone", "late"]
+    late.release()
