@@ -7,6 +7,7 @@ import json
 import os
 import re
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -27,14 +28,19 @@ def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spa
                    f"run_dir:={tmp_path / 'cell1'}", name="cell1")
     cell2 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=2", "namespace:=/cell2",
                    f"run_dir:={tmp_path / 'cell2'}", name="cell2")
-    # A cell's nodes exit once its 2 trials are done: each is asked as soon as its optimiser
-    # runs (asked after cell2's start-up, on a loaded machine cell1 had already finished:
-    # "Node not found"); param_get waits for a node still starting.
+    # A cell's nodes exit once its 2 trials are done: the three are asked at once, as soon as
+    # both optimisers run (asked one after another, each `ros2 param get` a few seconds on a
+    # loaded machine, a cell had finished before the last answered: "Node not found");
+    # param_get waits for a node still starting.
     assert cell1.wait_for_output("optimize: ", 90), cell1.output()
-    assert param_get(ros2_cli, "/optimize", "max_trials") == "2"
     assert cell2.wait_for_output("optimize: ", 90), cell2.output()
-    assert param_get(ros2_cli, "/cell2/optimize", "max_trials") == "2"
-    assert float(param_get(ros2_cli, "/cell2/camera", "energy_threshold")) == 28.4
+    with ThreadPoolExecutor(3) as pool:
+        asked = [pool.submit(param_get, ros2_cli, node, name) for node, name in (
+            ("/optimize", "max_trials"), ("/cell2/optimize", "max_trials"),
+            ("/cell2/camera", "energy_threshold"))]
+        max_trials_1, max_trials_2, threshold_2 = [a.result() for a in asked]
+    assert (max_trials_1, max_trials_2) == ("2", "2")
+    assert float(threshold_2) == 28.4
 
     for cell, n, ns in ((cell1, 2, ""), (cell2, 2, "/cell2")):
         assert wait_exit(cell, 240) == 0, cell.output()[-4000:]
