@@ -7,6 +7,7 @@ import json
 import os
 import re
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -16,6 +17,9 @@ from cli_helpers import (LAUNCH, TerminalLaunch, ctrl_c, group_gone, launch, par
 pytestmark = pytest.mark.slow
 
 
+# alone: `ros2 param get` must find each cell's optimiser in the few seconds its 2 trials
+# last; beside 3 other tests on a loaded machine it did not (discovery, CLI start-up).
+@pytest.mark.alone
 def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spawn, ros2_cli):
     """Item 1: the launch never ended after optimize; item 6: under a namespace the camera ran
     with E_th 150 instead of the shared file's 28.4; items 2: launch arguments lost to the file."""
@@ -24,10 +28,19 @@ def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spa
                    f"run_dir:={tmp_path / 'cell1'}", name="cell1")
     cell2 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=2", "namespace:=/cell2",
                    f"run_dir:={tmp_path / 'cell2'}", name="cell2")
-    assert cell2.wait_for_output("camera ready", 90), cell2.output()
-    assert float(param_get(ros2_cli, "/cell2/camera", "energy_threshold")) == 28.4
-    assert param_get(ros2_cli, "/cell2/optimize", "max_trials") == "2"
-    assert param_get(ros2_cli, "/optimize", "max_trials") == "2"
+    # A cell's nodes exit once its 2 trials are done: the three are asked at once, as soon as
+    # both optimisers run (asked one after another, each `ros2 param get` a few seconds on a
+    # loaded machine, a cell had finished before the last answered: "Node not found");
+    # param_get waits for a node still starting.
+    assert cell1.wait_for_output("optimize: ", 90), cell1.output()
+    assert cell2.wait_for_output("optimize: ", 90), cell2.output()
+    with ThreadPoolExecutor(3) as pool:
+        asked = [pool.submit(param_get, ros2_cli, node, name) for node, name in (
+            ("/optimize", "max_trials"), ("/cell2/optimize", "max_trials"),
+            ("/cell2/camera", "energy_threshold"))]
+        max_trials_1, max_trials_2, threshold_2 = [a.result() for a in asked]
+    assert (max_trials_1, max_trials_2) == ("2", "2")
+    assert float(threshold_2) == 28.4
 
     for cell, n, ns in ((cell1, 2, ""), (cell2, 2, "/cell2")):
         assert wait_exit(cell, 240) == 0, cell.output()[-4000:]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.landscape import Landscape, landscape_path
-from softbo_optimizer.core.methods import METHODS, load_optimizer, make_optimizer
+from softbo_optimizer.core.methods import METHODS, default_options, load_optimizer, make_optimizer
 
 
 @pytest.fixture(scope="module")
@@ -19,11 +19,35 @@ def _step(opt, land, rng):
     return s
 
 
-@pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize("steps", [0, 5, 23])
+# nbo fits its GP at every tell after its first n_init trials (0.1-1 s each on the 2-core
+# machine): running the original and the clone to the end of a campaign takes 15-60 s a case.
+# Those cases stay, as `slow`, from inside its random initial design (5 trials; 0 would be the
+# same kind of state with fewer draws made) and from past its min_trials (23); the fast loop
+# checks nbo's round trip on the decisions right after a reload, at its start and where its
+# model has just taken over from the random design.
+EXPENSIVE = {"nbo"}
+DECISIONS_AFTER_RELOAD = 4
+# ... and they run a 30-trial campaign (nbo's budget rule still ends it, past min_trials 20)
+# instead of the default 60: the later GP fits are the costly ones and test nothing new here.
+OPTIONS = {"nbo": {"budget_trials": 30}}
+
+
+def _cases():
+    for method in METHODS:
+        for steps in (5, 23) if method in EXPENSIVE else (0, 5, 23):
+            marks = [pytest.mark.slow] if method in EXPENSIVE else []
+            yield pytest.param(method, steps, None, marks=marks, id=f"{steps}-{method}")
+        if method in EXPENSIVE:
+            for steps in (0, default_options(method)["n_init"]):
+                yield pytest.param(method, steps, DECISIONS_AFTER_RELOAD,
+                                   id=f"{steps}-{method}-first{DECISIONS_AFTER_RELOAD}")
+
+
+@pytest.mark.parametrize("method,steps,decisions", list(_cases()))
 @pytest.mark.parametrize("pending", [False, True])
-def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pending, paper):
-    opt = make_optimizer(method, paper.domain, seed=17)
+def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, decisions, pending,
+                                                             paper):
+    opt = make_optimizer(method, paper.domain, seed=17, **OPTIONS.get(method, {}))
     rng = np.random.default_rng(5)
     for k in range(steps):
         if opt.done:
@@ -37,7 +61,9 @@ def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, pen
     clone = load_optimizer(json.loads(text))
     assert json.dumps(clone.state_dict()) == text
     r1, r2 = np.random.default_rng(9), np.random.default_rng(9)
-    for _ in range(2000 if method in ("gs10", "pso", "ssa") else 300):
+    if decisions is None:   # to the end of the campaign
+        decisions = 2000 if method in ("gs10", "pso", "ssa") else 300
+    for _ in range(decisions):
         assert opt.done == clone.done
         if opt.done:
             break
