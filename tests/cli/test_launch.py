@@ -11,7 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from cli_helpers import (LAUNCH, TerminalLaunch, ctrl_c, group_gone, launch, param_get,
+from cli_helpers import (LAUNCH, TerminalLaunch, ctrl_c, group_gone, launch, param_get, ros2,
                          small_params, topics_of, trial_records, wait_exit)
 
 pytestmark = pytest.mark.slow
@@ -24,14 +24,13 @@ def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spa
     """Item 1: the launch never ended after optimize; item 6: under a namespace the camera ran
     with E_th 150 instead of the shared file's 28.4; items 2: launch arguments lost to the file."""
     params = small_params(tmp_path / "params.yaml")
-    cell1 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=2",
+    cell1 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=40",
                    f"run_dir:={tmp_path / 'cell1'}", name="cell1")
-    cell2 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=2", "namespace:=/cell2",
+    cell2 = launch(spawn, ros2_cli, f"params_file:={params}", "max_trials:=40", "namespace:=/cell2",
                    f"run_dir:={tmp_path / 'cell2'}", name="cell2")
-    # A cell's nodes exit once its 2 trials are done: the three are asked at once, as soon as
-    # both optimisers run (asked one after another, each `ros2 param get` a few seconds on a
-    # loaded machine, a cell had finished before the last answered: "Node not found");
-    # param_get waits for a node still starting.
+    # The campaigns outlive the checks: launched with a cap of 40 trials, asked what they run
+    # with, then capped at 2 live with `ros2 param set` (a short campaign launched with 2 had
+    # sometimes ended before a loaded machine's `ros2 param get` found its node).
     assert cell1.wait_for_output("optimize: ", 90), cell1.output()
     assert cell2.wait_for_output("optimize: ", 90), cell2.output()
     with ThreadPoolExecutor(3) as pool:
@@ -39,17 +38,23 @@ def test_two_cells_side_by_side_each_run_their_campaign_to_the_end(tmp_path, spa
             ("/optimize", "max_trials"), ("/cell2/optimize", "max_trials"),
             ("/cell2/camera", "energy_threshold"))]
         max_trials_1, max_trials_2, threshold_2 = [a.result() for a in asked]
-    assert (max_trials_1, max_trials_2) == ("2", "2")
+    assert (max_trials_1, max_trials_2) == ("40", "40")
     assert float(threshold_2) == 28.4
+    with ThreadPoolExecutor(2) as pool:
+        capped = [pool.submit(ros2, ros2_cli, "param", "set", node, "max_trials", "2")
+                  for node in ("/optimize", "/cell2/optimize")]
+        assert all("Set parameter successful" in c.result().stdout for c in capped)
 
-    for cell, n, ns in ((cell1, 2, ""), (cell2, 2, "/cell2")):
+    for cell, ns in ((cell1, ""), (cell2, "/cell2")):
         assert wait_exit(cell, 240) == 0, cell.output()[-4000:]
         out = cell.output()
         assert "[softbo] campaign finished: optimize exited with code 0" in out.splitlines()[-1]
         assert group_gone(cell), "a process of the launch is still running"
         run = tmp_path / ("cell2" if ns else "cell1")
         records, reader = trial_records(run / "bag")
-        assert len(records) == n, out[-3000:]
+        # the cap stops the campaign after the trial running when it was set (trial 2 or later)
+        n = len(records)
+        assert 2 <= n < 40 and "trial cap reached (max_trials = 2)" in out, out[-3000:]
         assert json.loads((run / "result.json").read_text())["trials"] == n
         # Every topic of a cell is under its namespace, and nothing of the other cell is there.
         topics = topics_of(reader)

@@ -32,8 +32,10 @@ from .trial import FrameClock, start_trial
 from .world import FlangePath, HandParams, Variations, World, trial_rng
 
 HANDS = ("soft", "stiff")
-# The flange must be this close to a trajectory's first point for the trajectory to start, mm.
-START_TOLERANCE_MM = 1e-3
+# The flange must be this close to a trajectory's first point for the trajectory to start, mm:
+# a UR5's repeatability (0.1 mm). At 1 um, a trial whose settle wait ended at its arrival (a
+# forged Settled) left the flange 0.003 mm short of P_E and its return home was refused.
+START_TOLERANCE_MM = 0.1
 
 
 def scaled_variations(scale: float) -> Variations:
