@@ -34,10 +34,10 @@ def run(spawn, python_exe, ros_context, env, image_qos, frames, *publisher_args)
             executor.spin_once(timeout_sec=0.05)
 
     try:
-        # Matched before the first frame: E_t published before that would be lost (volatile).
+        # Matched before the first frame. The camera's side may match later: E_t is published
+        # transient-local (keep-last 100), so what it sent before that is handed over then.
         spin_until(lambda: sub.get_publisher_count() > 0, 20)
         assert sub.get_publisher_count() > 0, cam.output()
-        spin_until(lambda: False, 0.5)  # matching is per side: let the camera's side match too
         pub = spawn([python_exe, os.path.join(HERE, 'publish_frames.py'), '--frames', str(frames),
                      '--qos', image_qos, *publisher_args], name='publisher', env=env)
         spin_until(lambda: pub.proc.poll() is not None, 60)
