@@ -27,31 +27,14 @@ def pytest_configure(config):
 MULTI_PROCESS_FIXTURES = {"spawn", "ros2_cli", "driver_graph", "trial_server"}
 
 
-# In-process tests that take several seconds each on the 2-core machine (nbo fits its GP at
-# every tell: whole campaigns, 2 x 13 trials), measured with `--durations`; slow, so that the
-# fast loop stays under 30 s. Their files are the nbo method's; the marks live here so that
-# they sit with the rule above.
-SLOW_IN_PROCESS = {
-    "tests/optimizer/test_nbo_method.py::test_same_seed_same_campaign_other_seed_other_campaign",
-    "tests/optimizer/test_nbo_method.py::"
-    "test_resume_from_json_state_gives_identical_next_decisions[False-13]",
-    "tests/optimizer/test_nbo_method.py::"
-    "test_resume_from_json_state_gives_identical_next_decisions[True-13]",
-    "tests/optimizer/test_nbo_method.py::test_excluded_setting_is_never_asked_nor_recommended",
-    "tests/optimizer/test_nbo_budget_noise.py::"
-    "test_default_campaign_does_not_stop_at_30_trials_while_believing_it_is_far_off",
-}
-
-
 def pytest_collection_modifyitems(config, items):
     """Mark as `slow` every test that starts processes, whoever wrote it, so that
-    `scripts/test.sh --fast` keeps only the in-process ones, the fault tests (each runs
-    a whole graph) and the multi-second in-process tests named above."""
+    `scripts/test.sh --fast` keeps only the in-process ones, and the fault tests (each runs
+    a whole graph). Multi-second in-process tests carry the mark in their own files."""
     for item in items:
         path = str(getattr(item, "path", item.fspath))
         if MULTI_PROCESS_FIXTURES & set(getattr(item, "fixturenames", ())) or \
-                os.sep + os.path.join("tests", "faults") + os.sep in path or \
-                item.nodeid in SLOW_IN_PROCESS:
+                os.sep + os.path.join("tests", "faults") + os.sep in path:
             item.add_marker(pytest.mark.slow)
     if os.environ.get("PYTEST_XDIST_WORKER"):
         # Parallel runs start the long tests first and leave the short ones to fill in at the

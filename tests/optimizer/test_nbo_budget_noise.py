@@ -8,6 +8,7 @@ from softbo_optimizer.core.nbo.model import Data, Posterior, fit, shrunk_noise_v
 from softbo_optimizer.core.nbo.features import features
 
 
+@pytest.mark.slow   # a 60-trial campaign
 def test_default_campaign_does_not_stop_at_30_trials_while_believing_it_is_far_off():
     # paper_shaped: trial S.D. 1.3-1.7 s against 0.3 s gaps. At 30 trials the model still
     # believes a regret of ~0.9 s, so only a budget can stop it there; the default budget (60,

@@ -37,6 +37,7 @@ def test_registered_with_options_a_ros_parameter_can_carry():
         make_optimizer("nbo", Domain.eq28(), seed=1, m_th=10)
 
 
+@pytest.mark.slow   # whole campaigns, a GP fit at every tell: seconds each
 def test_same_seed_same_campaign_other_seed_other_campaign(world):
     runs = [_drive(make_optimizer("nbo", world.domain, seed=s), world, np.random.default_rng(4), 25)
             for s in (3, 3, 4)]
@@ -44,7 +45,7 @@ def test_same_seed_same_campaign_other_seed_other_campaign(world):
     assert runs[0] != runs[2]
 
 
-@pytest.mark.parametrize("steps", [0, 4, 13])
+@pytest.mark.parametrize("steps", [0, 4, pytest.param(13, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("pending", [False, True])
 def test_resume_from_json_state_gives_identical_next_decisions(world, steps, pending):
     opt = make_optimizer("nbo", world.domain, seed=17, epsilon_s=0.02)
@@ -76,6 +77,7 @@ def test_recommendation_is_the_posterior_best_not_the_most_repeated():
     assert best.mean_s == pytest.approx(5.0, abs=0.3)
 
 
+@pytest.mark.slow
 def test_excluded_setting_is_never_asked_nor_recommended(world):
     opt = make_optimizer("nbo", world.domain, seed=2, max_failures_per_setting=1)
     rng = np.random.default_rng(0)
