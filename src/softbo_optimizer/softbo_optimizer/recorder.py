@@ -103,7 +103,7 @@ class Recorder:
             profile = contract.QosSpec(depth=q.depth, reliability=q.reliability,
                                        durability=q.durability).to_rclpy()
             self._subs[topic] = (self._node.create_subscription(
-                cls, name, self._recorder(name, cls), profile, raw=True,
+                cls, name, self._recorder(name, cls, q), profile, raw=True,
                 callback_group=self._group), profile)
 
     def not_ready(self) -> dict:
@@ -120,9 +120,9 @@ class Recorder:
                    if qos_check_compatible(info.qos_profile, profile)[0]
                    != QoSCompatibility.ERROR)
 
-    def _recorder(self, name, cls):
+    def _recorder(self, name, cls, qos):
         settled = cls is Settled
-        durable = cls in (MotionEvent, VibrationEnergy)
+        durable = qos.durability == 'transient_local'   # hands a late subscriber its history
 
         def on_message(data, info):
             writer = self.writer
@@ -132,7 +132,7 @@ class Recorder:
             if settled and deserialize_message(data, Settled).trial_id not in self.session_ids:
                 return  # history of an earlier session (transient-local), already recorded
             if durable and publish_ns and publish_ns < self._started_ns:
-                return  # likewise; the orphaned trial's frames sent since are still recorded
+                return  # an earlier session's; the orphaned trial's frames sent since are kept
             try:
                 writer.write(self._topic_of[name], data, time.time_ns(),
                              publish_time_ns=publish_ns or None)
