@@ -54,3 +54,28 @@ def test_a_state_that_names_the_new_options_keeps_its_own_values():
     state["options"]["prior_setting_sd"] = 0.2
     assert load_optimizer(state).options["prior_setting_sd"] == 0.2
     assert NBOOptimizer.DEFAULTS.keys() >= LEGACY_OPTIONS.keys()
+
+
+def test_a_round3_state_resumes_without_the_known_motion_time_it_did_not_have():
+    # Round 3 saved linear_trend (True, its default) but had no known motion time: without the
+    # key, a resumed campaign must go on with round 3's model, not round 4's.
+    from softbo_optimizer.core.landscape import Landscape, landscape_path
+    import numpy as np
+    world = Landscape.from_csv(landscape_path("mujoco_world"))
+    rng = np.random.default_rng(3)
+    opt = NBOOptimizer(world.domain, 9, linear_trend=True, known_motion_time=False)
+    for _ in range(11):
+        s = opt.ask()
+        opt.tell(s, world.sample(s, rng))
+    state = json.loads(json.dumps(opt.state_dict()))
+    for key in ("known_motion_time", "path_d1_mm", "path_d2_mm"):
+        del state["options"][key]
+    resumed = load_optimizer(state)
+    assert resumed.options["known_motion_time"] is False and resumed.motion_time_s(s) is None
+    for _ in range(4):
+        a, b = opt.ask(), resumed.ask()
+        assert a == b
+        t = world.sample(a, rng)
+        opt.tell(a, t)
+        resumed.tell(b, t)
+    assert resumed.best() == opt.best()

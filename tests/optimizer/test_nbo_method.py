@@ -100,19 +100,45 @@ def test_posterior_gives_mean_and_sd_in_seconds_like_the_other_gp_methods(world)
     assert opt.best().mean_s == pytest.approx(mean[world.domain.index_of(opt.best().setting)])
 
 
-def test_default_model_continues_a_slope_to_the_untried_fast_edge():
-    # Cycle time falls with velocity on every landscape here (shorter moves); with trials only
-    # on the slow half, the default model (linear trend on) expects the fast edge to be faster
-    # still, so its untried settings there are worth a trial. A constant prior mean would
-    # believe them average (about 10 s here instead of 5 s).
+def test_default_model_carries_the_known_motion_time_to_the_untried_fast_edge():
+    # Trials only on the slow half, each the U path's motion time plus 3 s of ringing: the
+    # default model knows the motion time, so it expects an untried fast setting to be its own
+    # (short) motion time plus the ringing it has seen. Without it the untried edge is believed
+    # to be about average (about 8 s here instead of about 5 s).
+    from softbo_optimizer.core.motion_time import path_time_s
     d = Domain.eq28()
-    v = d.settings[:, 0]
+    v, t_op = d.settings[:, 0], path_time_s(d)
     rng = np.random.default_rng(2)
-    opt = make_optimizer("nbo", d, seed=0, budget_trials=500)
-    for i in np.concatenate([np.flatnonzero(v <= 500.0)] * 2):
-        opt.tell(d.setting(i), 14.0 - 0.01 * v[i] + 0.2 * rng.standard_normal())
-    mean, _ = opt.posterior()
-    assert float(np.mean(mean[v == 900.0])) == pytest.approx(5.0, abs=1.0)
+    slow = np.concatenate([np.flatnonzero(v <= 500.0)] * 2)
+    fast = v == 900.0
+    believed = {}
+    for known in (True, False):
+        opt = make_optimizer("nbo", d, seed=0, budget_trials=500, known_motion_time=known)
+        for i in slow:
+            opt.tell(d.setting(i), t_op[i] + 3.0 + 0.2 * rng.standard_normal())
+        believed[known] = opt.posterior()[0][fast]
+    assert np.max(np.abs(believed[True] - (t_op[fast] + 3.0))) < 0.5
+    assert float(np.mean(believed[False] - (t_op[fast] + 3.0))) > 1.5
+
+
+def test_the_known_motion_time_is_the_drivers_u_path_time_and_follows_the_path_options():
+    # The driver computes t_op from its trajectory segments (softbo_ur5_driver.geometry); the
+    # optimiser core has its own closed form and must agree with it on every setting.
+    from softbo_ur5_driver.geometry import UPath, t_op_s
+    d = Domain.eq28()
+    opt = make_optimizer("nbo", d, seed=0)
+    other = make_optimizer("nbo", d, seed=0, path_d1_mm=150.0, path_d2_mm=650.0)
+    for s in d.settings[::7]:
+        setting = d.setting(d.index_of(tuple(s)))
+        assert opt.motion_time_s(setting) == pytest.approx(t_op_s(UPath(), *s), abs=1e-9)
+        assert other.motion_time_s(setting) == pytest.approx(
+            t_op_s(UPath(d1_mm=150.0, d2_mm=650.0), *s), abs=1e-9)
+    assert make_optimizer("nbo", d, seed=0, known_motion_time=False).motion_time_s(d.setting(0)) is None
+    with pytest.raises(ValueError, match="known_motion_time needs transform='relative'"):
+        make_optimizer("nbo", d, seed=0, transform="log")
+    with pytest.raises(ValueError, match="path_d1_mm must be a finite number > 0"):
+        make_optimizer("nbo", d, seed=0, path_d1_mm=0.0)
+    assert make_optimizer("nbo", d, seed=0, transform="log", known_motion_time=False)
 
 
 def test_model_takes_over_after_eight_space_filling_settings(world):

@@ -51,7 +51,9 @@ def test_selection_phase_only_repeats_tried_settings():
 
 def test_recommend_kappa_prefers_the_replicated_setting_on_a_near_tie():
     d = Domain([100.0, 200.0, 300.0], [1000.0, 2000.0])
-    opts = dict(n_init=2, confirm_trials=1)
+    # The times are made up (shorter than the U path's motion time at 100 mm/s), so the model
+    # must not take a motion time as known here.
+    opts = dict(n_init=2, confirm_trials=1, known_motion_time=False)
     picks = {}
     for kappa in (0.0, 3.0):
         opt = make_optimizer("nbo", d, seed=0, recommend_kappa=kappa, **opts)

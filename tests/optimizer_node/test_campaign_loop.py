@@ -276,3 +276,29 @@ def test_a_trial_aborted_by_the_stop_itself_is_recorded_not_retried():
     assert records[1].reason == 'aborted: shutdown' and records[1].attempts == 1
     assert records[1].run_trial_status == RT.STATUS_ABORTED
     assert c.stop_reason == 'stopped on request'
+
+
+def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once():
+    from softbo_optimizer.core.motion_time import path_time_s
+    domain = Domain.eq28()
+    driver_s = path_time_s(domain, (250.0, 500.0, 250.0))      # the lab lifts 250 mm, not 200
+    said = []
+
+    def run(trial_id, setting):
+        t_op = float(driver_s[domain.index_of(setting)])
+        return TrialResult.ok(t_op_s=t_op, t_op_measured_s=t_op, t_vib_s=3.0, t_cy_s=t_op + 3.0)
+
+    for d1, expected in ((200.0, 1), (250.0, 0)):
+        said.clear()
+        opt = make_optimizer('nbo', domain, seed=0, path_d1_mm=d1)
+        records = []
+        Campaign(opt, run, records.append, method='nbo', trial_ids=itertools.count(1),
+                 max_trials=4,
+                 on_motion_time_mismatch=lambda *a: said.append(a)).run()
+        assert len(records) == 4 and all(r.status == STATUS_OK for r in records)
+        assert len(said) == expected
+    # The paper's method takes no motion time as known: nothing to compare.
+    Campaign(make_optimizer('proposed', domain, seed=0), run, [].append, method='proposed',
+             trial_ids=itertools.count(1), max_trials=2,
+             on_motion_time_mismatch=lambda *a: said.append(a)).run()
+    assert said == []

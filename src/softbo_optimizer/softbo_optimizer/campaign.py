@@ -35,6 +35,10 @@ from .trial_outcome import (NAN, RT_INTERNAL, STATUS_FAILED, STATUS_OK,  # noqa:
                             progress_line)
 
 
+#: How far the optimiser's known motion time may be from the driver's before it is said (s).
+MOTION_TIME_TOLERANCE_S = 0.005
+
+
 class AbortCampaign(Exception):
     """Raised by run_trial to end the campaign at once, the trial in progress unrecorded
     (a second Ctrl-C, a driver that went away). The bag then ends at the previous trial."""
@@ -81,6 +85,7 @@ class Campaign:
                  pause_poll_s: float = 2.0, max_pause_s: float = 0.0,
                  on_pause: Callable[[int, TrialResult], None] = None,
                  on_resume: Callable[[int, float], None] = None,
+                 on_motion_time_mismatch: Callable[[int, object, float, float], None] = None,
                  campaign_id: str = ''):
         self.optimizer = optimizer
         self.run_trial = run_trial
@@ -97,11 +102,29 @@ class Campaign:
         self.sleep = sleep
         self.should_stop = should_stop
         self.on_failed_attempt = on_failed_attempt
+        self.on_motion_time_mismatch = on_motion_time_mismatch
+        self._motion_time_checked = False
         self.clock = clock
         self.wall_clock_ns = wall_clock_ns
         self.started = clock()
         self.stop_reason: Optional[str] = None
         self.outcomes: List[TrialOutcome] = []
+
+    def _check_motion_time(self, n, setting, t_op_s):
+        """Once, at the first trial with a motion time: does the optimiser's known one match?
+
+        An optimiser that takes the motion time as known (nbo, from its path options) and a
+        driver whose path is another compute different t_op: its prior is then off (it still
+        learns, more slowly). Said once; the trials are told as they are.
+        """
+        known = getattr(self.optimizer, 'motion_time_s', None)
+        if self._motion_time_checked or known is None or not math.isfinite(t_op_s):
+            return
+        self._motion_time_checked = True
+        model_s = known(setting)
+        if (model_s is not None and abs(model_s - t_op_s) > MOTION_TIME_TOLERANCE_S
+                and self.on_motion_time_mismatch is not None):
+            self.on_motion_time_mismatch(n, setting, model_s, float(t_op_s))
 
     def update(self, **settings):
         """Change the caps, retries and pause settings; all checked before any is applied."""
@@ -186,6 +209,7 @@ class Campaign:
                 break
         if result.success:
             opt.tell(setting, float(result.t_cy_s))
+            self._check_motion_time(n, setting, result.t_op_s)
             status, reason = STATUS_OK, ''
         else:
             status = STATUS_REJECTED if result.rejected else STATUS_FAILED

@@ -148,6 +148,7 @@ def run_campaign(node) -> int:
         sleep=node.flags.abort_requested.wait, should_stop=node.flags.stop_requested.is_set,
         on_pause=lambda n, r: reporter.paused(n, r, campaign.pause_poll_s, campaign.max_pause_s),
         on_resume=reporter.resumed,
+        on_motion_time_mismatch=reporter.motion_time_mismatch,
         on_failed_attempt=lambda n, k, i, r: reporter.failed_attempt(
             n, k, i, r, campaign.retries, campaign.retry_delay_s))
     node.parameters.on_live_change(lambda name, value: _apply_live(campaign, reporter, name,

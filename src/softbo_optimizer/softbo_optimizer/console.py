@@ -43,6 +43,13 @@ class Reporter:
         self.say(f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}'
                  f'{more} (status {run_trial_status_name(result.status)})')
 
+    def motion_time_mismatch(self, n, setting, model_s, driver_s):
+        self.say(f'optimize: warning: trial n={n} at v = {setting[0]:g} mm/s, a = {setting[1]:g} '
+                 f'mm/s^2 moved for {driver_s:.3f} s by the driver\'s path, but the optimiser '
+                 f'takes {model_s:.3f} s as known (options.path_d1_mm, options.path_d2_mm). Set '
+                 'them to the driver\'s d1_mm and d2_mm, or options.known_motion_time:=false; '
+                 'until then its model starts from a wrong motion time (it still learns).')
+
     def paused(self, n, result: TrialResult, pause_poll_s, max_pause_s):
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
         # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,

@@ -22,20 +22,14 @@ import numpy as np
 
 from .domain import Domain
 from .landscape import Landscape
+from .motion_time import U_PATH_LEGS_MM, path_time_s
 
 KINDS = ("random_optimum", "narrow_valley", "near_tie")
-PATH_MM = (200.0, 500.0, 200.0)  # up, across, down: the default U path
-
-
-def _leg_time_s(d_mm: float, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Rest-to-rest time of one straight leg: trapezoid, or triangle if v is never reached."""
-    tri = d_mm < v * v / a
-    return np.where(tri, 2.0 * np.sqrt(d_mm / a), d_mm / v + v / a)
+PATH_MM = U_PATH_LEGS_MM
 
 
 def motion_time_s(domain: Domain) -> np.ndarray:
-    v, a = domain.settings[:, 0], domain.settings[:, 1]
-    return sum(_leg_time_s(d, v, a) for d in PATH_MM)
+    return path_time_s(domain, PATH_MM)
 
 
 def generate(kind: str, seed: int, domain: Optional[Domain] = None,

@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 
 from ..acquisition import argmin_random_ties
+from ..motion_time import path_time_s
 from ..optimizer import Optimizer
 from .acquisition import (augmented_ei, knowledge_gradient, knowledge_gradient_star, maximin_next,
                           ocba_next, thompson)
@@ -39,7 +40,7 @@ ACQUISITIONS = ("kg*", "kg", "ts", "lcb", "aei")
 #: of a state saved without them (a missing key must not silently take a newer default).
 LEGACY_OPTIONS = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
                   "select_share": 1.0, "recommend_kappa": 0.0,
-                  "linear_trend": False}
+                  "linear_trend": False, "known_motion_time": False}
 
 
 class NBOOptimizer(Optimizer):
@@ -50,7 +51,8 @@ class NBOOptimizer(Optimizer):
                 "design_space": "features", "ts_every": 0, "prior_length": 0.25,
                 "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD,
                 "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0,
-                  "linear_trend": True}
+                "linear_trend": False, "known_motion_time": True, "path_d1_mm": 200.0,
+                "path_d2_mm": 500.0}
 
     def _setup(self):
         o = self.options
@@ -73,9 +75,16 @@ class NBOOptimizer(Optimizer):
             raise ValueError(f"recommend_kappa must be a finite number >= 0, got {o['recommend_kappa']!r}")
         if not 0.0 < float(o["select_share"]) <= 1.0:
             raise ValueError(f"select_share must be in (0, 1], got {o['select_share']!r}")
-        for key in ("prior_length", "prior_setting_sd"):
+        for key in ("prior_length", "prior_setting_sd", "path_d1_mm", "path_d2_mm"):
             if not (math.isfinite(float(o[key])) and float(o[key]) > 0):
                 raise ValueError(f"{key} must be a finite number > 0, got {o[key]!r}")
+        if o["known_motion_time"] and o["transform"] != "relative":
+            raise ValueError("known_motion_time needs transform='relative' (the motion time adds to "
+                             f"the cycle time in seconds, not on the log scale), got {o['transform']!r}")
+        # The motion time of the U path is computed, not measured: only the ringing is left for
+        # the GP to learn (docs/optimizer.md, round 4).
+        d1, d2 = float(o["path_d1_mm"]), float(o["path_d2_mm"])
+        self._t_op_s = path_time_s(self.domain, (d1, d2, d1)) if o["known_motion_time"] else None
         self.x = features(self.domain, bool(o["use_v_over_a"]))
         self._theta: Optional[np.ndarray] = None
         self._belief: Optional[dict] = None
@@ -104,10 +113,23 @@ class NBOOptimizer(Optimizer):
         if self._theta is None:
             return None
         if self._post_n != self.n_told:
-            self._post = Posterior(self.x, self._data(), self._theta,
-                                   float(self.options["noise_shrink_dof"]))
+            data = self._data()
+            self._post = Posterior(self.x, data, self._theta,
+                                   float(self.options["noise_shrink_dof"]), self._offset(data))
             self._post_n = self.n_told
         return self._post
+
+    def _offset(self, data: Data) -> Optional[np.ndarray]:
+        """The known motion time in the model's units (None when it is not used)."""
+        return None if self._t_op_s is None else self._t_op_s / data.scale_s
+
+    def motion_time_s(self, setting) -> Optional[float]:
+        """The motion time (s) the model takes as known at a setting, or None if it takes none.
+
+        A campaign compares it with the driver's t_op_s: a path other than path_d1_mm /
+        path_d2_mm makes the model's prior wrong (still learnable, but slower).
+        """
+        return None if self._t_op_s is None else float(self._t_op_s[self.domain.index_of(setting)])
 
     def _recommend(self, post: Posterior) -> int:
         tried = (self._counts > 0) & self._allowed
@@ -118,7 +140,8 @@ class NBOOptimizer(Optimizer):
 
     def _after_tell(self, index, value):
         if self.n_told >= int(self.options["n_init"]) and np.count_nonzero(self._counts) >= 2:
-            self._theta = fit(self.x, self._data(), start=self._theta,
+            data = self._data()
+            self._theta = fit(self.x, data, start=self._theta, offset=self._offset(data),
                               restart=self.n_told % 5 == 0,
                               prior_length=float(self.options["prior_length"]),
                               prior_setting_sd=float(self.options["prior_setting_sd"]),

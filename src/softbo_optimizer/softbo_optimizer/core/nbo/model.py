@@ -97,8 +97,12 @@ class Hyper:
     """theta = [log l_1..l_d, log s^2, log sigma_n^2, m, log tau^2] as a flat array."""
 
     @staticmethod
-    def default(dim: int, data: Optional[Data] = None, trend: bool = False) -> np.ndarray:
-        m = float(np.average(data.mean, weights=data.count)) if data is not None and data.mean.size else 0.0
+    def default(dim: int, data: Optional[Data] = None, trend: bool = False,
+                offset: Optional[np.ndarray] = None) -> np.ndarray:
+        m = 0.0
+        if data is not None and data.mean.size:
+            known = 0.0 if offset is None else offset[data.index]
+            m = float(np.average(data.mean - known, weights=data.count))
         return np.array([PRIOR_LOG_LENGTH[0]] * dim + [PRIOR_LOG_SIGNAL_VAR[0],
                                                        PRIOR_LOG_NOISE_VAR[0], m,
                                                        PRIOR_LOG_SETTING_VAR[0]]
@@ -107,8 +111,12 @@ class Hyper:
 
 def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
                       prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0])),
-                      prior_setting_sd: float = PRIOR_SETTING_SD):
-    """MAP objective and its gradient (both in theta's coordinates)."""
+                      prior_setting_sd: float = PRIOR_SETTING_SD,
+                      offset: Optional[np.ndarray] = None):
+    """MAP objective and its gradient (both in theta's coordinates).
+
+    offset: a known part of the prior mean at every grid point (latent units), or None.
+    """
     length_prior = (float(np.log(prior_length)), PRIOR_LOG_LENGTH[1])
     setting_prior = (float(np.log(prior_setting_sd ** 2)), PRIOR_LOG_SETTING_VAR[1])
     dim = x.shape[1]
@@ -127,7 +135,7 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
         chol = cho_factor(a, lower=True, check_finite=False)
     except np.linalg.LinAlgError:
         return 1e10, np.zeros_like(theta)
-    res = data.mean - m
+    res = data.mean - m - (0.0 if offset is None else offset[data.index])
     alpha = cho_solve(chol, res, check_finite=False)
     r_rep, ss = float(np.sum(data.count - 1.0)), float(np.sum(data.ss))
     nll = (0.5 * res @ alpha + np.sum(np.log(np.diag(chol[0])))
@@ -154,7 +162,8 @@ def neg_log_posterior(theta: np.ndarray, x: np.ndarray, data: Data,
 
 def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: int = 60,
         restart: bool = True, prior_length: float = float(np.exp(PRIOR_LOG_LENGTH[0])),
-        prior_setting_sd: float = PRIOR_SETTING_SD, trend: bool = False) -> np.ndarray:
+        prior_setting_sd: float = PRIOR_SETTING_SD, trend: bool = False,
+        offset: Optional[np.ndarray] = None) -> np.ndarray:
     """MAP hyperparameters; deterministic (no random restarts).
 
     start: the previous fit (warm start); restart: also try the prior's centre and keep the
@@ -167,7 +176,7 @@ def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: 
     if start is not None and np.all(np.isfinite(start)) and len(start) == len(bounds):
         starts.append(np.asarray(start, dtype=float))
     if restart or not starts:
-        s0 = Hyper.default(dim, data, trend)
+        s0 = Hyper.default(dim, data, trend, offset)
         s0[:dim] = np.log(prior_length)
         s0[dim + 3] = np.log(prior_setting_sd ** 2)
         starts.append(s0)
@@ -175,7 +184,7 @@ def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: 
     for s0 in starts:
         s0 = np.array([np.clip(v, lo if lo is not None else -np.inf, hi if hi is not None else np.inf)
                        for v, (lo, hi) in zip(s0, bounds)])
-        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length, prior_setting_sd), jac=True, method="L-BFGS-B",
+        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length, prior_setting_sd, offset), jac=True, method="L-BFGS-B",
                      bounds=bounds, options={"maxiter": maxiter})
         if best is None or r.fun < best.fun:
             best = r
@@ -197,8 +206,12 @@ def shrunk_noise_var(data: Data, pooled_var: float, dof: float) -> np.ndarray:
 class Posterior:
     """Posterior of f = log t_cy at every grid point: mean, covariance, and a calibration check."""
 
-    def __init__(self, x: np.ndarray, data: Data, theta: np.ndarray, shrink_dof: float = 0.0):
-        """shrink_dof > 0: per-setting noise, see shrunk_noise_var; 0: one noise for the grid."""
+    def __init__(self, x: np.ndarray, data: Data, theta: np.ndarray, shrink_dof: float = 0.0,
+                 offset: Optional[np.ndarray] = None):
+        """shrink_dof > 0: per-setting noise, see shrunk_noise_var; 0: one noise for the grid.
+
+        offset: a known part of the prior mean at every grid point (latent units), or None.
+        """
         dim = x.shape[1]
         self.theta = np.asarray(theta, dtype=float)
         self.transform, self.scale_s = data.transform, data.scale_s
@@ -215,9 +228,10 @@ class Posterior:
             self.noise_var_at[data.index] = shrunk_noise_var(data, self.noise_var, shrink_dof)
         a = k_all[data.index] + np.diag(self.noise_var_at[data.index] / data.count)
         low = np.linalg.cholesky(a)
-        res = data.mean - self.prior_mean
+        known = np.zeros(x.shape[0]) if offset is None else np.asarray(offset, dtype=float)
+        res = data.mean - self.prior_mean - known[data.index]
         alpha = cho_solve((low, True), res, check_finite=False)
-        self.mean = self.prior_mean + k_all @ alpha
+        self.mean = self.prior_mean + known + k_all @ alpha
         v = solve_triangular(low, k_all.T, lower=True, check_finite=False)    # (M, N)
         prior_cov = matern52(x, x, lengths, sv) + self.setting_var * np.eye(x.shape[0])
         if self.trend_var > 0:
