@@ -16,6 +16,10 @@
   ~ N(0, trend_var), integrated out, so the kernel gains trend_var (x - 0.5).(x' - 0.5). Why:
   on every landscape here the cycle time has a large smooth part that falls with velocity (a
   shorter move); a constant mean forgets it between trials, a trend carries it to untried edges.
+- Optional known part of the prior mean (`offset`, one value per grid point): nbo passes the U
+  path's motion time t_op(v, a), which the driver computes exactly, so the GP only has to learn
+  the ringing time. Unlike the linear trend it says nothing about how the ringing grows with
+  speed, so it does not pull trials toward the fast edge when the optimum is in the middle.
 - The noise is learned from the data. Trials of one setting are merged exactly: c trials with
   mean ybar are one observation ybar with noise sigma_n^2/c, plus the within-setting scatter
   SS = sum (y - ybar)^2, which is what pins sigma_n down:
