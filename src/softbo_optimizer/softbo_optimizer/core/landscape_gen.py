@@ -22,14 +22,9 @@ import numpy as np
 
 from .domain import Domain
 from .landscape import Landscape
-from .motion_time import U_PATH_LEGS_MM, path_time_s
+from .motion_time import path_time_s
 
 KINDS = ("random_optimum", "narrow_valley", "near_tie")
-PATH_MM = U_PATH_LEGS_MM
-
-
-def motion_time_s(domain: Domain) -> np.ndarray:
-    return path_time_s(domain, PATH_MM)
 
 
 def generate(kind: str, seed: int, domain: Optional[Domain] = None,
@@ -43,6 +38,7 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
     nv, na = d.shape
     step = np.array([1.0 / max(nv - 1, 1), 1.0 / max(na - 1, 1)])
     x = v * a / np.max(v * a)
+    t_op = path_time_s(d)
     t_vib = rng.uniform(1.0, 3.0) + rng.uniform(2.0, 8.0) * x ** rng.uniform(1.0, 3.0)
 
     def round_dip(centre, depth, width_steps):
@@ -63,7 +59,7 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
         t_vib = np.maximum(t_vib - round_dip(u[i], rng.uniform(1.5, 3.0), rng.uniform(0.8, 1.5)), 0.3)
         # A second dip far (>= half the grid) from the best setting so far, its bottom 0.05-0.2 s
         # above that best.
-        now = motion_time_s(d) + t_vib
+        now = t_op + t_vib
         best = int(np.argmin(now))
         far = np.flatnonzero(np.linalg.norm(u - u[best], axis=1) >= 0.5)
         j = int(far[rng.integers(far.size)])
@@ -71,7 +67,7 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
         if dj > 0:
             t_vib = t_vib - round_dip(u[j], dj, rng.uniform(0.8, 1.5))
     t_vib = np.maximum(t_vib, 0.3)
-    mean = motion_time_s(d) + t_vib
+    mean = t_op + t_vib
     sd0 = float(rng.uniform(0.2, 1.5)) if noise_sd_s is None else float(noise_sd_s)
     if rng.uniform() < 0.5:
         std = np.full(d.size, sd0)
