@@ -18,6 +18,8 @@ from .methods import make_optimizer
 from .simulate import experiment_seeds
 
 BUDGETS = (10, 15, 20, 30, 40, 60)
+#: Added to the master seed, so the anytime runs are independent of the Table 3 runs.
+SEED_OFFSET = 7919
 #: Options that switch a method's own stopping rule off.
 NO_STOP = {"proposed": {"m_th": 10 ** 9}, "nbo": {"epsilon_s": 0.0, "budget_trials": 10 ** 9},
            "botorch_qlognei": {"budget_trials": 10 ** 9}}
@@ -32,8 +34,7 @@ def anytime_regret(method: str, landscape: Landscape, experiments: int, seed: in
     best_true = float(mean.min())
     out = np.empty((experiments, len(budgets)))
     for k in range(experiments):
-        # Seeds differ from the Table 3 runs on purpose (an offset), so the two are independent.
-        opt_seed, rng = experiment_seeds(seed + 7919, method, k)
+        opt_seed, rng = experiment_seeds(seed + SEED_OFFSET, method, k)
         opts = {**NO_STOP.get(method, {}), **(options or {}), "max_trials": budgets[-1]}
         opt = make_optimizer(method, domain, opt_seed, **opts)
         col = 0
