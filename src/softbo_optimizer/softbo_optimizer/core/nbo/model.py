@@ -188,8 +188,8 @@ def fit(x: np.ndarray, data: Data, start: Optional[np.ndarray] = None, maxiter: 
     for s0 in starts:
         s0 = np.array([np.clip(v, lo if lo is not None else -np.inf, hi if hi is not None else np.inf)
                        for v, (lo, hi) in zip(s0, bounds)])
-        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length, prior_setting_sd, offset), jac=True, method="L-BFGS-B",
-                     bounds=bounds, options={"maxiter": maxiter})
+        r = minimize(neg_log_posterior, s0, args=(x, data, prior_length, prior_setting_sd, offset),
+                     jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": maxiter})
         if best is None or r.fun < best.fun:
             best = r
     return np.asarray(best.x, dtype=float)
