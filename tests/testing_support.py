@@ -133,6 +133,13 @@ def _kill_leftover_groups():
             pass
 
 
+class StillRunning(subprocess.TimeoutExpired):
+    """A child that did not exit in time; the failure shows the end of what it printed."""
+
+    def __str__(self):
+        return f"{super().__str__()}; it printed:\n{self.output}"
+
+
 class Spawned:
     """A child process in its own session, with its output captured to a file."""
 
@@ -178,7 +185,10 @@ class Spawned:
             return False
 
     def wait(self, timeout_s=30.0):
-        return self.proc.wait(timeout=timeout_s)
+        try:
+            return self.proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise StillRunning(self.args, timeout_s, self.output()[-4000:]) from None
 
     def stop(self, timeout_s=10.0, interrupted=False):
         """SIGINT, then SIGTERM, then SIGKILL, each after timeout_s; `interrupted`: the

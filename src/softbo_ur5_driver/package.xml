@@ -14,6 +14,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>softbo_msgs</exec_depend>
+  <exec_depend>softbo_common</exec_depend>
   <!-- the MuJoCo backend's offline trials measure t_vib with softbo_camera's core -->
   <exec_depend>softbo_camera</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

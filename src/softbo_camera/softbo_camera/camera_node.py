@@ -17,6 +17,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 from softbo_common import interfaces as ifc
+from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 from std_msgs.msg import Header
@@ -152,15 +153,13 @@ def main(args=None):
         # A configuration error: say what is wrong and exit non-zero instead of a traceback.
         import sys
         print(f'camera: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
+        sys.exit(end_process(None, 2, name='camera'))
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        end_process(node, 0, name='camera')
 
 
 if __name__ == '__main__':

@@ -11,7 +11,6 @@ from __future__ import annotations
 import signal
 import threading
 
-import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, ShutdownException
 
 
@@ -54,8 +53,3 @@ class Spinner:
         # inside the executor when the process exits aborts it (C++ std::terminate).
         self.executor.shutdown(timeout_sec=2.0)
         self.thread.join(timeout=5.0)
-
-
-def shutdown(node):
-    node.destroy_node()
-    rclpy.try_shutdown()

@@ -21,11 +21,12 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from softbo_common.interfaces import OPTIMIZE_NODE
+from softbo_common.teardown import end_process
 
 from .campaign_session import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, run_campaign
 from .console import Reporter
 from .node_parameters import NodeParameters
-from .node_runtime import Spinner, StopFlags, install_signal_handlers, shutdown
+from .node_runtime import Spinner, StopFlags, install_signal_handlers
 from .recorder import Recorder
 from .trial_client import TrialClient
 
@@ -60,10 +61,10 @@ def main(args=None):
         node = OptimizeNode(reporter)
     except Exception as error:  # bad --ros-args or params file: say so, no traceback
         reporter.error(f'bad arguments or parameters: {error}')
-        rclpy.try_shutdown()
-        return EXIT_CONFIG
+        return end_process(None, EXIT_CONFIG, name='optimize')
     install_signal_handlers(node.flags, reporter)
     spinner = Spinner(node)
+    code = EXIT_FAILURE
     try:
         code = run_campaign(node)
     except Exception as error:  # last resort: say what happened, keep the bag closed
@@ -72,7 +73,7 @@ def main(args=None):
         code = EXIT_FAILURE
     finally:
         spinner.shutdown()
-        shutdown(node)
+        end_process(node, code, name='optimize')
     return code
 
 

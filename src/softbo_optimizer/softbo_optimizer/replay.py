@@ -156,6 +156,7 @@ def play(args) -> int:
 
     import rclpy
     from rclpy.node import Node
+    from softbo_common.teardown import end_process
     from .bag.qos import Qos
     rclpy.init()
     node = Node('softbo_replay')
@@ -195,8 +196,7 @@ def play(args) -> int:
     except KeyboardInterrupt:
         print('replay: interrupted', flush=True)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        end_process(node, code, name='replay')
     return code
 
 

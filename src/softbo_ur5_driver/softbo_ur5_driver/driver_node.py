@@ -29,6 +29,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
 from softbo_common import interfaces
+from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
 
@@ -217,8 +218,7 @@ def main(args=None) -> int:
         node = DriverNode()
     except (ValueError, OSError, ImportError) as exc:
         print(f"driver: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
+        return end_process(None, 2, name="driver")
     stop = threading.Event()
 
     def on_signal(signum, _frame):
@@ -244,8 +244,7 @@ def main(args=None) -> int:
         pass
     finally:
         executor.shutdown(timeout_sec=1.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        end_process(node, 0, name="driver")
     return 0
 
 
