@@ -75,7 +75,20 @@ class Caller:
         self.executor.add_node(self.node)
 
     def wait_for_service(self, timeout_s=30.0):
-        return self.client.wait_for_service(timeout_sec=timeout_s)
+        """True once the driver's service is discovered *and* has answered a probe: trial id 0,
+        which it refuses before anything moves. On a loaded machine the answer to a call made
+        right after discovery can be lost (seen here: "no answer to trial 30" with the driver
+        up), so a test's first real call would wait out its timeout instead of testing."""
+        import time
+        deadline = time.monotonic() + timeout_s
+        if not self.client.wait_for_service(timeout_sec=timeout_s):
+            return False
+        while time.monotonic() < deadline:
+            probe = self.call_async(0, 100.0, 1000.0)
+            if self.spin_until(probe.done, min(2.0, max(0.05, deadline - time.monotonic()))):
+                return True
+            self.client.remove_pending_request(probe)
+        return False
 
     def call_async(self, trial_id, v, a):
         return self.client.call_async(self.RunTrial.Request(trial_id=trial_id, velocity_mm_s=v,
