@@ -61,10 +61,8 @@ class TerminalLaunch(Spawned):
 
 
 def wait_exit(child, timeout_s):
-    try:
-        return child.wait(timeout_s)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"{' '.join(child.args)} still running after {timeout_s} s:\n{child.output()[-4000:]}")
+    """The child's exit code; a child still running fails with its output (StillRunning)."""
+    return child.wait(timeout_s)
 
 
 def group_gone(child, timeout_s=10.0):

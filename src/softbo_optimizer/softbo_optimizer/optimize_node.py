@@ -64,13 +64,12 @@ def main(args=None):
         return end_process(None, EXIT_CONFIG, name='optimize')
     install_signal_handlers(node.flags, reporter)
     spinner = Spinner(node)
-    code = EXIT_FAILURE
+    code = EXIT_FAILURE   # what the teardown exits with if the campaign does not return
     try:
         code = run_campaign(node)
     except Exception as error:  # last resort: say what happened, keep the bag closed
         reporter.error(f'failed: {type(error).__name__}: {error}')
         node.recorder.close()
-        code = EXIT_FAILURE
     finally:
         spinner.shutdown()
         end_process(node, code, name='optimize')
