@@ -29,10 +29,10 @@ import time
 
 import numpy as np
 
-from softbo_ur5_driver import ur_state
+from softbo_ur5_driver.urscript import robot_state as ur_state
 from softbo_ur5_driver.fake_controller import control
 from softbo_ur5_driver.geometry import UPath
-from softbo_ur5_driver.urscript_backend import URScriptBackend
+from softbo_ur5_driver.urscript.backend import URScriptBackend
 from softbo_ur5_driver.validation import Limits, home_trajectory, validate_request
 
 

@@ -4,7 +4,7 @@ import socket
 import time
 
 from softbo_ur5_driver.geometry import UPath
-from softbo_ur5_driver.urscript_backend import URScriptBackend
+from softbo_ur5_driver.urscript.backend import URScriptBackend
 
 from driver_helpers import D1_MM, D2_MM, P_S_MM, free_port
 

@@ -1,9 +1,9 @@
-"""A peer that floods the callback port does not flood the driver's log (urscript_callback.py).
+"""A peer that floods the callback port does not flood the driver's log (urscript/callback.py).
 In-process: the real CallbackServer on 127.0.0.1, real sockets."""
 import threading
 import time
 
-from softbo_ur5_driver.urscript_callback import CallbackServer, ThrottledWarn
+from softbo_ur5_driver.urscript.callback import CallbackServer, ThrottledWarn
 
 from fake_ur_helpers import send_lines
 

@@ -11,7 +11,7 @@ import pytest
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
 
-from softbo_ur5_driver import urscript
+from softbo_ur5_driver.urscript import program as urscript
 from softbo_ur5_driver.geometry import Trajectory, UPath
 
 from driver_helpers import (D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, Fake, driver_args, free_port,

@@ -30,7 +30,7 @@ def test_coerce_refuses_with_one_line(name, value, fragment):
     parsed = yaml.safe_load(value)
     with pytest.raises(ParameterError) as err:
         if name.startswith("urscript."):
-            from softbo_ur5_driver.urscript_backend import URScriptBackend
+            from softbo_ur5_driver.urscript.backend import URScriptBackend
             short = name.split(".", 1)[1]
             default, description = URScriptBackend.PARAMETERS[short][:2]
             values = {"reconnect_backoff_initial_s": 0.5, short: coerce(name, parsed, backend_spec(short, default,

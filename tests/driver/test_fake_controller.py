@@ -15,7 +15,9 @@ import time
 import pytest
 
 import softbo_ur5_driver.fake_ur as fake_ur
-from softbo_ur5_driver import profile, urscript, ur_state
+from softbo_ur5_driver import profile
+from softbo_ur5_driver.urscript import program as urscript
+from softbo_ur5_driver.urscript import robot_state as ur_state
 from softbo_ur5_driver.fake_ur import wire
 from softbo_ur5_driver.fake_ur.motion_model import Braking, LinearMove
 from softbo_ur5_driver.fake_ur.script_parser import Call, If, ScriptError, parse

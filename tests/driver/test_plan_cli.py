@@ -4,7 +4,7 @@ import subprocess
 
 import pytest
 
-from softbo_ur5_driver import urscript
+from softbo_ur5_driver.urscript import program as urscript
 from softbo_ur5_driver.geometry import Trajectory, UPath
 
 from driver_helpers import executable

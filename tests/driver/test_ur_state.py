@@ -3,7 +3,7 @@ import struct
 
 import pytest
 
-from softbo_ur5_driver import ur_state as us
+from softbo_ur5_driver.urscript import robot_state as us
 
 
 def _documented_robot_mode_bytes(protective=False, running=False, mode=7):

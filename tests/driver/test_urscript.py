@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from softbo_ur5_driver import urscript
+from softbo_ur5_driver.urscript import program as urscript
 from softbo_ur5_driver.geometry import UPath
 from softbo_ur5_driver.validation import Limits, validate_request
 

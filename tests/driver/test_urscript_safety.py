@@ -12,7 +12,7 @@ import time
 import pytest
 
 from softbo_ur5_driver.backend import BackendStopped, MeasurementInvalid, NotReady
-from softbo_ur5_driver.urscript_backend import URScriptBackend
+from softbo_ur5_driver.urscript.backend import URScriptBackend
 from softbo_ur5_driver.validation import Limits, validate_request
 
 from fake_ur_helpers import PATH, backend_params, callback_port, make_backend, send_lines, wait_until

@@ -25,7 +25,7 @@ from .geometry import Trajectory
 # name -> "module:Class"; imported only when chosen, so that the urscript backend needs no
 # MuJoCo and the mujoco backend needs no network.
 BACKENDS = {
-    "urscript": "softbo_ur5_driver.urscript_backend:URScriptBackend",
+    "urscript": "softbo_ur5_driver.urscript.backend:URScriptBackend",
     "mujoco": "softbo_ur5_driver.sim.backend:MujocoBackend",
 }
 

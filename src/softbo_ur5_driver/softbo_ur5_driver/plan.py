@@ -12,7 +12,7 @@ import argparse
 import json
 import sys
 
-from . import urscript
+from .urscript import program as urscript
 from .geometry import UPath
 from .validation import Limits, RequestRejected, check_points, home_trajectory, validate_request
 

@@ -1,7 +1,7 @@
 """The bytes a UR controller sends on its secondary client interface (port 30002), as the fake writes them.
 
 Written from Universal Robots' client interface documentation ("Client Interfaces", the
-primary/secondary message tables), independently of the driver's decoder (ur_state.py), so
+primary/secondary message tables), independently of the driver's decoder (urscript/robot_state.py), so
 the two check each other. Every message: int32 length (counting the 5-byte header), uint8
 type, payload; big-endian. ROBOT_STATE (type 16) is a list of sub-packages with the same kind
 of header. The fake sends ROBOT_MODE_DATA (0), JOINT_DATA (1, six joints of 41 bytes),

@@ -26,12 +26,13 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from . import urscript, urscript_params
-from .backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
+from . import params as urscript_params
+from . import program as urscript
+from ..backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
                       MotionStamps, NotReady)
-from .geometry import Trajectory
-from .ur_state import MSG_ROBOT_STATE, ProtocolError, RobotState, StreamDecoder, apply_robot_state
-from .urscript_callback import CallbackServer
+from ..geometry import Trajectory
+from .robot_state import MSG_ROBOT_STATE, ProtocolError, RobotState, StreamDecoder, apply_robot_state
+from .callback import CallbackServer
 
 # Speed fractions at or above this count as 100 % (the controller reports doubles).
 FULL_SPEED = 0.9995

@@ -18,7 +18,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .geometry import Trajectory
+from ..geometry import Trajectory
 
 SOCKET_NAME = "softbo"
 TRIAL = "trial"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import ipaddress
 from typing import List, Mapping
 
-from .backend import ParamRange
+from ..backend import ParamRange
 
 PARAMETERS = {
     "robot_host": ("127.0.0.1", "IP address or host name of the UR controller (set it to your robot's; the "
