@@ -9,7 +9,7 @@ t_cy = t_op + t_vib; std is the sample S.D., ddof = 1), a CSV of every trial, an
 
     . scripts/env.sh
     python scripts/sim_landscape.py --debounce-frames 2 \
-        --out src/softbo_optimizer/softbo_optimizer/landscapes/mujoco_world.csv \
+        --out src/softbo_optimizer/softbo_optimizer/benchmark/landscapes/mujoco_world.csv \
         --trials-out docs/mujoco_world_trials.csv --png docs/mujoco_world.png
 
 (the shipped file; K = 2 because K = 1 settles early at the swing's turning points in this

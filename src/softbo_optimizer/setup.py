@@ -8,7 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['landscapes/*.csv', 'landscapes/*.md', 'landscapes/*.py']},
+    package_data={package_name: ['benchmark/landscapes/*.csv', 'benchmark/landscapes/*.md',
+                                'benchmark/landscapes/*.py']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -22,9 +23,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'optimize = softbo_optimizer.optimize_node:main',
-            'replay = softbo_optimizer.replay:main',
-            'report = softbo_optimizer.report:main',
+            'optimize = softbo_optimizer.node.optimize_node:main',
+            'replay = softbo_optimizer.tools.replay:main',
+            'report = softbo_optimizer.tools.report:main',
         ],
     },
 )

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.domain import Domain
-from softbo_optimizer.core.landscape import Landscape, landscape_path
+from softbo_optimizer.benchmark.landscape import Landscape, landscape_path
 from softbo_optimizer.core.methods import METHODS, default_options, make_optimizer
-from softbo_optimizer.core.simulate import run_one
+from softbo_optimizer.benchmark.simulate import run_one
 
 
 @pytest.fixture(scope="module")

@@ -46,7 +46,7 @@ def test_bad_input_exits_non_zero_with_one_line(tmp_path):
 
 
 def test_new_columns_anytime_table_and_trials_to_match_for_any_landscape(tmp_path):
-    from softbo_optimizer.core.landscape_gen import generate
+    from softbo_optimizer.benchmark.landscape_gen import generate
     csv_path = tmp_path / "gen.csv"
     generate("narrow_valley", 3).to_csv(csv_path)
     out = tmp_path / "o"

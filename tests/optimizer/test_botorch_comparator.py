@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.comparators.botorch_qlognei import INSTALL_HINT, available
-from softbo_optimizer.core.landscape import Landscape
+from softbo_optimizer.benchmark.landscape import Landscape
 from softbo_optimizer.core.methods import BENCHMARK_ONLY, METHODS, make_optimizer
 
 ROOT = Path(__file__).resolve().parents[2]

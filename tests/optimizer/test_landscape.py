@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.domain import Domain
-from softbo_optimizer.core.landscape import HEADER, Landscape, landscape_path
+from softbo_optimizer.benchmark.landscape import HEADER, Landscape, landscape_path
 
 BUILD = Path(__file__).resolve().parents[2] / \
-    "src/softbo_optimizer/softbo_optimizer/landscapes/build_paper_shaped.py"
+    "src/softbo_optimizer/softbo_optimizer/benchmark/landscapes/build_paper_shaped.py"
 
 
 def test_shipped_paper_shaped_has_the_published_features():

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from softbo_optimizer.core.landscape_gen import KINDS, generate, suite
+from softbo_optimizer.benchmark.landscape_gen import KINDS, generate, suite
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -17,7 +17,7 @@ def test_seeded_valid_and_noise_in_the_stated_range(kind, tmp_path):
         assert np.all(land.mean_s > 0)
     path = tmp_path / "g.csv"
     a.to_csv(path)
-    from softbo_optimizer.core.landscape import Landscape
+    from softbo_optimizer.benchmark.landscape import Landscape
     assert np.allclose(Landscape.from_csv(path).mean_s, a.mean_s, atol=1e-4)
 
 

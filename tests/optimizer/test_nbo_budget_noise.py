@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from softbo_optimizer.core.landscape import Landscape
+from softbo_optimizer.benchmark.landscape import Landscape
 from softbo_optimizer.core.methods import make_optimizer
 from softbo_optimizer.core.nbo.model import Data, Posterior, fit, shrunk_noise_var
 from softbo_optimizer.core.nbo.features import features

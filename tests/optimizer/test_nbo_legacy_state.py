@@ -59,7 +59,7 @@ def test_a_state_that_names_the_new_options_keeps_its_own_values():
 def test_a_round3_state_resumes_without_the_known_motion_time_it_did_not_have():
     # Round 3 saved linear_trend (True, its default) but had no known motion time: without the
     # key, a resumed campaign must go on with round 3's model, not round 4's.
-    from softbo_optimizer.core.landscape import Landscape, landscape_path
+    from softbo_optimizer.benchmark.landscape import Landscape, landscape_path
     import numpy as np
     world = Landscape.from_csv(landscape_path("mujoco_world"))
     rng = np.random.default_rng(3)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from softbo_optimizer.core.domain import Domain
-from softbo_optimizer.core.landscape import Landscape, landscape_path
+from softbo_optimizer.benchmark.landscape import Landscape, landscape_path
 from softbo_optimizer.core.methods import METHODS, default_options, load_optimizer, make_optimizer
 from softbo_optimizer.core.nbo import NBOOptimizer
 

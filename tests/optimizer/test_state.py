@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from softbo_optimizer.core.landscape import Landscape, landscape_path
+from softbo_optimizer.benchmark.landscape import Landscape, landscape_path
 from softbo_optimizer.core.methods import METHODS, default_options, load_optimizer, make_optimizer
 
 

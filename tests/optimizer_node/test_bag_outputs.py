@@ -10,10 +10,11 @@ import subprocess
 import pytest
 
 from conftest import SMALL_DOMAIN, progress
-from softbo_optimizer import replay, report
+from softbo_optimizer.tools import replay
+from softbo_optimizer.tools import report
 from softbo_optimizer.bag import BagReader
-from softbo_optimizer.campaign_bag import CampaignBagError, read_campaign_bag
-from softbo_optimizer.result_file import check_writable
+from softbo_optimizer.campaign.bag_contents import CampaignBagError, read_campaign_bag
+from softbo_optimizer.campaign.result_file import check_writable
 
 from test_report import _bag
 

@@ -5,9 +5,10 @@ import math
 
 import pytest
 
-from softbo_optimizer.campaign import (STATUS_FAILED, STATUS_OK, STATUS_REJECTED, AbortCampaign,
-                                       Campaign, TrialResult, campaign_result, cycles_per_day,
-                                       progress_line)
+from softbo_optimizer.campaign.loop import AbortCampaign, Campaign
+from softbo_optimizer.campaign.outcome import (STATUS_FAILED, STATUS_OK, STATUS_REJECTED,
+                                               TrialResult, progress_line)
+from softbo_optimizer.campaign.result import campaign_result, cycles_per_day
 from softbo_msgs.srv import RunTrial
 
 RT = RunTrial.Response
@@ -193,7 +194,8 @@ def test_bad_caps_are_refused():
 def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
     """Refusals that say "robot not ready"/"busy" are pauses: no attempt is spent, and the
     trial runs once the driver accepts it; a real failure still counts."""
-    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.campaign.loop import Campaign
+    from softbo_optimizer.campaign.outcome import TrialResult
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
     answers = ([TrialResult(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
@@ -221,7 +223,8 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
 
 
 def test_a_pause_can_be_capped_and_then_fails_the_trial():
-    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.campaign.loop import Campaign
+    from softbo_optimizer.campaign.outcome import TrialResult
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
     t = [0.0]
@@ -242,7 +245,8 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
 
 
 def test_stop_request_while_paused_records_nothing():
-    from softbo_optimizer.campaign import Campaign, TrialResult
+    from softbo_optimizer.campaign.loop import Campaign
+    from softbo_optimizer.campaign.outcome import TrialResult
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
     stop = []

@@ -15,7 +15,7 @@ from conftest import SMALL_DOMAIN, progress
 
 # ------------------------------------------------------------------ in-process (fast)
 def _node(args):
-    from softbo_optimizer.optimize_node import OptimizeNode
+    from softbo_optimizer.node.optimize_node import OptimizeNode
     context = rclpy.Context()
     rclpy.init(args=['optimize', '--ros-args', *args], context=context)
     return OptimizeNode(context=context), context
@@ -95,7 +95,7 @@ def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, nam
     (['-p', 'domain.velocity_max:=3.0'], "unknown parameter(s) ['domain.velocity_max']"),
 ])
 def test_bad_values_are_one_line_from_config(args, text):
-    from softbo_optimizer.node_parameters import ConfigError
+    from softbo_optimizer.node.parameters import ConfigError
     node, context = _node(args)
     try:
         with pytest.raises(ConfigError) as error:

@@ -2,7 +2,7 @@
 In-process: the graph is a script of what the recorder's query answers, poll by poll."""
 import pytest
 
-from softbo_optimizer.recording_gate import (
+from softbo_optimizer.node.recording_gate import (
     ABSENT, UNMATCHED, RecordingGate, StoppedWaiting, not_ready)
 
 

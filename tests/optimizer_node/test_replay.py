@@ -11,9 +11,10 @@ from rclpy.serialization import serialize_message
 from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
 
 from softbo_optimizer.bag import BagWriter, qos
-from softbo_optimizer.campaign import Campaign, TrialResult
-from softbo_optimizer.campaign_bag import CAMPAIGN_KEY, describe
-from softbo_optimizer.trial_ids import TrialIds, new_campaign_id
+from softbo_optimizer.campaign.loop import Campaign
+from softbo_optimizer.campaign.outcome import TrialResult
+from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
+from softbo_optimizer.campaign.ids import TrialIds, new_campaign_id
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
 

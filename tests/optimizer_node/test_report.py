@@ -7,13 +7,14 @@ import pytest
 from rclpy.serialization import serialize_message
 from softbo_msgs.msg import Settled, VibrationEnergy
 
-from softbo_optimizer import report
+from softbo_optimizer.tools import report
 from softbo_optimizer.bag import BagWriter, qos
-from softbo_optimizer.campaign import Campaign, TrialResult
-from softbo_optimizer.campaign_bag import CAMPAIGN_KEY, describe
+from softbo_optimizer.campaign.loop import Campaign
+from softbo_optimizer.campaign.outcome import TrialResult
+from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
-from softbo_optimizer.recorder import to_trial_record
+from softbo_optimizer.node.recorder import to_trial_record
 
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
 

@@ -8,15 +8,16 @@ import pytest
 from softbo_msgs.msg import TrialRecord
 from softbo_msgs.srv import RunTrial
 
-from softbo_optimizer.campaign import STATUS_FAILED, STATUS_OK, STATUS_REJECTED, Campaign
-from softbo_optimizer.campaign_bag import TRIAL_FIELDS
+from softbo_optimizer.campaign.loop import Campaign
+from softbo_optimizer.campaign.outcome import STATUS_FAILED, STATUS_OK, STATUS_REJECTED
+from softbo_optimizer.campaign.bag_contents import TRIAL_FIELDS
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
-from softbo_optimizer.recorder import to_trial_record
-from softbo_optimizer.trial_client import from_response
-from softbo_optimizer.trial_ids import (COUNTER_BITS, TrialIds, campaign_key, counter_of,
+from softbo_optimizer.node.recorder import to_trial_record
+from softbo_optimizer.node.trial_client import from_response
+from softbo_optimizer.campaign.ids import (COUNTER_BITS, TrialIds, campaign_key, counter_of,
                                         new_campaign_id)
-from softbo_optimizer.trial_outcome import PAUSE_STATUSES, TrialResult
+from softbo_optimizer.campaign.outcome import PAUSE_STATUSES, TrialResult
 
 RT = RunTrial.Response
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
@@ -173,7 +174,7 @@ def test_the_record_has_every_message_field_typed_from_the_message():
 def test_the_outcome_is_the_message_field_for_field_and_round_trips():
     from dataclasses import fields
 
-    from softbo_optimizer.trial_outcome import TrialOutcome
+    from softbo_optimizer.campaign.outcome import TrialOutcome
     names = [f.name for f in fields(TrialOutcome)]
     message = list(TrialRecord.get_fields_and_field_types())
     assert sorted(n for n in names if n not in ('stamp_ns', 'trial_ids')) == \
@@ -204,7 +205,7 @@ def test_a_resumed_campaign_announces_its_last_record_on_latest_trial():
     from rclpy.node import Node
     from softbo_common import interfaces as contract
 
-    from softbo_optimizer.recorder import Recorder
+    from softbo_optimizer.node.recorder import Recorder
     records = []
     camp, _ = _campaign([TrialResult.ok(t_cy_s=6.0)], records, max_trials=2,
                         campaign_id='00000000cd')

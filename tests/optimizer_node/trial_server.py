@@ -36,7 +36,7 @@ from sensor_msgs.msg import Image
 from softbo_common import interfaces as contract
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import RunTrial
-from softbo_optimizer.core.landscape import Landscape
+from softbo_optimizer.benchmark.landscape import Landscape
 
 Response = RunTrial.Response
 LANDSCAPE = Landscape.shipped('paper_shaped')

@@ -156,7 +156,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     world = None
     if args.backend == "mujoco":
         try:
-            from softbo_optimizer.core.landscape import landscape_path
+            from softbo_optimizer.benchmark.landscape import landscape_path
             world = landscape_path("mujoco_world")
         except (ImportError, OSError, ValueError, KeyError):
             world = None
@@ -167,7 +167,7 @@ def main(argv: Optional[List[str]] = None) -> int:
 def world_comparison(landscape_csv: str, v: float, a: float) -> str:
     """How the chosen setting ranks on the simulated world's own measured landscape."""
     try:
-        from softbo_optimizer.core.landscape import Landscape
+        from softbo_optimizer.benchmark.landscape import Landscape
         land = Landscape.from_csv(landscape_csv)
         i = land.domain.index_of((v, a))
     except (ImportError, OSError, ValueError) as e:

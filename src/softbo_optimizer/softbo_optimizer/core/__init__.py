@@ -10,9 +10,8 @@ Modules, one concern each (BoTorch/scikit-learn style):
   nbo/         noise-aware BO: features, model (MAP GP), acquisition (KG*), stopping (regret), method
   baselines    GS1, GS10, BA, PSO, SHA, SSA (section VI.B)
   methods      METHODS, make_optimizer(), load_optimizer()
-  landscape    the evaluation simulator (eq. 29) and landscape CSV files
-  metrics      N_inv, R_nearGS10 (eq. 31), R_clust, true mean and regret
-  simulate     run one method on a landscape for many experiments
-  anytime      regret of each method's recommendation after B trials
-  landscape_gen  generated landscapes the methods were not tuned on
+  motion_time  the U path's exact motion time at a setting (known, not learned)
+  comparators/ BoTorch (optional)
+
+The benchmark that evaluates these (landscapes, simulator, metrics) is softbo_optimizer.benchmark.
 """

@@ -22,9 +22,9 @@ import math
 import sys
 import time
 
-from .bag.reader import BagReader, BagReadError
-from .campaign_bag import CampaignBagError, read_campaign_bag
-from .trial_outcome import STATUS_OK
+from ..bag.reader import BagReader, BagReadError
+from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
+from ..campaign.outcome import STATUS_OK
 
 EXIT_OK, EXIT_MISMATCH, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -56,7 +56,7 @@ def parse_args(argv):
 
 # ---------------------------------------------------------------------------- offline
 def offline_check(path: str, out=sys.stdout) -> int:
-    from .core.methods import load_optimizer
+    from ..core.methods import load_optimizer
     try:
         bag = read_campaign_bag(path)
     except CampaignBagError as error:
@@ -157,7 +157,7 @@ def play(args) -> int:
     import rclpy
     from rclpy.node import Node
     from softbo_common.teardown import end_process
-    from .bag.qos import Qos
+    from ..bag.qos import Qos
     rclpy.init()
     node = Node('softbo_replay')
     pubs = {}

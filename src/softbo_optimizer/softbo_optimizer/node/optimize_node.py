@@ -23,10 +23,10 @@ from rclpy.signals import SignalHandlerOptions
 from softbo_common.interfaces import OPTIMIZE_NODE
 from softbo_common.teardown import end_process
 
-from .campaign_session import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, run_campaign
+from .session import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, run_campaign
 from .console import Reporter
-from .node_parameters import NodeParameters
-from .node_runtime import Spinner, StopFlags, install_signal_handlers
+from .parameters import NodeParameters
+from .runtime import Spinner, StopFlags, install_signal_handlers
 from .recorder import Recorder
 from .trial_client import TrialClient
 
@@ -35,7 +35,7 @@ class OptimizeNode(Node):
 
     def __init__(self, reporter: Reporter = None, **kwargs):
         # Every override is declared first, so that the node sees exactly what rcl merged
-        # (node_parameters.py re-declares its own with descriptors and names the unknown).
+        # (parameters.py re-declares its own with descriptors and names the unknown).
         super().__init__(OPTIMIZE_NODE, automatically_declare_parameters_from_overrides=True,
                          **kwargs)
         self.reporter = reporter or Reporter()

@@ -20,9 +20,9 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from .domain import Domain
+from ..core.domain import Domain
 from .landscape import Landscape
-from .motion_time import path_time_s
+from ..core.motion_time import path_time_s
 
 KINDS = ("random_optimum", "narrow_valley", "near_tie")
 

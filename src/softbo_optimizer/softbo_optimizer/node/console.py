@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import sys
 
-from .trial_outcome import TrialOutcome, TrialResult, progress_line, run_trial_status_name
-from .trial_outcome import RT_BUSY, RT_PROTECTIVE_STOP
+from ..campaign.outcome import TrialOutcome, TrialResult, progress_line, run_trial_status_name
+from ..campaign.outcome import RT_BUSY, RT_PROTECTIVE_STOP
 
 
 class Reporter:

@@ -14,7 +14,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from .landscape import Landscape
-from .methods import make_optimizer
+from ..core.methods import make_optimizer
 from .simulate import experiment_seeds
 
 BUDGETS = (10, 15, 20, 30, 40, 60)

@@ -5,7 +5,7 @@ node passes a RunTrial service call; tests pass a function) and `record(outcome)
 result (the node writes it to the bag and publishes it). The record is complete before the
 next trial is asked for, which is what makes a killed campaign resumable from its last record.
 
-Outcomes (trial_outcome.py): the loop switches on RunTrial's `status`. OK is told to the
+Outcomes (outcome.py): the loop switches on RunTrial's `status`. OK is told to the
 optimiser as t_cy. A failed attempt (settle timeout, invalid measurement, aborted, internal)
 is retried up to `retries` more times, each call with a fresh trial id (ids are never reused);
 if every attempt fails the optimiser is told the trial failed and the record says
@@ -29,10 +29,9 @@ import math
 import time
 from typing import Callable, Iterator, List, Optional
 
-from .campaign_result import CampaignResult, campaign_result, cycles_per_day  # noqa: F401
-from .trial_outcome import (NAN, RT_INTERNAL, STATUS_FAILED, STATUS_OK,  # noqa: F401
-                            STATUS_REJECTED, TrialOutcome, TrialResult, checked, finite_or_nan,
-                            progress_line)
+from .outcome import (NAN, RT_INTERNAL, STATUS_FAILED, STATUS_OK, STATUS_REJECTED, TrialOutcome,
+                      TrialResult, checked, finite_or_nan)
+from .result import CampaignResult, campaign_result
 
 
 #: How far the optimiser's known motion time may be from the driver's before it is said (s).

@@ -12,16 +12,17 @@ from __future__ import annotations
 import os
 import time
 
-from . import campaign_bag
-from .bag import BagWriteError
-from .bag.repair import RepairError, complete_file
-from .campaign import Campaign, campaign_result
-from .node_parameters import ConfigError
+from ..campaign import bag_contents as campaign_bag
+from ..bag import BagWriteError
+from ..bag.repair import RepairError, complete_file
+from ..campaign.loop import Campaign
+from ..campaign.result import campaign_result
+from .parameters import ConfigError
 from .recorder import RecordingFailed, new_bag_dir
 from .recording_gate import RecordingGate, StoppedWaiting
-from .result_file import check_writable, result_path, save_atomically
+from ..campaign.result_file import check_writable, result_path, save_atomically
 from .trial_client import Aborted, DriverUnavailable
-from .trial_ids import TrialIds, new_campaign_id
+from ..campaign.ids import TrialIds, new_campaign_id
 
 EXIT_OK, EXIT_FAILURE, EXIT_CONFIG, EXIT_NO_DRIVER = 0, 1, 2, 3
 LATE_MESSAGES_S = 0.2    # the camera's energy trace of the last trial may still be arriving
@@ -66,7 +67,7 @@ def _complete_cut_files(previous, path, node):
 
 def _prepare(node, cfg):
     """(optimizer, previous bag or None, first n, custom data, campaign id); ConfigError."""
-    from .core.methods import load_optimizer, make_optimizer
+    from ..core.methods import load_optimizer, make_optimizer
     method, domain = cfg['method'], cfg['domain']
     if not cfg['resume_bag']:
         campaign_id = new_campaign_id()

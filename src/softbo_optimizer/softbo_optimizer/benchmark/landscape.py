@@ -4,7 +4,7 @@
 
 A landscape is a CSV with the header `velocity_mm_s,acceleration_mm_s2,mean_s,std_s` and one row
 per setting of a full grid (any grid: its axes are the sorted distinct values). Shipped files live
-in softbo_optimizer/landscapes/ (see its README.md); find them with landscape_path(name).
+in softbo_optimizer/benchmark/landscapes/ (see its README.md); find them with landscape_path(name).
 A normal sample can be negative in principle; sample() clips at 0 s (never reached for the
 shipped landscapes, whose means are > 10 standard deviations above 0).
 """
@@ -17,10 +17,10 @@ from typing import Union
 
 import numpy as np
 
-from .domain import Domain
+from ..core.domain import Domain
 
 HEADER = ("velocity_mm_s", "acceleration_mm_s2", "mean_s", "std_s")
-LANDSCAPE_DIR = Path(__file__).resolve().parent.parent / "landscapes"
+LANDSCAPE_DIR = Path(__file__).resolve().parent / "landscapes"
 SHIPPED = ("paper_shaped", "mujoco_world")
 
 

@@ -28,9 +28,9 @@ from rclpy.parameter import Parameter
 
 from softbo_common.interfaces import IMAGE_TOPIC
 
-from .campaign import LIMITS
-from .core.domain import Domain
-from .core.methods import METHODS, default_options, make_optimizer
+from ..campaign.loop import LIMITS
+from ..core.domain import Domain
+from ..core.methods import METHODS, default_options, make_optimizer
 
 BIG_S = 1e9          # an upper end for "no upper limit" ranges (rcl ranges need both ends)
 BIG_INT = 2 ** 31 - 1

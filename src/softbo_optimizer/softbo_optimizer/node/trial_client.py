@@ -4,7 +4,7 @@
 short steps so that it can give up: on a second stop signal (AbortCampaign, nothing
 recorded), when no answer came within trial_timeout_s, or when the driver went away or
 restarted (driver_watch.py). A missing answer is STATUS_ABORTED with moved = True (the robot
-may have moved; trial_outcome.py). The answer itself is taken as the driver typed it:
+may have moved; campaign/outcome.py). The answer itself is taken as the driver typed it:
 `status`, `moved` and the times; `message` only for people.
 """
 from __future__ import annotations
@@ -15,9 +15,9 @@ import time
 from softbo_common.interfaces import RUN_TRIAL_SERVICE
 from softbo_msgs.srv import RunTrial
 
-from .campaign import AbortCampaign
+from ..campaign.loop import AbortCampaign
 from .driver_watch import DriverWatch, restarted
-from .trial_outcome import RT_ABORTED, RT_OK, RT_INTERNAL, TrialResult
+from ..campaign.outcome import RT_ABORTED, RT_OK, RT_INTERNAL, TrialResult
 
 POLL_S = 0.1
 GRAPH_CHECK_S = 1.0

@@ -22,9 +22,9 @@ from collections import defaultdict
 
 from softbo_common.interfaces import ENERGY_TOPIC, SETTLED_TOPIC
 
-from .campaign import cycles_per_day
-from .campaign_bag import CampaignBagError, read_campaign_bag
-from .trial_outcome import STATUS_OK
+from ..campaign.result import cycles_per_day
+from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
+from ..campaign.outcome import STATUS_OK
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
@@ -45,8 +45,8 @@ def _posterior(bag, opt):
     if hasattr(opt, 'posterior'):
         mean, std = opt.posterior()
         return np.asarray(mean), np.asarray(std), f'GP posterior of the {bag.method} method'
-    from .core.gp import GridGP
-    from .core.methods import default_options
+    from ..core.gp import GridGP
+    from ..core.methods import default_options
     o = default_options('proposed')
     gp = GridGP(opt.domain.scaled(), gamma=o['gamma'], noise_var=o['noise_var'],
                 kernel_form=o['kernel_form'], prior_mean=o['prior_mean'])
@@ -252,7 +252,7 @@ def main(argv=None) -> int:
         print(f'report: {args.bag} holds no trial records yet: nothing to report',
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .core.methods import load_optimizer
+    from ..core.methods import load_optimizer
     try:
         opt = load_optimizer(bag.last_state)
     except (ValueError, KeyError, TypeError) as error:

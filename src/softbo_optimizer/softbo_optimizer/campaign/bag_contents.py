@@ -11,7 +11,7 @@ Resume continues the campaign in the same bag directory, in the next file (`<nam
 i = number of files already there): the same naming rosbag2 uses for a split bag, so the
 directory stays one bag that `ros2 bag play` plays whole. The campaign id (in the description
 and in custom_data `softbo.trial_ids`) is kept, and trial ids continue after every id an
-earlier session may have sent (trial_ids.py).
+earlier session may have sent (ids.py).
 """
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ from typing import Dict, List, Optional
 
 from softbo_common.interfaces import TRIALS_TOPIC, message_fields
 
-from .bag.reader import BagReader, BagReadError
-from .trial_ids import new_campaign_id, read_reservation
+from ..bag.reader import BagReader, BagReadError
+from .ids import new_campaign_id, read_reservation
 
 CAMPAIGN_KEY = 'softbo.campaign'
 DESCRIPTION_FORMAT = 1

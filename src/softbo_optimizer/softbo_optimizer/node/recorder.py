@@ -27,11 +27,11 @@ from sensor_msgs.msg import Image
 from softbo_common import interfaces as contract
 from softbo_msgs.msg import MotionEvent, Settled, TrialRecord, VibrationEnergy
 
-from .bag import BagWriter, BagWriteError
-from .bag import qos as bag_qos
+from ..bag import BagWriter, BagWriteError
+from ..bag import qos as bag_qos
 from . import recording_gate
-from .campaign import AbortCampaign
-from .trial_ids import CUSTOM_DATA_KEY, reservation_text
+from ..campaign.loop import AbortCampaign
+from ..campaign.ids import CUSTOM_DATA_KEY, reservation_text
 
 _TRIAL_TYPES = contract.message_field_types(TrialRecord)
 
@@ -149,7 +149,7 @@ class Recorder:
                 from error
 
     def reserve_ids(self, campaign_id: str, through: int):
-        """Persist the trial-id reservation (trial_ids.py) before those ids are used."""
+        """Persist the trial-id reservation (campaign/ids.py) before those ids are used."""
         def action():
             self.writer.set_custom_data(CUSTOM_DATA_KEY, reservation_text(campaign_id, through))
             self.writer.flush()

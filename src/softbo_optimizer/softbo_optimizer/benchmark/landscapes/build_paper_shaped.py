@@ -70,7 +70,7 @@ def _t_op():
 def build():
     sys.path.insert(0, str(HERE.parents[1]))
     from softbo_optimizer.core.domain import Domain
-    from softbo_optimizer.core.landscape import Landscape
+    from softbo_optimizer.benchmark.landscape import Landscape
 
     domain = Domain.eq28()
     t_op_s = _t_op()

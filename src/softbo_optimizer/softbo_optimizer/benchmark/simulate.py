@@ -12,8 +12,8 @@ from typing import Callable, List, Optional
 import numpy as np
 
 from .landscape import Landscape
-from .methods import METHODS, make_optimizer
-from .optimizer import Optimizer
+from ..core.methods import METHODS, make_optimizer
+from ..core.optimizer import Optimizer
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""Command-line tools over recorded bags: `replay` and `report`."""
