@@ -91,12 +91,12 @@ def publisher(n_frames, fps, qos):
     from rclpy.node import Node
     from sensor_msgs.msg import Image
 
-    from softbo_camera.camera_node import IMAGE_QOS
     from softbo_camera.image_msg import array_to_image
+    from softbo_common.interfaces import IMAGE_QOS
 
     rclpy.init()
     node = Node('bench_frame_publisher')
-    pub = node.create_publisher(Image, 'camera/image_raw', IMAGE_QOS[qos])
+    pub = node.create_publisher(Image, 'camera/image_raw', IMAGE_QOS[qos].to_rclpy())
     deadline = time.monotonic() + 30
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -122,7 +122,7 @@ def bench_latency(n_frames, fps, qos, profile):
     from rclpy.node import Node
     from softbo_msgs.msg import VibrationEnergy
 
-    from softbo_camera.camera_node import ENERGY_QOS
+    from softbo_common.interfaces import ENERGY_QOS
 
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', str(201 + os.getpid() % 30))  # away from test sessions (1..200)
@@ -144,7 +144,8 @@ def bench_latency(n_frames, fps, qos, profile):
 
         def on_energy(msg):
             latencies.append(time.time_ns() * 1e-9 - (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
-        sub = node.create_subscription(VibrationEnergy, 'softbo/energy', on_energy, ENERGY_QOS)
+        sub = node.create_subscription(VibrationEnergy, 'softbo/energy', on_energy,
+                                       ENERGY_QOS.to_rclpy())
         deadline = time.monotonic() + 30
         while sub.get_publisher_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
