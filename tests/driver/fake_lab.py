@@ -8,13 +8,14 @@ import numpy as np
 from softbo_ur5_driver.backend import (Backend, BackendStatus, MeasurementInvalid, MotionAborted, MotionStamps,
                                        NotReady)
 from softbo_ur5_driver.trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
-from softbo_ur5_driver.trial.outcome import Phase, SettledResult
+from softbo_common.status import MotionPhase, SettledResult
 
 
 class FakeBackend(Backend):
     """Motions take no wall-clock time; the clock advances by the trajectory's t_op.
 
-    Knobs: status (BackendStatus), abort_with (a reason: the next run_motion stops half-way),
+    Knobs: status (BackendStatus), abort_with (a reason or a MotionAborted: the next run_motion
+    stops half-way),
     not_ready (the next run_motion raises NotReady), slow_s (measured t_op = t_op + slow_s),
     block_motion (run_motion waits until stop() is called), home_fails (go_home raises).
     """
@@ -55,7 +56,8 @@ class FakeBackend(Backend):
         if self.abort_with:
             self.tcp = trajectory.position_mm(trajectory.t_op_s / 2)
             self.clock_s += trajectory.t_op_s / 2
-            raise MotionAborted(self.abort_with)
+            raise (self.abort_with if isinstance(self.abort_with, BaseException)
+                   else MotionAborted(self.abort_with))
         self.clock_s += trajectory.t_op_s + self.slow_s
         self.tcp = np.asarray(trajectory.points_mm[-1], dtype=float)
         on_arrived(self.clock_s)
@@ -111,8 +113,8 @@ class FakeCamera:
                          self.backend.now_s() + self.clock_offset_s)
 
     def publish_event(self, trial_id, phase, stamp_s, reason):
-        self.events.append((trial_id, Phase(phase), stamp_s, reason))
-        if phase == Phase.ARRIVED and self.report:
+        self.events.append((trial_id, MotionPhase(phase), stamp_s, reason))
+        if phase == MotionPhase.ARRIVED and self.report:
             t_vib = self.t_vib_s if self.result == SettledResult.SETTLED else math.nan
             self.sequencer.on_settled(SettledReport(trial_id + self.report_id_offset, self.result, t_vib,
                                                     self.reason, stamp_s + (0 if math.isnan(t_vib) else t_vib)))

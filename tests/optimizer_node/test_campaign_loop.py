@@ -6,14 +6,14 @@ import math
 import pytest
 
 from softbo_optimizer.campaign.loop import AbortCampaign, Campaign
-from softbo_optimizer.campaign.outcome import (STATUS_FAILED, STATUS_OK, STATUS_REJECTED,
-                                               TrialResult, progress_line)
+from softbo_optimizer.campaign.outcome import TrialResult, progress_line
 from softbo_optimizer.campaign.result import campaign_result, cycles_per_day
 from softbo_msgs.srv import RunTrial
 
 RT = RunTrial.Response
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import load_optimizer, make_optimizer
+from softbo_common.status import RecordStatus
 
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
 
@@ -46,7 +46,7 @@ def test_records_every_field_and_the_state_after_the_tell():
     for r, (trial_id, setting) in zip(records, calls):
         assert r.trial_id == trial_id and (r.velocity_mm_s, r.acceleration_mm_s2) == setting
         assert r.t_cy_s == pytest.approx(t_cy_of(setting))
-        assert r.status == STATUS_OK and r.attempts == 1 and r.reason == ''
+        assert r.status == RecordStatus.OK and r.attempts == 1 and r.reason == ''
         state = json.loads(r.optimizer_state_json)
         assert len(state['observations']) == r.n
         assert state['observations'][-1][:2] == list(setting)
@@ -72,7 +72,7 @@ def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
     assert logged == [(1, k, k, 'camera timed out') for k in (1, 2, 3)]
     assert sleeps == [1.5, 1.5]  # before each retry, not before the first attempt
     (r,) = records
-    assert r.status == STATUS_FAILED and r.attempts == 3 and r.trial_id == 3
+    assert r.status == RecordStatus.FAILED and r.attempts == 3 and r.trial_id == 3
     assert r.reason == 'camera timed out' and math.isnan(r.t_cy_s)
     assert json.loads(r.optimizer_state_json)['failures'][0][2] == 'camera timed out'
     assert c.optimizer.n_failed == 1 and c.optimizer.n_told == 0
@@ -90,7 +90,7 @@ def test_a_rejected_request_is_not_retried():
     records = []
     make(run, records, max_trials=2, retries=5).run()
     assert attempts == [1, 2]
-    assert [r.status for r in records] == [STATUS_REJECTED, STATUS_REJECTED]
+    assert [r.status for r in records] == [RecordStatus.REJECTED, RecordStatus.REJECTED]
 
 
 def test_success_without_a_finite_cycle_time_is_a_failure():
@@ -98,7 +98,7 @@ def test_success_without_a_finite_cycle_time_is_a_failure():
         return TrialResult.ok(t_cy_s=float('nan'))
     records = []
     make(run, records, max_trials=1, retries=0).run()
-    assert records[0].status == STATUS_FAILED and 'finite t_cy' in records[0].reason
+    assert records[0].status == RecordStatus.FAILED and 'finite t_cy' in records[0].reason
 
 
 def test_an_exception_of_one_attempt_is_a_failed_attempt_but_abort_ends_the_campaign():
@@ -108,7 +108,7 @@ def test_an_exception_of_one_attempt_is_a_failed_attempt_but_abort_ends_the_camp
         return TrialResult.ok(t_cy_s=5.0)
     records = []
     make(flaky, records, max_trials=1, retries=1).run()
-    assert records[0].status == STATUS_OK and records[0].attempts == 2
+    assert records[0].status == RecordStatus.OK and records[0].attempts == 2
 
     def abort(trial_id, setting):
         raise AbortCampaign('stopped twice')
@@ -238,7 +238,7 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
                     records.append, method='proposed', trial_ids=iter(range(1, 1000)), retries=1,
                     max_trials=1, sleep=sleep, clock=lambda: t[0], pause_poll_s=1.0, max_pause_s=5.0)
     camp.run()
-    assert len(records) == 1 and records[0].status == STATUS_FAILED
+    assert len(records) == 1 and records[0].status == RecordStatus.FAILED
     assert records[0].reason == 'emergency stop' and records[0].attempts == 2
     assert records[0].run_trial_status == RT.STATUS_PROTECTIVE_STOP
     assert 5.0 <= t[0] <= 8.0
@@ -276,7 +276,7 @@ def test_a_trial_aborted_by_the_stop_itself_is_recorded_not_retried():
     c = make(run, records, retries=2, should_stop=lambda: stop[0])
     c.run()
     assert calls == [1, 2]                       # no retry after the stop
-    assert [r.status for r in records] == [STATUS_OK, STATUS_FAILED]
+    assert [r.status for r in records] == [RecordStatus.OK, RecordStatus.FAILED]
     assert records[1].reason == 'aborted: shutdown' and records[1].attempts == 1
     assert records[1].run_trial_status == RT.STATUS_ABORTED
     assert c.stop_reason == 'stopped on request'
@@ -299,7 +299,7 @@ def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once(
         Campaign(opt, run, records.append, method='nbo', trial_ids=itertools.count(1),
                  max_trials=4,
                  on_motion_time_mismatch=lambda *a: said.append(a)).run()
-        assert len(records) == 4 and all(r.status == STATUS_OK for r in records)
+        assert len(records) == 4 and all(r.status == RecordStatus.OK for r in records)
         assert len(said) == expected
     # The paper's method takes no motion time as known: nothing to compare.
     Campaign(make_optimizer('proposed', domain, seed=0), run, [].append, method='proposed',

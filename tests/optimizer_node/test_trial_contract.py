@@ -9,7 +9,6 @@ from softbo_msgs.msg import TrialRecord
 from softbo_msgs.srv import RunTrial
 
 from softbo_optimizer.campaign.loop import Campaign
-from softbo_optimizer.campaign.outcome import STATUS_FAILED, STATUS_OK, STATUS_REJECTED
 from softbo_optimizer.campaign.bag_contents import TRIAL_FIELDS
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
@@ -18,6 +17,7 @@ from softbo_optimizer.node.trial_client import from_response
 from softbo_optimizer.campaign.ids import (COUNTER_BITS, TrialIds, campaign_key, counter_of,
                                         new_campaign_id)
 from softbo_optimizer.campaign.outcome import PAUSE_STATUSES, TrialResult
+from softbo_common.status import RecordStatus
 
 RT = RunTrial.Response
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
@@ -47,13 +47,13 @@ def test_a_failed_status_is_retried_and_never_told_as_a_cycle_time(status):
     camp, calls = _campaign([bad, TrialResult.ok(t_cy_s=5.0)], records, max_trials=1, retries=2)
     camp.run()
     (r,) = records
-    assert len(calls) == 2 and r.attempts == 2 and r.status == STATUS_OK and r.t_cy_s == 5.0
+    assert len(calls) == 2 and r.attempts == 2 and r.status == RecordStatus.OK and r.t_cy_s == 5.0
     assert [t for _s, t in camp.optimizer.observations()] == [5.0]
     records = []
     camp, calls = _campaign([bad], records, max_trials=1, retries=1)
     camp.run()
     (r,) = records
-    assert r.status == STATUS_FAILED and r.run_trial_status == status and r.attempts == 2
+    assert r.status == RecordStatus.FAILED and r.run_trial_status == status and r.attempts == 2
     assert math.isnan(r.t_cy_s) and math.isnan(r.t_vib_s)
     assert camp.optimizer.observations() == [] and camp.optimizer.n_failed == 1
 
@@ -65,14 +65,14 @@ def test_rejected_is_recorded_rejected_whatever_its_message_says():
     camp, calls = _campaign([TrialResult(RT.STATUS_REJECTED, 'busy: robot not ready:')],
                             records, max_trials=1, retries=3)
     camp.run()
-    assert len(calls) == 1 and records[0].status == STATUS_REJECTED
+    assert len(calls) == 1 and records[0].status == RecordStatus.REJECTED
     assert records[0].run_trial_status == RT.STATUS_REJECTED
     records, pauses = [], []
     camp, calls = _campaign([TrialResult(RT.STATUS_BUSY, 'rejected: no'),
                              TrialResult.ok(t_cy_s=4.0)], records, max_trials=1, retries=0,
                             on_pause=lambda n, r: pauses.append(r.status))
     camp.run()
-    assert pauses == [RT.STATUS_BUSY] and records[0].status == STATUS_OK
+    assert pauses == [RT.STATUS_BUSY] and records[0].status == RecordStatus.OK
 
 
 def test_pause_statuses_are_busy_not_ready_and_protective_stop_when_nothing_moved():
@@ -87,7 +87,7 @@ def test_pause_statuses_are_busy_not_ready_and_protective_stop_when_nothing_move
                             on_pause=lambda n, r: pauses.append(r.status))
     camp.run()
     assert len(calls) == 3 and pauses == [RT.STATUS_NOT_READY]
-    assert records[0].status == STATUS_OK and records[0].attempts == 2
+    assert records[0].status == RecordStatus.OK and records[0].attempts == 2
 
 
 def test_the_pause_length_is_until_the_driver_took_the_request_not_until_it_answered():

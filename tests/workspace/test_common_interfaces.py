@@ -1,23 +1,37 @@
-"""softbo_common.interfaces: the one contract module derives its codes from the messages."""
-from softbo_msgs.msg import Settled, TrialRecord
+"""softbo_common: the contract module and the code enums are derived from the messages."""
+import pytest
+from softbo_msgs.msg import MotionEvent, Settled, TrialRecord
 from softbo_msgs.srv import RunTrial
 
-from softbo_common import interfaces
+from softbo_common import interfaces, status
+from softbo_common.status import MotionPhase, RecordStatus, RunTrialStatus, SettledResult, code_name
 
 
 def test_run_trial_status_codes_are_distinct_and_complete():
-    table = interfaces.run_trial_status()
-    assert len(set(table.values())) == len(table)
-    for name in ('STATUS_OK', 'STATUS_REJECTED', 'STATUS_BUSY', 'STATUS_NOT_READY',
-                 'STATUS_PROTECTIVE_STOP', 'STATUS_SETTLE_TIMEOUT', 'STATUS_ABORTED',
-                 'STATUS_INTERNAL', 'STATUS_INVALID_MEASUREMENT'):
-        assert table[name] == getattr(RunTrial.Response, name)
-    assert interfaces.status_name(RunTrial.Response.STATUS_BUSY, table) == 'STATUS_BUSY'
-    assert interfaces.status_name(250, table) == 'UNKNOWN(250)'
+    assert len({int(s) for s in RunTrialStatus}) == len(RunTrialStatus)
+    for name in ('OK', 'REJECTED', 'BUSY', 'NOT_READY', 'PROTECTIVE_STOP', 'SETTLE_TIMEOUT',
+                 'ABORTED', 'INTERNAL', 'INVALID_MEASUREMENT'):
+        assert RunTrialStatus[name] == getattr(RunTrial.Response, 'STATUS_' + name)
+    assert code_name(RunTrialStatus, RunTrial.Response.STATUS_BUSY) == 'BUSY'
+    assert code_name(RunTrialStatus, 250) == 'UNKNOWN(250)'
 
 
-def test_settled_results_and_record_fields_come_from_the_messages():
-    assert interfaces.settled_result()['RESULT_INVALID'] == Settled.RESULT_INVALID
+def test_every_code_enum_is_its_message_s_constants():
+    for enum_cls, cls, prefix in ((RunTrialStatus, RunTrial.Response, 'STATUS_'),
+                                  (MotionPhase, MotionEvent, 'PHASE_'),
+                                  (SettledResult, Settled, 'RESULT_'),
+                                  (RecordStatus, TrialRecord, 'STATUS_')):
+        constants = {n[len(prefix):]: getattr(cls, n) for n in dir(cls) if n.startswith(prefix)}
+        assert {m.name: int(m) for m in enum_cls} == constants
+    assert SettledResult.INVALID == Settled.RESULT_INVALID
+
+
+def test_a_class_without_the_constants_is_refused():
+    with pytest.raises(RuntimeError, match='no STATUS_'):
+        status._enum('Nothing', Settled, 'STATUS_')
+
+
+def test_record_fields_come_from_the_message():
     fields = interfaces.message_fields(TrialRecord)
     assert fields[:3] == ('stamp', 'n', 'trial_id') and 'campaign_id' in fields
 

@@ -1,10 +1,11 @@
-"""The graph's contract in one place: names, QoS, status codes, field lists.
+"""The graph's contract in one place: names, QoS, field lists.
 
 Every node, the bag writer and reader, and the tests import these instead of restating them.
 Names are relative, so a namespace (`__ns:=/cell2`) moves a whole graph. QoS profiles are plain
 data (rosbag2 records them in this form too); `to_rclpy()` turns one into an rclpy QoSProfile,
 importing rclpy only then, so that plain-Python modules can read this file without ROS.
-Status codes and field lists come from the generated message classes, never retyped.
+Field lists come from the generated message classes, never retyped (and the status codes,
+as enums, in softbo_common.status).
 """
 from __future__ import annotations
 
@@ -70,36 +71,7 @@ IMAGE_QOS = {
 }
 
 
-# --- status codes, from the generated classes --------------------------------------------
-def _constants(cls, prefix: str) -> dict:
-    """{NAME: value} of a generated interface class's constants that start with prefix."""
-    return {name: getattr(cls, name) for name in dir(cls)
-            if name.startswith(prefix) and name.isupper() and isinstance(getattr(cls, name), int)}
-
-
-def run_trial_status() -> dict:
-    from softbo_msgs.srv import RunTrial
-    return _constants(RunTrial.Response, 'STATUS_')
-
-
-def settled_result() -> dict:
-    from softbo_msgs.msg import Settled
-    return _constants(Settled, 'RESULT_')
-
-
-def trial_record_status() -> dict:
-    from softbo_msgs.msg import TrialRecord
-    return _constants(TrialRecord, 'STATUS_')
-
-
-def status_name(code: int, table: dict) -> str:
-    """'STATUS_OK' style name of a code in one of the tables above, or 'UNKNOWN(<code>)'."""
-    for name, value in table.items():
-        if value == code:
-            return name
-    return f'UNKNOWN({code})'
-
-
+# --- field lists, from the generated classes (the codes are in softbo_common.status) ----
 def message_fields(cls) -> tuple:
     """The field names of a generated message class, in declaration order."""
     return tuple(cls.get_fields_and_field_types().keys())

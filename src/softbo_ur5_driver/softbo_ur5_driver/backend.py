@@ -47,6 +47,13 @@ class MotionAborted(BackendError):
     """The motion started but stopped before arriving (protective/emergency stop, lost link, timeout)."""
 
 
+class ProtectiveStop(MotionAborted):
+    """A protective or emergency stop ended the motion: a person must clear it at the robot.
+
+    Its own type, so that the trial's status (PROTECTIVE_STOP) never depends on the words of
+    `reason`."""
+
+
 class NotReady(BackendError):
     """The backend refused to start a motion; nothing moved."""
 

@@ -21,7 +21,7 @@ from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
 from .trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
-from .trial.outcome import SettledResult
+from softbo_common.status import SettledResult
 
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 

@@ -39,9 +39,9 @@ from .camera_link import CameraLink
 from .geometry import UPath
 from .parameters import SPECS, ParameterError, Spec, backend_relations, backend_spec
 from .sim.frame_gate import FrameGate
-from .trial.outcome import Phase
 from .trial.sequencer import Sequencer, SequencerConfig
 from .validation import Limits
+from softbo_common.status import MotionPhase
 
 LIMIT_KEYS = ("max_velocity_mm_s", "max_acceleration_mm_s2", "workspace_min_mm", "workspace_max_mm",
               "max_reach_mm", "min_velocity_mm_s", "min_acceleration_mm_s2")
@@ -152,9 +152,9 @@ class DriverNode(Node):
         msg.data = rgb.tobytes()
         self._image_pub.publish(msg)
 
-    def _publish_event(self, trial_id: int, phase: Phase, stamp_s: float, reason: str = ""):
+    def _publish_event(self, trial_id: int, phase: MotionPhase, stamp_s: float, reason: str = ""):
         if self.gate is not None:
-            if phase == Phase.ARRIVED:
+            if phase == MotionPhase.ARRIVED:
                 self.gate.open(trial_id, stamp_s)
             else:
                 self.gate.close()

@@ -9,9 +9,9 @@ Outcomes (outcome.py): the loop switches on RunTrial's `status`. OK is told to t
 optimiser as t_cy. A failed attempt (settle timeout, invalid measurement, aborted, internal)
 is retried up to `retries` more times, each call with a fresh trial id (ids are never reused);
 if every attempt fails the optimiser is told the trial failed and the record says
-STATUS_FAILED with the last reason. REJECTED (the driver's validation refused the setting,
+RecordStatus.FAILED with the last reason. REJECTED (the driver's validation refused the setting,
 nothing moved) is not retried: the same request would be refused again; it is told as failed
-and recorded as STATUS_REJECTED. Nothing is dropped; every record keeps the last attempt's
+and recorded as RecordStatus.REJECTED. Nothing is dropped; every record keeps the last attempt's
 RunTrial status.
 
 Pauses: BUSY, NOT_READY and PROTECTIVE_STOP are no attempt at all: the campaign announces a
@@ -29,9 +29,9 @@ import math
 import time
 from typing import Callable, Iterator, List, Optional
 
-from .outcome import (NAN, RT_INTERNAL, STATUS_FAILED, STATUS_OK, STATUS_REJECTED, TrialOutcome,
-                      TrialResult, checked, finite_or_nan)
+from .outcome import NAN, TrialOutcome, TrialResult, checked, finite_or_nan
 from .result import CampaignResult, campaign_result
+from softbo_common.status import RecordStatus, RunTrialStatus
 
 
 #: How far the optimiser's known motion time may be from the driver's before it is said (s).
@@ -154,7 +154,7 @@ class Campaign:
             self.stop_reason = 'aborted'
             raise
         except Exception as error:  # a transport failure is a failed attempt, not a crash
-            return TrialResult(RT_INTERNAL, f'{type(error).__name__}: {error}', moved=True)
+            return TrialResult(RunTrialStatus.INTERNAL, f'{type(error).__name__}: {error}', moved=True)
 
     def step(self) -> Optional[TrialOutcome]:
         """Run and record one trial; None (and stop_reason set) when a rule says stop."""
@@ -167,7 +167,7 @@ class Campaign:
         n = self.n + 1
         attempts, ids = 0, []
         paused_since = None
-        result = TrialResult(RT_INTERNAL, 'not run')
+        result = TrialResult(RunTrialStatus.INTERNAL, 'not run')
         while attempts <= self.retries:
             if attempts and self.retry_delay_s:
                 self.sleep(self.retry_delay_s)
@@ -209,9 +209,9 @@ class Campaign:
         if result.success:
             opt.tell(setting, float(result.t_cy_s))
             self._check_motion_time(n, setting, result.t_op_s)
-            status, reason = STATUS_OK, ''
+            status, reason = RecordStatus.OK, ''
         else:
-            status = STATUS_REJECTED if result.rejected else STATUS_FAILED
+            status = RecordStatus.REJECTED if result.rejected else RecordStatus.FAILED
             reason = result.message or 'failed without a reason'
             opt.tell_failed(setting, reason)
         done = bool(opt.done)   # may decide the next setting; the state below then holds it

@@ -1,7 +1,7 @@
 """What one RunTrial call answered, what a recorded trial holds, and how the loop reads a status.
 
 Plain Python (no rclpy). The status codes are RunTrial's own (softbo_msgs/srv/RunTrial.srv),
-read from the generated class through softbo_common.interfaces, never retyped here. The loop
+as softbo_common.status builds them from the generated class, never retyped here. The loop
 switches on `status`; `message` is for people and nothing parses it. Whether the robot moved
 is the driver's `moved` flag, and nothing else.
 
@@ -23,35 +23,14 @@ import math
 from dataclasses import asdict, dataclass, field, make_dataclass
 from typing import List
 
-from softbo_common.interfaces import (message_field_types, run_trial_status, status_name,
-                                      trial_record_status)
+from softbo_common.interfaces import message_field_types
+from softbo_common.status import RecordStatus, RunTrialStatus, code_name
 from softbo_msgs.msg import TrialRecord
 
-RUN_TRIAL_STATUS = run_trial_status()
-RECORD_STATUS = trial_record_status()
-
-RT_OK = RUN_TRIAL_STATUS['STATUS_OK']
-RT_REJECTED = RUN_TRIAL_STATUS['STATUS_REJECTED']
-RT_BUSY = RUN_TRIAL_STATUS['STATUS_BUSY']
-RT_NOT_READY = RUN_TRIAL_STATUS['STATUS_NOT_READY']
-RT_PROTECTIVE_STOP = RUN_TRIAL_STATUS['STATUS_PROTECTIVE_STOP']
-RT_SETTLE_TIMEOUT = RUN_TRIAL_STATUS['STATUS_SETTLE_TIMEOUT']
-RT_INVALID_MEASUREMENT = RUN_TRIAL_STATUS['STATUS_INVALID_MEASUREMENT']
-RT_ABORTED = RUN_TRIAL_STATUS['STATUS_ABORTED']
-RT_INTERNAL = RUN_TRIAL_STATUS['STATUS_INTERNAL']
-
-PAUSE_STATUSES = frozenset({RT_BUSY, RT_NOT_READY, RT_PROTECTIVE_STOP})
-
-STATUS_OK = RECORD_STATUS['STATUS_OK']
-STATUS_FAILED = RECORD_STATUS['STATUS_FAILED']
-STATUS_REJECTED = RECORD_STATUS['STATUS_REJECTED']
+PAUSE_STATUSES = frozenset({RunTrialStatus.BUSY, RunTrialStatus.NOT_READY,
+                            RunTrialStatus.PROTECTIVE_STOP})
 
 NAN = float('nan')
-
-
-def run_trial_status_name(code: int) -> str:
-    """'BUSY' style name of a RunTrial status code (for people)."""
-    return status_name(code, RUN_TRIAL_STATUS).replace('STATUS_', '', 1)
 
 
 @dataclass
@@ -69,15 +48,15 @@ class TrialResult:
     @classmethod
     def ok(cls, t_cy_s: float, t_op_s: float = NAN, t_vib_s: float = NAN,
            t_op_measured_s: float = NAN) -> 'TrialResult':
-        return cls(RT_OK, '', t_op_s, t_op_measured_s, t_vib_s, t_cy_s, moved=True)
+        return cls(RunTrialStatus.OK, '', t_op_s, t_op_measured_s, t_vib_s, t_cy_s, moved=True)
 
     @property
     def success(self) -> bool:
-        return self.status == RT_OK
+        return self.status == RunTrialStatus.OK
 
     @property
     def rejected(self) -> bool:
-        return self.status == RT_REJECTED
+        return self.status == RunTrialStatus.REJECTED
 
     @property
     def is_pause(self) -> bool:
@@ -91,7 +70,7 @@ class TrialResult:
 def checked(result: TrialResult) -> TrialResult:
     """An OK answer must carry a finite t_cy; anything else is an invalid measurement."""
     if result.success and not math.isfinite(finite_or_nan(result.t_cy_s)):
-        return TrialResult(RT_INVALID_MEASUREMENT, (
+        return TrialResult(RunTrialStatus.INVALID_MEASUREMENT, (
             f'driver reported success without a finite t_cy ({result.t_cy_s!r})'),
             t_op_s=result.t_op_s, t_op_measured_s=result.t_op_measured_s, moved=result.moved)
     return result
@@ -108,7 +87,7 @@ def finite_or_nan(x) -> float:
 # added to TrialRecord.msg is a field here: the message's names, types and order, its
 # stamp as stamp_ns, plus trial_ids (every id the trial used; not in the message).
 _REQUIRED = ('n', 'trial_id', 'method', 'velocity_mm_s', 'acceleration_mm_s2')
-_DEFAULTS = {'status': STATUS_OK, 'attempts': 1, 'run_trial_status': RT_OK}
+_DEFAULTS = {'status': RecordStatus.OK, 'attempts': 1, 'run_trial_status': RunTrialStatus.OK}
 _EMPTY = {float: NAN, bool: False, str: '', int: 0}   # a value not known (yet)
 
 
@@ -135,7 +114,7 @@ TrialOutcome.__module__ = __name__   # pickles and reprs name this module
 
 def progress_line(o: TrialOutcome) -> str:
     """The one line printed per trial (tests parse it: keep the key=value layout)."""
-    status = {STATUS_OK: 'ok', STATUS_FAILED: 'FAILED', STATUS_REJECTED: 'REJECTED'}[o.status]
+    status = {RecordStatus.OK: 'ok', RecordStatus.FAILED: 'FAILED', RecordStatus.REJECTED: 'REJECTED'}[o.status]
     t_cy = f'{o.t_cy_s:.3f}s' if math.isfinite(o.t_cy_s) else 'nan'
     best = (f'best=({o.best_velocity_mm_s:g},{o.best_acceleration_mm_s2:g}) '
             f'mean={o.best_mean_t_cy_s:.3f}s' if math.isfinite(o.best_mean_t_cy_s)
@@ -143,8 +122,8 @@ def progress_line(o: TrialOutcome) -> str:
     line = (f'trial n={o.n} id={o.trial_id} v={o.velocity_mm_s:g}mm/s '
             f'a={o.acceleration_mm_s2:g}mm/s^2 t_cy={t_cy} |J(s)|={o.count_at_setting} {best} '
             f'status={status}')
-    if o.status != STATUS_OK:
-        line += f' run_trial={run_trial_status_name(o.run_trial_status)}'
+    if o.status != RecordStatus.OK:
+        line += f' run_trial={code_name(RunTrialStatus, o.run_trial_status)}'
     if o.attempts > 1:
         line += f' attempts={o.attempts}'
     if o.reason:

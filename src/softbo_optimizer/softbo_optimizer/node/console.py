@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import sys
 
-from ..campaign.outcome import TrialOutcome, TrialResult, progress_line, run_trial_status_name
-from ..campaign.outcome import RT_BUSY, RT_PROTECTIVE_STOP
+from ..campaign.outcome import TrialOutcome, TrialResult, progress_line
+from softbo_common.status import RunTrialStatus, code_name
 
 
 class Reporter:
@@ -41,7 +41,7 @@ class Reporter:
     def failed_attempt(self, n, attempt, trial_id, result: TrialResult, retries, retry_delay_s):
         more = (f'; retrying in {retry_delay_s:g} s' if attempt <= retries else '; no retry left')
         self.say(f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}'
-                 f'{more} (status {run_trial_status_name(result.status)})')
+                 f'{more} (status {code_name(RunTrialStatus, result.status)})')
 
     def motion_time_mismatch(self, n, setting, model_s, driver_s):
         self.say(f'optimize: warning: trial n={n} at v = {setting[0]:g} mm/s, a = {setting[1]:g} '
@@ -54,13 +54,13 @@ class Reporter:
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
         # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,
         # an untrusted publisher, a clock offset), so its hint cannot send people to the robot.
-        todo = {RT_BUSY: 'Waiting for it to finish that trial',
-                RT_PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)'}.get(
+        todo = {RunTrialStatus.BUSY: 'Waiting for it to finish that trial',
+                RunTrialStatus.PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)'}.get(
             result.status, 'Fix what it names (the robot, the camera or the graph)')
         self.say(f'campaign paused before trial n={n}: the driver says "{result.message}". '
                  f'Nothing moved. {todo}; asking again every {pause_poll_s:g} s'
                  + (f' for up to {max_pause_s:g} s' if max_pause_s else '')
-                 + f' (status {run_trial_status_name(result.status)}).')
+                 + f' (status {code_name(RunTrialStatus, result.status)}).')
 
     def resumed(self, n, paused_s):
         self.say(f'campaign resumed: the driver accepted trial n={n} after {paused_s:.1f} s '

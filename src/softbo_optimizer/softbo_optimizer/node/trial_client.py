@@ -17,7 +17,8 @@ from softbo_msgs.srv import RunTrial
 
 from ..campaign.loop import AbortCampaign
 from .driver_watch import DriverWatch, restarted
-from ..campaign.outcome import RT_ABORTED, RT_OK, RT_INTERNAL, TrialResult
+from ..campaign.outcome import TrialResult
+from softbo_common.status import RunTrialStatus
 
 POLL_S = 0.1
 GRAPH_CHECK_S = 1.0
@@ -76,7 +77,7 @@ class TrialClient:
             now = time.monotonic()
             if now > deadline:
                 self._forget(future)
-                return TrialResult(RT_ABORTED, 'no RunTrial answer within trial_timeout_s = '
+                return TrialResult(RunTrialStatus.ABORTED, 'no RunTrial answer within trial_timeout_s = '
                                    f'{settings["trial_timeout_s"]:g} s', moved=True)
             if now < next_check:
                 continue
@@ -90,11 +91,11 @@ class TrialClient:
                 self._forget(future)
                 what = (f'the driver node {who} restarted' if who
                         else 'the driver\'s RunTrial server went away')
-                return TrialResult(RT_ABORTED, f'{what} during trial {trial_id}: its answer is '
+                return TrialResult(RunTrialStatus.ABORTED, f'{what} during trial {trial_id}: its answer is '
                                    'lost', moved=True)
         response = future.result()
         if response is None:
-            return TrialResult(RT_INTERNAL, 'RunTrial call failed (no response)', moved=True)
+            return TrialResult(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)', moved=True)
         return from_response(response)
 
     def _forget(self, future):
@@ -111,10 +112,10 @@ def from_response(response) -> TrialResult:
     """The typed answer; an answer that contradicts itself is not taken as a success."""
     status = int(response.status)
     message = response.message
-    if (status == RT_OK) != bool(response.success):
+    if (status == RunTrialStatus.OK) != bool(response.success):
         message = (f'the driver answered status {status} with success={response.success} '
                    f'(a driver older than the status contract?): {message}')
-        status = RT_INTERNAL
+        status = RunTrialStatus.INTERNAL
     return TrialResult(status, message, t_op_s=response.t_op_s,
                        t_op_measured_s=response.t_op_measured_s, t_vib_s=response.t_vib_s,
                        t_cy_s=response.t_cy_s, moved=bool(response.moved))

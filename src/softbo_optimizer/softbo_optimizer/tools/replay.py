@@ -24,7 +24,7 @@ import time
 
 from ..bag.reader import BagReader, BagReadError
 from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
-from ..campaign.outcome import STATUS_OK
+from softbo_common.status import RecordStatus
 
 EXIT_OK, EXIT_MISMATCH, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -90,7 +90,7 @@ def offline_check(path: str, out=sys.stdout) -> int:
             print(f'MISMATCH at trial {n}: same setting, but acquisition value '
                   f'{value!r} != recorded {t["acquisition_value"]!r}', file=out)
             return EXIT_MISMATCH
-        if t['status'] == STATUS_OK:
+        if t['status'] == RecordStatus.OK:
             opt.tell(chosen, t['t_cy_s'])
         else:
             opt.tell_failed(chosen, t['reason'])

@@ -24,7 +24,7 @@ from softbo_common.interfaces import ENERGY_TOPIC, SETTLED_TOPIC
 
 from ..campaign.result import cycles_per_day
 from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
-from ..campaign.outcome import STATUS_OK
+from softbo_common.status import RecordStatus
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
@@ -102,7 +102,7 @@ def figure_cycle_times(bag, path):
     import matplotlib.pyplot as plt
     trials = bag.trials
     fig, ax = plt.subplots(figsize=(7.5, 4.0), dpi=120)
-    ok = [t for t in trials if t['status'] == STATUS_OK]
+    ok = [t for t in trials if t['status'] == RecordStatus.OK]
     ax.plot([t['n'] for t in ok], [t['t_cy_s'] for t in ok], 'o', ms=4, label='t_cy of trial n')
     failed = [t for t in trials if t['status'] != 0]
     if failed:
@@ -145,7 +145,7 @@ def chosen_trials(bag, wanted):
         if missing:
             raise ValueError(f'--trials {missing}: the campaign has trials 1..{len(by_n)}')
         return [by_n[n] for n in wanted]
-    ok = [t for t in bag.trials if t['status'] == STATUS_OK]
+    ok = [t for t in bag.trials if t['status'] == RecordStatus.OK]
     if not ok:
         return []
     best = min(ok, key=lambda t: t['t_cy_s'])

@@ -20,9 +20,9 @@ import numpy as np
 
 from ..backend import Backend, BackendStatus, MotionStamps
 from ..trial.camera_port import ArmAnswer, SettledReport
-from ..trial.outcome import Phase, SettledResult
 from .trial import FrameClock, reset_to, start_trial, trial_frames
 from .world import Variations, World, trial_rng
+from softbo_common.status import MotionPhase, SettledResult
 
 
 class OfflineCamera:
@@ -47,8 +47,8 @@ class OfflineCamera:
         # Frames are stamped with the world's time, the arm's clock: the newest stamp is "now".
         return ArmAnswer(True, "", math.nan, self.now_s())
 
-    def publish_event(self, trial_id: int, phase: Phase, stamp_s: float, reason: str = "") -> None:
-        if phase == Phase.ARRIVED:
+    def publish_event(self, trial_id: int, phase: MotionPhase, stamp_s: float, reason: str = "") -> None:
+        if phase == MotionPhase.ARRIVED:
             self.detector = self._make()
             self.detector.arm(trial_id, stamp_s)
             self._index = 0

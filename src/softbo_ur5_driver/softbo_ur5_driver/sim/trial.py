@@ -17,6 +17,7 @@ import numpy as np
 
 from ..geometry import Trajectory
 from .world import PHYSICS_RATE_HZ, FlangePath, TrialVariation, Variations, World
+from softbo_common.status import RunTrialStatus
 
 
 class FrameClock:
@@ -161,7 +162,6 @@ def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, accelerat
     Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
     t_op, t_vib and t_cy are the sequencer's, as in a campaign.
     """
-    from ..trial.outcome import Status
     from .offline_lab import offline_lab
     if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
         raise RuntimeError("the flange is not at P_S")
@@ -169,9 +169,9 @@ def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, accelerat
     out = []
     for index in trial_indices:
         o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2)
-        if o.status not in (Status.OK, Status.SETTLE_TIMEOUT):
+        if o.status not in (RunTrialStatus.OK, RunTrialStatus.SETTLE_TIMEOUT):
             raise RuntimeError(f"simulated trial {index} failed: {o.message}")
         r = camera.last_result
         out.append(TrialResult(velocity_mm_s, acceleration_mm_s2, seed, index, o.t_op_s, o.t_vib_s, o.t_cy_s,
-                               o.status == Status.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0))
+                               o.status == RunTrialStatus.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0))
     return out

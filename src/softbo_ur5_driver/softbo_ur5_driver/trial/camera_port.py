@@ -8,8 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from typing import Callable
+from softbo_common.status import SettledResult
 
-from .outcome import SettledResult
 
 
 class CameraNotArmed(RuntimeError):

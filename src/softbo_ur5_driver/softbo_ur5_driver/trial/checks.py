@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from .camera_port import ArmAnswer, SettledReport
-from .outcome import SettledResult
+from softbo_common.status import SettledResult
 
 
 def t_op_tolerance_s(t_op_s: float, abs_s: float, rel: float) -> float:

@@ -1,40 +1,13 @@
-"""What a trial ends with: a typed status (the RunTrial STATUS_* codes), the numbers, a message.
+"""What a trial ends with: a typed status (RunTrial's STATUS_* codes), the numbers, a message.
 
-The values of `Status` and `Phase` are those of softbo_msgs RunTrial.Response STATUS_* and
-MotionEvent PHASE_*; tests/driver/test_sequencer_contract.py checks them against the
-generated classes, so this module needs no ROS import and cannot drift from the .srv/.msg.
+The codes are softbo_common.status's enums, built from the generated softbo_msgs classes.
 """
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
 
-
-class Status(enum.IntEnum):
-    OK = 0
-    REJECTED = 1
-    BUSY = 2
-    NOT_READY = 3
-    PROTECTIVE_STOP = 4
-    SETTLE_TIMEOUT = 5
-    INVALID_MEASUREMENT = 6
-    ABORTED = 7
-    INTERNAL = 8
-
-
-class Phase(enum.IntEnum):
-    STARTED = 0
-    ARRIVED = 1
-    HOME = 2
-    ABORTED = 3
-
-
-class SettledResult(enum.IntEnum):
-    """softbo_msgs Settled RESULT_*."""
-    SETTLED = 0
-    TIMED_OUT = 1
-    INVALID = 2
+from softbo_common.status import RunTrialStatus
 
 
 def cycle_time_s(t_op_s: float, t_vib_s: float) -> float:
@@ -46,7 +19,7 @@ def cycle_time_s(t_op_s: float, t_vib_s: float) -> float:
 class TrialOutcome:
     """The answer to one RunTrial request (field for field the service response)."""
 
-    status: Status
+    status: RunTrialStatus
     moved: bool = False
     message: str = ""
     t_op_s: float = math.nan
@@ -56,9 +29,9 @@ class TrialOutcome:
 
     @property
     def success(self) -> bool:
-        return self.status == Status.OK
+        return self.status == RunTrialStatus.OK
 
-    def fail(self, status: Status, message: str) -> "TrialOutcome":
+    def fail(self, status: RunTrialStatus, message: str) -> "TrialOutcome":
         """Mark the trial failed: no t_vib/t_cy leaves the driver unless the trial is OK."""
         self.status, self.message = status, message
         self.t_vib_s = self.t_cy_s = math.nan

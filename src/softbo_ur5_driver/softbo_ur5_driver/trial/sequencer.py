@@ -5,7 +5,7 @@ and the tests inject the backend, the camera and the event publisher.
 Every wait is cancellable: `shutdown(reason)` sets an event that wakes the settle wait (it
 is the same event the Settled report sets), the camera-arm wait and the ready wait, and asks
 the backend to stop a motion in progress (`Backend.stop`). Every outcome is a TrialOutcome
-with a Status that maps one to one onto RunTrial STATUS_*; the message is for people only.
+with a RunTrialStatus that maps one to one onto RunTrial STATUS_*; the message is for people only.
 """
 from __future__ import annotations
 
@@ -16,19 +16,20 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..backend import BackendError, MeasurementInvalid, NotReady
+from ..backend import BackendError, MeasurementInvalid, NotReady, ProtectiveStop
 from ..geometry import UPath
 from ..validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
 from .checks import check_camera_clock, check_settled, check_t_op
-from .outcome import Phase, SettledResult, Status, TrialOutcome, cycle_time_s
+from .outcome import TrialOutcome, cycle_time_s
+from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
 # After an aborted trial the TCP is retraced to P_S when farther than this (mm): above the
 # pose noise of a UR (~0.05 mm), well below any start tolerance.
 RETRACE_ABOVE_MM = 0.5
 
 # publish_event(trial_id, phase, stamp_s, reason)
-EventPublisher = Callable[[int, Phase, float, str], None]
+EventPublisher = Callable[[int, MotionPhase, float, str], None]
 
 
 @dataclass(frozen=True)
@@ -121,22 +122,22 @@ class Sequencer:
 
     # ---- one trial -------------------------------------------------------------------------
     def run(self, trial_id, velocity_mm_s, acceleration_mm_s2) -> TrialOutcome:
-        out = TrialOutcome(Status.INTERNAL)
+        out = TrialOutcome(RunTrialStatus.INTERNAL)
         try:
             traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
         except RequestRejected as exc:
-            return out.fail(Status.REJECTED, f"rejected: {exc.reason}")
+            return out.fail(RunTrialStatus.REJECTED, f"rejected: {exc.reason}")
         if not self._busy.acquire(blocking=False):
-            return out.fail(Status.BUSY, f"busy: trial {self.current_trial} is running; one trial at a time")
+            return out.fail(RunTrialStatus.BUSY, f"busy: trial {self.current_trial} is running; one trial at a time")
         try:
             self.current_trial = int(trial_id)
             if self.stopping.is_set():
-                return out.fail(Status.NOT_READY, f"driver is shutting down ({self.stop_reason})")
+                return out.fail(RunTrialStatus.NOT_READY, f"driver is shutting down ({self.stop_reason})")
             out.t_op_s = traj.t_op_s
             self._trial(int(trial_id), traj, out)
         except Exception as exc:  # noqa: BLE001 - the caller always gets an answer
             self._log(f"trial {trial_id} failed unexpectedly: {exc!r}")
-            out.fail(Status.INTERNAL, f"driver error: {exc}")
+            out.fail(RunTrialStatus.INTERNAL, f"driver error: {exc}")
         finally:
             with self._lock:
                 self._armed, self._settled = 0, None
@@ -148,22 +149,22 @@ class Sequencer:
         cfg = self._config
         why = self._ready(out)
         if why:
-            out.fail(Status.NOT_READY, f"robot not ready: {why}")
+            out.fail(RunTrialStatus.NOT_READY, f"robot not ready: {why}")
             return
         why = self._arm_camera(trial_id)
         if why:
-            out.fail(Status.NOT_READY, f"camera not armed: {why}")
+            out.fail(RunTrialStatus.NOT_READY, f"camera not armed: {why}")
             return
 
         stamps = {}
 
         def on_started(stamp_s):
             stamps["started"] = stamp_s
-            self._publish(trial_id, Phase.STARTED, stamp_s, "")
+            self._publish(trial_id, MotionPhase.STARTED, stamp_s, "")
 
         def on_arrived(stamp_s):
             stamps["arrived"] = stamp_s
-            self._publish(trial_id, Phase.ARRIVED, stamp_s, "")
+            self._publish(trial_id, MotionPhase.ARRIVED, stamp_s, "")
 
         self._held_since_home = False
         try:
@@ -173,21 +174,21 @@ class Sequencer:
             if stamps:  # the backend said NotReady after the motion started: it may have moved
                 out.moved = True
                 self._needs_retrace = True
-            out.fail(Status.NOT_READY, f"robot not ready: {exc.reason}")
+            out.fail(RunTrialStatus.NOT_READY, f"robot not ready: {exc.reason}")
             return
         except MeasurementInvalid as exc:
             # At P_E, but the motion's timing is not the profile's (e.g. speed scaling left
             # 100 %): disarm the camera, go home, never use the trial.
             out.moved = True
-            self._publish(trial_id, Phase.ABORTED, self.backend.now_s(), exc.reason)
-            out.fail(Status.INVALID_MEASUREMENT, f"invalid measurement: {exc.reason}")
+            self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), exc.reason)
+            out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {exc.reason}")
             self._go_home(trial_id, out)
             return
         except BackendError as exc:
             out.moved = True
             self._needs_retrace = True
             reason = self.stop_reason if self.stopping.is_set() else exc.reason
-            self._publish(trial_id, Phase.ABORTED, self.backend.now_s(), reason)
+            self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), reason)
             out.fail(_abort_status(exc, self.stopping.is_set()), f"aborted: {reason}")
             return
         out.moved = True
@@ -198,8 +199,8 @@ class Sequencer:
         with self._lock:
             report, self._armed = self._settled, 0
         if self.stopping.is_set():
-            self._publish(trial_id, Phase.ABORTED, self.backend.now_s(), self.stop_reason)
-            out.fail(Status.ABORTED, f"aborted: {self.stop_reason}")
+            self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), self.stop_reason)
+            out.fail(RunTrialStatus.ABORTED, f"aborted: {self.stop_reason}")
             self._needs_retrace = True
             return
         self._judge(trial_id, report, wait_s, out)
@@ -210,19 +211,19 @@ class Sequencer:
         if report is None:
             reason = (f"no Settled for trial {trial_id} within settle_wait_timeout_s="
                       f"{cfg.settle_wait_timeout_s:g} s + settle_grace_s={cfg.settle_grace_s:g} s")
-            self._publish(trial_id, Phase.ABORTED, self.backend.now_s(), reason)
-            out.fail(Status.SETTLE_TIMEOUT, reason)
+            self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), reason)
+            out.fail(RunTrialStatus.SETTLE_TIMEOUT, reason)
         elif report.result == SettledResult.INVALID:
-            out.fail(Status.INVALID_MEASUREMENT, f"invalid measurement: {report.reason or 'flagged by the camera'}")
+            out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {report.reason or 'flagged by the camera'}")
         elif report.result == SettledResult.TIMED_OUT:
-            out.fail(Status.SETTLE_TIMEOUT, f"camera timed out: {report.reason or 'no settle'}")
+            out.fail(RunTrialStatus.SETTLE_TIMEOUT, f"camera timed out: {report.reason or 'no settle'}")
         else:
             why = check_settled(report, cfg.settle_wait_timeout_s) or check_t_op(
                 out.t_op_s, out.t_op_measured_s, cfg.t_op_abs_tolerance_s, cfg.t_op_rel_tolerance)
             if why:
-                out.fail(Status.INVALID_MEASUREMENT, f"invalid measurement: {why}")
+                out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {why}")
             else:
-                out.status, out.message = Status.OK, ""
+                out.status, out.message = RunTrialStatus.OK, ""
                 out.t_vib_s = float(report.t_vib_s)
                 out.t_cy_s = cycle_time_s(out.t_op_s, out.t_vib_s)
 
@@ -327,20 +328,17 @@ class Sequencer:
     def _go_home(self, trial_id: int, out: TrialOutcome) -> None:
         why = self._return(self._home)
         if not why:
-            self._publish(trial_id, Phase.HOME, self.backend.now_s(), "")
+            self._publish(trial_id, MotionPhase.HOME, self.backend.now_s(), "")
             return
         self._log(f"return to P_S failed: {why}")
         message = "; ".join(m for m in (out.message, f"return to P_S failed: {why}") if m)
-        status = out.status if out.status != Status.OK else Status.ABORTED
+        status = out.status if out.status != RunTrialStatus.OK else RunTrialStatus.ABORTED
         if self.stopping.is_set():
-            status = Status.ABORTED
+            status = RunTrialStatus.ABORTED
         out.fail(status, message)
 
 
-def _abort_status(exc: BaseException, stopping: bool) -> Status:
+def _abort_status(exc: BaseException, stopping: bool) -> RunTrialStatus:
     if stopping:
-        return Status.ABORTED
-    if getattr(exc, "protective_stop", False):
-        return Status.PROTECTIVE_STOP
-    text = getattr(exc, "reason", str(exc))
-    return Status.PROTECTIVE_STOP if ("protective stop" in text or "emergency stop" in text) else Status.ABORTED
+        return RunTrialStatus.ABORTED
+    return RunTrialStatus.PROTECTIVE_STOP if isinstance(exc, ProtectiveStop) else RunTrialStatus.ABORTED

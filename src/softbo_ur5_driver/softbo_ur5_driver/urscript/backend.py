@@ -29,7 +29,7 @@ import numpy as np
 from . import params as urscript_params
 from . import program as urscript
 from ..backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
-                      MotionStamps, NotReady)
+                      MotionStamps, NotReady, ProtectiveStop)
 from ..geometry import Trajectory
 from .robot_state import MSG_ROBOT_STATE, ProtocolError, RobotState, StreamDecoder, apply_robot_state
 from .callback import CallbackServer
@@ -276,7 +276,7 @@ class URScriptBackend(Backend):
             arrived = self._wait_for(lambda: self._server.find(end_word, trial_id) or stop_seen(),
                                      timeout_s, f"the {kind} program's arrival")
         if isinstance(arrived, str):
-            raise MotionAborted(arrived)
+            raise ProtectiveStop(arrived)
         if not arrived:
             self._stop_robot("motion timeout")
             raise MotionAborted(f"no arrival within {timeout_s:.2f} s (expected {trajectory.t_op_s:.2f} s)")
