@@ -6,7 +6,7 @@ import math
 import pytest
 
 from softbo_optimizer.campaign.loop import AbortCampaign, Campaign
-from softbo_optimizer.campaign.outcome import TrialResult, progress_line
+from softbo_optimizer.campaign.outcome import RunTrialAnswer, progress_line
 from softbo_optimizer.campaign.result import campaign_result, cycles_per_day
 from softbo_msgs.srv import RunTrial
 
@@ -26,7 +26,7 @@ def t_cy_of(setting):
 def ok_trial(calls):
     def run(trial_id, setting):
         calls.append((trial_id, tuple(setting)))
-        return TrialResult.ok(t_op_s=1.0, t_op_measured_s=1.0,
+        return RunTrialAnswer.ok(t_op_s=1.0, t_op_measured_s=1.0,
                               t_vib_s=t_cy_of(setting) - 1.0, t_cy_s=t_cy_of(setting))
     return run
 
@@ -62,7 +62,7 @@ def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
 
     def run(trial_id, setting):
         attempts.append(trial_id)
-        return TrialResult(RT.STATUS_SETTLE_TIMEOUT, 'camera timed out', t_op_s=1.0,
+        return RunTrialAnswer(RT.STATUS_SETTLE_TIMEOUT, 'camera timed out', t_op_s=1.0,
                            t_op_measured_s=1.0, moved=True)
     records, sleeps, logged = [], [], []
     c = make(run, records, max_trials=1, retries=2, retry_delay_s=1.5, sleep=sleeps.append,
@@ -86,7 +86,7 @@ def test_a_rejected_request_is_not_retried():
 
     def run(trial_id, setting):
         attempts.append(trial_id)
-        return TrialResult(RT.STATUS_REJECTED, 'velocity too high')
+        return RunTrialAnswer(RT.STATUS_REJECTED, 'velocity too high')
     records = []
     make(run, records, max_trials=2, retries=5).run()
     assert attempts == [1, 2]
@@ -95,7 +95,7 @@ def test_a_rejected_request_is_not_retried():
 
 def test_success_without_a_finite_cycle_time_is_a_failure():
     def run(trial_id, setting):
-        return TrialResult.ok(t_cy_s=float('nan'))
+        return RunTrialAnswer.ok(t_cy_s=float('nan'))
     records = []
     make(run, records, max_trials=1, retries=0).run()
     assert records[0].status == RecordStatus.FAILED and 'finite t_cy' in records[0].reason
@@ -105,7 +105,7 @@ def test_an_exception_of_one_attempt_is_a_failed_attempt_but_abort_ends_the_camp
     def flaky(trial_id, setting):
         if trial_id == 1:
             raise TimeoutError('no answer')
-        return TrialResult.ok(t_cy_s=5.0)
+        return RunTrialAnswer.ok(t_cy_s=5.0)
     records = []
     make(flaky, records, max_trials=1, retries=1).run()
     assert records[0].status == RecordStatus.OK and records[0].attempts == 2
@@ -124,7 +124,7 @@ def test_time_cap_and_stop_request_are_checked_between_trials():
 
     def run(trial_id, setting):
         now[0] += 10.0  # every trial takes 10 s
-        return TrialResult.ok(t_cy_s=t_cy_of(setting))
+        return RunTrialAnswer.ok(t_cy_s=t_cy_of(setting))
     records = []
     c = make(run, records, max_time_s=25.0, clock=lambda: now[0])
     c.run()
@@ -134,7 +134,7 @@ def test_time_cap_and_stop_request_are_checked_between_trials():
 
     def run_and_request_stop(trial_id, setting):
         stop[0] = True  # Ctrl-C during the first trial
-        return TrialResult.ok(t_cy_s=5.0)
+        return RunTrialAnswer.ok(t_cy_s=5.0)
     records = []
     c = make(run_and_request_stop, records, should_stop=lambda: stop[0])
     c.run()
@@ -195,13 +195,13 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
     """Refusals that say "robot not ready"/"busy" are pauses: no attempt is spent, and the
     trial runs once the driver accepts it; a real failure still counts."""
     from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import TrialResult
+    from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
-    answers = ([TrialResult(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
-               + [TrialResult(RT.STATUS_NOT_READY, 'robot away from P_S')] * 3
-               + [TrialResult(RT.STATUS_BUSY, 'trial 3 is running; one trial at a time')]
-               + [TrialResult.ok(t_cy_s=3.0, t_op_s=1.0, t_vib_s=2.0)] * 3)
+    answers = ([RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
+               + [RunTrialAnswer(RT.STATUS_NOT_READY, 'robot away from P_S')] * 3
+               + [RunTrialAnswer(RT.STATUS_BUSY, 'trial 3 is running; one trial at a time')]
+               + [RunTrialAnswer.ok(t_cy_s=3.0, t_op_s=1.0, t_vib_s=2.0)] * 3)
     calls, pauses, resumes, slept = [], [], [], []
 
     def run(trial_id, setting):
@@ -224,7 +224,7 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
 
 def test_a_pause_can_be_capped_and_then_fails_the_trial():
     from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import TrialResult
+    from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
     t = [0.0]
@@ -233,7 +233,7 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
         t[0] += s
     opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(opt, lambda i, s: TrialResult(RT.STATUS_PROTECTIVE_STOP,
+    camp = Campaign(opt, lambda i, s: RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP,
                                                       'emergency stop'),
                     records.append, method='proposed', trial_ids=iter(range(1, 1000)), retries=1,
                     max_trials=1, sleep=sleep, clock=lambda: t[0], pause_poll_s=1.0, max_pause_s=5.0)
@@ -246,13 +246,13 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
 
 def test_stop_request_while_paused_records_nothing():
     from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import TrialResult
+    from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
     stop = []
     opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(opt, lambda i, s: TrialResult(RT.STATUS_NOT_READY,
+    camp = Campaign(opt, lambda i, s: RunTrialAnswer(RT.STATUS_NOT_READY,
                                                       'protective stop'),
                     records.append, method='proposed', trial_ids=iter(range(1, 1000)),
                     sleep=lambda s: stop.append(1), should_stop=lambda: len(stop) >= 3)
@@ -270,8 +270,8 @@ def test_a_trial_aborted_by_the_stop_itself_is_recorded_not_retried():
         calls.append(trial_id)
         if len(calls) == 2:
             stop[0] = True
-            return TrialResult(RT.STATUS_ABORTED, 'aborted: shutdown', moved=True)
-        return TrialResult.ok(t_cy_s=5.0)
+            return RunTrialAnswer(RT.STATUS_ABORTED, 'aborted: shutdown', moved=True)
+        return RunTrialAnswer.ok(t_cy_s=5.0)
     records = []
     c = make(run, records, retries=2, should_stop=lambda: stop[0])
     c.run()
@@ -290,7 +290,7 @@ def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once(
 
     def run(trial_id, setting):
         t_op = float(driver_s[domain.index_of(setting)])
-        return TrialResult.ok(t_op_s=t_op, t_op_measured_s=t_op, t_vib_s=3.0, t_cy_s=t_op + 3.0)
+        return RunTrialAnswer.ok(t_op_s=t_op, t_op_measured_s=t_op, t_vib_s=3.0, t_cy_s=t_op + 3.0)
 
     for d1, expected in ((200.0, 1), (250.0, 0)):
         said.clear()

@@ -12,7 +12,7 @@ from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
 
 from softbo_optimizer.bag import BagWriter, qos
 from softbo_optimizer.campaign.loop import Campaign
-from softbo_optimizer.campaign.outcome import TrialResult
+from softbo_optimizer.campaign.outcome import RunTrialAnswer
 from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.campaign.ids import TrialIds, new_campaign_id
 from softbo_optimizer.core.domain import Domain
@@ -135,7 +135,7 @@ def _campaign_bag(path, tamper=None):
         w.flush()
 
     def run(trial_id, s):
-        return TrialResult.ok(t_cy_s=1500.0 / s[0] + s[1] / 1000.0)
+        return RunTrialAnswer.ok(t_cy_s=1500.0 / s[0] + s[1] / 1000.0)
     Campaign(opt, run, record, method='proposed', trial_ids=TrialIds(new_campaign_id()),
              max_trials=8).run()
     w.close()

@@ -10,7 +10,7 @@ from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_optimizer.tools import report
 from softbo_optimizer.bag import BagWriter, qos
 from softbo_optimizer.campaign.loop import Campaign
-from softbo_optimizer.campaign.outcome import TrialResult
+from softbo_optimizer.campaign.outcome import RunTrialAnswer
 from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
@@ -35,7 +35,7 @@ def _bag(path, method, trials):
             w.write('/softbo/energy', serialize_message(e), time.time_ns())
         w.write('/softbo/settled', serialize_message(Settled(
             trial_id=trial_id, t_vib_s=t_vib, energy=4.0, energy_threshold=5.0)), time.time_ns())
-        return TrialResult.ok(t_op_s=1500.0 / s[0], t_vib_s=t_vib,
+        return RunTrialAnswer.ok(t_op_s=1500.0 / s[0], t_vib_s=t_vib,
                               t_cy_s=1500.0 / s[0] + t_vib + rng.normal(0, 0.05))
 
     def record(o):

@@ -16,7 +16,7 @@ from softbo_optimizer.node.recorder import to_trial_record
 from softbo_optimizer.node.trial_client import from_response
 from softbo_optimizer.campaign.ids import (COUNTER_BITS, TrialIds, campaign_key, counter_of,
                                         new_campaign_id)
-from softbo_optimizer.campaign.outcome import PAUSE_STATUSES, TrialResult
+from softbo_optimizer.campaign.outcome import PAUSE_STATUSES, RunTrialAnswer
 from softbo_common.status import RecordStatus
 
 RT = RunTrial.Response
@@ -41,10 +41,10 @@ def _campaign(answers, records, **kw):
 def test_a_failed_status_is_retried_and_never_told_as_a_cycle_time(status):
     # An invalid measurement carries numbers (a t_vib the camera does not trust): none of
     # them may reach the optimiser.
-    bad = TrialResult(status, 'not trustworthy', t_op_s=1.0, t_op_measured_s=1.0,
+    bad = RunTrialAnswer(status, 'not trustworthy', t_op_s=1.0, t_op_measured_s=1.0,
                       t_vib_s=0.2, t_cy_s=1.2, moved=True)
     records = []
-    camp, calls = _campaign([bad, TrialResult.ok(t_cy_s=5.0)], records, max_trials=1, retries=2)
+    camp, calls = _campaign([bad, RunTrialAnswer.ok(t_cy_s=5.0)], records, max_trials=1, retries=2)
     camp.run()
     (r,) = records
     assert len(calls) == 2 and r.attempts == 2 and r.status == RecordStatus.OK and r.t_cy_s == 5.0
@@ -62,14 +62,14 @@ def test_rejected_is_recorded_rejected_whatever_its_message_says():
     # Nothing parses messages: a rejection that reads like a pause is still a rejection,
     # and a pause that reads like a rejection is still a pause.
     records = []
-    camp, calls = _campaign([TrialResult(RT.STATUS_REJECTED, 'busy: robot not ready:')],
+    camp, calls = _campaign([RunTrialAnswer(RT.STATUS_REJECTED, 'busy: robot not ready:')],
                             records, max_trials=1, retries=3)
     camp.run()
     assert len(calls) == 1 and records[0].status == RecordStatus.REJECTED
     assert records[0].run_trial_status == RT.STATUS_REJECTED
     records, pauses = [], []
-    camp, calls = _campaign([TrialResult(RT.STATUS_BUSY, 'rejected: no'),
-                             TrialResult.ok(t_cy_s=4.0)], records, max_trials=1, retries=0,
+    camp, calls = _campaign([RunTrialAnswer(RT.STATUS_BUSY, 'rejected: no'),
+                             RunTrialAnswer.ok(t_cy_s=4.0)], records, max_trials=1, retries=0,
                             on_pause=lambda n, r: pauses.append(r.status))
     camp.run()
     assert pauses == [RT.STATUS_BUSY] and records[0].status == RecordStatus.OK
@@ -80,10 +80,10 @@ def test_pause_statuses_are_busy_not_ready_and_protective_stop_when_nothing_move
     # a stop that cut a motion short lost that trial: an attempt; the retry meets the stop
     # (refused, nothing moved) and pauses without spending the last retry
     records, pauses = [], []
-    camp, calls = _campaign([TrialResult(RT.STATUS_PROTECTIVE_STOP, 'aborted: protective stop',
+    camp, calls = _campaign([RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'aborted: protective stop',
                                          moved=True),
-                             TrialResult(RT.STATUS_NOT_READY, 'robot not ready: protective stop'),
-                             TrialResult.ok(t_cy_s=4.0)], records, max_trials=1, retries=1,
+                             RunTrialAnswer(RT.STATUS_NOT_READY, 'robot not ready: protective stop'),
+                             RunTrialAnswer.ok(t_cy_s=4.0)], records, max_trials=1, retries=1,
                             on_pause=lambda n, r: pauses.append(r.status))
     camp.run()
     assert len(calls) == 3 and pauses == [RT.STATUS_NOT_READY]
@@ -95,8 +95,8 @@ def test_the_pause_length_is_until_the_driver_took_the_request_not_until_it_answ
 
     def sleep(s):
         now[0] += s
-    answers = iter([TrialResult(RT.STATUS_NOT_READY, 'protective stop')] * 3
-                   + [TrialResult.ok(t_cy_s=5.0)])
+    answers = iter([RunTrialAnswer(RT.STATUS_NOT_READY, 'protective stop')] * 3
+                   + [RunTrialAnswer.ok(t_cy_s=5.0)])
 
     def run(trial_id, setting):
         answer = next(answers)
@@ -160,7 +160,7 @@ def test_ids_are_reserved_before_use_and_a_resume_starts_after_the_reservation()
 
 def test_the_record_has_every_message_field_typed_from_the_message():
     records = []
-    camp, _ = _campaign([TrialResult(RT.STATUS_INVALID_MEASUREMENT, 'frame gap', moved=True)],
+    camp, _ = _campaign([RunTrialAnswer(RT.STATUS_INVALID_MEASUREMENT, 'frame gap', moved=True)],
                         records, max_trials=1, retries=0, campaign_id='00000000ab')
     camp.run()
     msg = to_trial_record(records[0])
@@ -174,12 +174,12 @@ def test_the_record_has_every_message_field_typed_from_the_message():
 def test_the_outcome_is_the_message_field_for_field_and_round_trips():
     from dataclasses import fields
 
-    from softbo_optimizer.campaign.outcome import TrialOutcome
-    names = [f.name for f in fields(TrialOutcome)]
+    from softbo_optimizer.campaign.outcome import TrialRecordData
+    names = [f.name for f in fields(TrialRecordData)]
     message = list(TrialRecord.get_fields_and_field_types())
     assert sorted(n for n in names if n not in ('stamp_ns', 'trial_ids')) == \
         sorted(n for n in message if n != 'stamp')
-    o = TrialOutcome(n=4, trial_id=(7 << 24) | 3, method='nbo', velocity_mm_s=700.0,
+    o = TrialRecordData(n=4, trial_id=(7 << 24) | 3, method='nbo', velocity_mm_s=700.0,
                      acceleration_mm_s2=2100.0, t_vib_s=2.5, t_cy_s=3.189,
                      stamp_ns=1_700_000_000_250_000_000)
     # what no one set is "not known", in the message's own types
@@ -194,7 +194,7 @@ def test_the_outcome_is_the_message_field_for_field_and_round_trips():
         assert (math.isnan(want) and math.isnan(got)) if isinstance(want, float) and \
             math.isnan(want) else got == want, name
     with pytest.raises(TypeError):
-        TrialOutcome(n=1, trial_id=1, method='proposed')   # the setting is required
+        TrialRecordData(n=1, trial_id=1, method='proposed')   # the setting is required
 
 
 def test_a_resumed_campaign_announces_its_last_record_on_latest_trial():
@@ -207,7 +207,7 @@ def test_a_resumed_campaign_announces_its_last_record_on_latest_trial():
 
     from softbo_optimizer.node.recorder import Recorder
     records = []
-    camp, _ = _campaign([TrialResult.ok(t_cy_s=6.0)], records, max_trials=2,
+    camp, _ = _campaign([RunTrialAnswer.ok(t_cy_s=6.0)], records, max_trials=2,
                         campaign_id='00000000cd')
     camp.run()
     fields = {name: getattr(records[-1], name) for name in TRIAL_FIELDS}

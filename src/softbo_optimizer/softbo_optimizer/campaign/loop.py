@@ -29,7 +29,7 @@ import math
 import time
 from typing import Callable, Iterator, List, Optional
 
-from .outcome import NAN, TrialOutcome, TrialResult, checked, finite_or_nan
+from .outcome import NAN, TrialRecordData, RunTrialAnswer, checked, finite_or_nan
 from .result import CampaignResult, campaign_result
 from softbo_common.status import RecordStatus, RunTrialStatus
 
@@ -72,17 +72,17 @@ def check_limit(name: str, value):
 class Campaign:
     """Runs trials until a stopping rule fires; see the module docstring."""
 
-    def __init__(self, optimizer, run_trial: Callable[[int, object], TrialResult],
-                 record: Callable[[TrialOutcome], None], *, method: str,
+    def __init__(self, optimizer, run_trial: Callable[[int, object], RunTrialAnswer],
+                 record: Callable[[TrialRecordData], None], *, method: str,
                  trial_ids: Iterator[int], first_n: int = 1, max_trials: int = 0,
                  max_time_s: float = 0.0, retries: int = 2, retry_delay_s: float = 0.0,
                  sleep: Callable[[float], object] = time.sleep,
                  should_stop: Callable[[], bool] = lambda: False,
-                 on_failed_attempt: Callable[[int, int, int, TrialResult], None] = None,
+                 on_failed_attempt: Callable[[int, int, int, RunTrialAnswer], None] = None,
                  clock: Callable[[], float] = time.monotonic,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
                  pause_poll_s: float = 2.0, max_pause_s: float = 0.0,
-                 on_pause: Callable[[int, TrialResult], None] = None,
+                 on_pause: Callable[[int, RunTrialAnswer], None] = None,
                  on_resume: Callable[[int, float], None] = None,
                  on_motion_time_mismatch: Callable[[int, object, float, float], None] = None,
                  campaign_id: str = ''):
@@ -107,7 +107,7 @@ class Campaign:
         self.wall_clock_ns = wall_clock_ns
         self.started = clock()
         self.stop_reason: Optional[str] = None
-        self.outcomes: List[TrialOutcome] = []
+        self.outcomes: List[TrialRecordData] = []
 
     def _check_motion_time(self, n, setting, t_op_s):
         """Once, at the first trial with a motion time: does the optimiser's known one match?
@@ -147,16 +147,16 @@ class Campaign:
         return None
 
     # ------------------------------------------------------------------ one trial
-    def _attempt(self, trial_id, setting) -> TrialResult:
+    def _attempt(self, trial_id, setting) -> RunTrialAnswer:
         try:
             return checked(self.run_trial(trial_id, setting))
         except AbortCampaign:
             self.stop_reason = 'aborted'
             raise
         except Exception as error:  # a transport failure is a failed attempt, not a crash
-            return TrialResult(RunTrialStatus.INTERNAL, f'{type(error).__name__}: {error}', moved=True)
+            return RunTrialAnswer(RunTrialStatus.INTERNAL, f'{type(error).__name__}: {error}', moved=True)
 
-    def step(self) -> Optional[TrialOutcome]:
+    def step(self) -> Optional[TrialRecordData]:
         """Run and record one trial; None (and stop_reason set) when a rule says stop."""
         self.stop_reason = self._check_stop()
         if self.stop_reason:
@@ -167,7 +167,7 @@ class Campaign:
         n = self.n + 1
         attempts, ids = 0, []
         paused_since = None
-        result = TrialResult(RunTrialStatus.INTERNAL, 'not run')
+        result = RunTrialAnswer(RunTrialStatus.INTERNAL, 'not run')
         while attempts <= self.retries:
             if attempts and self.retry_delay_s:
                 self.sleep(self.retry_delay_s)
@@ -220,7 +220,7 @@ class Campaign:
         index = opt.domain.index_of(setting)
         best = opt.best()
         delta = decision.get('delta')
-        outcome = TrialOutcome(
+        outcome = TrialRecordData(
             n=n, trial_id=ids[-1], method=self.method, campaign_id=self.campaign_id,
             velocity_mm_s=float(setting[0]), acceleration_mm_s2=float(setting[1]),
             t_op_s=finite_or_nan(result.t_op_s),

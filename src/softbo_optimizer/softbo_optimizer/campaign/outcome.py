@@ -34,7 +34,7 @@ NAN = float('nan')
 
 
 @dataclass
-class TrialResult:
+class RunTrialAnswer:
     """What one RunTrial call answered (or, in the same codes, why it gave no answer)."""
 
     status: int
@@ -47,7 +47,7 @@ class TrialResult:
 
     @classmethod
     def ok(cls, t_cy_s: float, t_op_s: float = NAN, t_vib_s: float = NAN,
-           t_op_measured_s: float = NAN) -> 'TrialResult':
+           t_op_measured_s: float = NAN) -> 'RunTrialAnswer':
         return cls(RunTrialStatus.OK, '', t_op_s, t_op_measured_s, t_vib_s, t_cy_s, moved=True)
 
     @property
@@ -67,10 +67,10 @@ class TrialResult:
         return self.status in PAUSE_STATUSES and not self.moved
 
 
-def checked(result: TrialResult) -> TrialResult:
+def checked(result: RunTrialAnswer) -> RunTrialAnswer:
     """An OK answer must carry a finite t_cy; anything else is an invalid measurement."""
     if result.success and not math.isfinite(finite_or_nan(result.t_cy_s)):
-        return TrialResult(RunTrialStatus.INVALID_MEASUREMENT, (
+        return RunTrialAnswer(RunTrialStatus.INVALID_MEASUREMENT, (
             f'driver reported success without a finite t_cy ({result.t_cy_s!r})'),
             t_op_s=result.t_op_s, t_op_measured_s=result.t_op_measured_s, moved=result.moved)
     return result
@@ -83,7 +83,7 @@ def finite_or_nan(x) -> float:
         return NAN
 
 
-# TrialOutcome is TrialRecord as plain Python, made from the generated class so that a field
+# TrialRecordData is TrialRecord as plain Python, made from the generated class so that a field
 # added to TrialRecord.msg is a field here: the message's names, types and order, its
 # stamp as stamp_ns, plus trial_ids (every id the trial used; not in the message).
 _REQUIRED = ('n', 'trial_id', 'method', 'velocity_mm_s', 'acceleration_mm_s2')
@@ -104,15 +104,15 @@ def _outcome_fields() -> list:
     return required + optional
 
 
-TrialOutcome = make_dataclass(
-    'TrialOutcome', _outcome_fields(),
+TrialRecordData = make_dataclass(
+    'TrialRecordData', _outcome_fields(),
     namespace={'__doc__': 'Everything a TrialRecord holds (its field names, plain Python), '
                           'stamp as stamp_ns, and trial_ids.',
                'to_dict': lambda self: asdict(self)})
-TrialOutcome.__module__ = __name__   # pickles and reprs name this module
+TrialRecordData.__module__ = __name__   # pickles and reprs name this module
 
 
-def progress_line(o: TrialOutcome) -> str:
+def progress_line(o: TrialRecordData) -> str:
     """The one line printed per trial (tests parse it: keep the key=value layout)."""
     status = {RecordStatus.OK: 'ok', RecordStatus.FAILED: 'FAILED', RecordStatus.REJECTED: 'REJECTED'}[o.status]
     t_cy = f'{o.t_cy_s:.3f}s' if math.isfinite(o.t_cy_s) else 'nan'

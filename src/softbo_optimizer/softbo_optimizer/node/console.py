@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from ..campaign.outcome import TrialOutcome, TrialResult, progress_line
+from ..campaign.outcome import TrialRecordData, RunTrialAnswer, progress_line
 from softbo_common.status import RunTrialStatus, code_name
 
 
@@ -35,10 +35,10 @@ class Reporter:
         self.say(f'optimize: {name} was cut short by a crash; completed it with its summary '
                  f'({kept} messages, all kept)')
 
-    def trial(self, outcome: TrialOutcome):
+    def trial(self, outcome: TrialRecordData):
         self.say(progress_line(outcome))
 
-    def failed_attempt(self, n, attempt, trial_id, result: TrialResult, retries, retry_delay_s):
+    def failed_attempt(self, n, attempt, trial_id, result: RunTrialAnswer, retries, retry_delay_s):
         more = (f'; retrying in {retry_delay_s:g} s' if attempt <= retries else '; no retry left')
         self.say(f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}'
                  f'{more} (status {code_name(RunTrialStatus, result.status)})')
@@ -50,7 +50,7 @@ class Reporter:
                  'them to the driver\'s d1_mm and d2_mm, or options.known_motion_time:=false; '
                  'until then its model starts from a wrong motion time (it still learns).')
 
-    def paused(self, n, result: TrialResult, pause_poll_s, max_pause_s):
+    def paused(self, n, result: RunTrialAnswer, pause_poll_s, max_pause_s):
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
         # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,
         # an untrusted publisher, a clock offset), so its hint cannot send people to the robot.

@@ -1,6 +1,6 @@
 """The campaign's recording: the bag, the topics recorded into it, the published records.
 
-Each TrialOutcome becomes a TrialRecord that is written to the bag and flushed to disk
+Each TrialRecordData becomes a TrialRecord that is written to the bag and flushed to disk
 (fsync) before it is published on softbo/trials (every record, transient-local history) and
 softbo/latest_trial (depth 1, transient-local: `ros2 topic echo --once` shows the newest), and
 before the next trial is asked for. softbo/motion_event, softbo/energy, softbo/settled (and

@@ -17,7 +17,7 @@ from softbo_msgs.srv import RunTrial
 
 from ..campaign.loop import AbortCampaign
 from .driver_watch import DriverWatch, restarted
-from ..campaign.outcome import TrialResult
+from ..campaign.outcome import RunTrialAnswer
 from softbo_common.status import RunTrialStatus
 
 POLL_S = 0.1
@@ -57,7 +57,7 @@ class TrialClient:
             f'the driver\'s service {self.client.srv_name} did not appear within {timeout_s:g} s '
             '(is the driver running, in the same ROS_DOMAIN_ID and namespace?)')
 
-    def run(self, trial_id: int, setting) -> TrialResult:
+    def run(self, trial_id: int, setting) -> RunTrialAnswer:
         if not self.client.service_is_ready():
             self.wait_for_driver()  # DriverUnavailable ends the campaign
         settings = self._settings()
@@ -77,7 +77,7 @@ class TrialClient:
             now = time.monotonic()
             if now > deadline:
                 self._forget(future)
-                return TrialResult(RunTrialStatus.ABORTED, 'no RunTrial answer within trial_timeout_s = '
+                return RunTrialAnswer(RunTrialStatus.ABORTED, 'no RunTrial answer within trial_timeout_s = '
                                    f'{settings["trial_timeout_s"]:g} s', moved=True)
             if now < next_check:
                 continue
@@ -91,11 +91,11 @@ class TrialClient:
                 self._forget(future)
                 what = (f'the driver node {who} restarted' if who
                         else 'the driver\'s RunTrial server went away')
-                return TrialResult(RunTrialStatus.ABORTED, f'{what} during trial {trial_id}: its answer is '
+                return RunTrialAnswer(RunTrialStatus.ABORTED, f'{what} during trial {trial_id}: its answer is '
                                    'lost', moved=True)
         response = future.result()
         if response is None:
-            return TrialResult(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)', moved=True)
+            return RunTrialAnswer(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)', moved=True)
         return from_response(response)
 
     def _forget(self, future):
@@ -108,7 +108,7 @@ class TrialClient:
             pass
 
 
-def from_response(response) -> TrialResult:
+def from_response(response) -> RunTrialAnswer:
     """The typed answer; an answer that contradicts itself is not taken as a success."""
     status = int(response.status)
     message = response.message
@@ -116,6 +116,6 @@ def from_response(response) -> TrialResult:
         message = (f'the driver answered status {status} with success={response.success} '
                    f'(a driver older than the status contract?): {message}')
         status = RunTrialStatus.INTERNAL
-    return TrialResult(status, message, t_op_s=response.t_op_s,
+    return RunTrialAnswer(status, message, t_op_s=response.t_op_s,
                        t_op_measured_s=response.t_op_measured_s, t_vib_s=response.t_vib_s,
                        t_cy_s=response.t_cy_s, moved=bool(response.moved))

@@ -104,7 +104,7 @@ def trial_frames(world: World, clock: FrameClock, timing: TrialTiming,
 
 
 @dataclass(frozen=True)
-class TrialResult:
+class SimulatedTrial:
     velocity_mm_s: float
     acceleration_mm_s2: float
     seed: int
@@ -172,6 +172,6 @@ def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, accelerat
         if o.status not in (RunTrialStatus.OK, RunTrialStatus.SETTLE_TIMEOUT):
             raise RuntimeError(f"simulated trial {index} failed: {o.message}")
         r = camera.last_result
-        out.append(TrialResult(velocity_mm_s, acceleration_mm_s2, seed, index, o.t_op_s, o.t_vib_s, o.t_cy_s,
+        out.append(SimulatedTrial(velocity_mm_s, acceleration_mm_s2, seed, index, o.t_op_s, o.t_vib_s, o.t_cy_s,
                                o.status == RunTrialStatus.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0))
     return out

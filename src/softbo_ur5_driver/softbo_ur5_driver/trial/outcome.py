@@ -16,7 +16,7 @@ def cycle_time_s(t_op_s: float, t_vib_s: float) -> float:
 
 
 @dataclass
-class TrialOutcome:
+class RunTrialAnswer:
     """The answer to one RunTrial request (field for field the service response)."""
 
     status: RunTrialStatus
@@ -31,7 +31,7 @@ class TrialOutcome:
     def success(self) -> bool:
         return self.status == RunTrialStatus.OK
 
-    def fail(self, status: RunTrialStatus, message: str) -> "TrialOutcome":
+    def fail(self, status: RunTrialStatus, message: str) -> "RunTrialAnswer":
         """Mark the trial failed: no t_vib/t_cy leaves the driver unless the trial is OK."""
         self.status, self.message = status, message
         self.t_vib_s = self.t_cy_s = math.nan

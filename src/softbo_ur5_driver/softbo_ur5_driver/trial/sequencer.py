@@ -4,7 +4,7 @@ and the tests inject the backend, the camera and the event publisher.
 
 Every wait is cancellable: `shutdown(reason)` sets an event that wakes the settle wait (it
 is the same event the Settled report sets), the camera-arm wait and the ready wait, and asks
-the backend to stop a motion in progress (`Backend.stop`). Every outcome is a TrialOutcome
+the backend to stop a motion in progress (`Backend.stop`). Every outcome is a RunTrialAnswer
 with a RunTrialStatus that maps one to one onto RunTrial STATUS_*; the message is for people only.
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ..geometry import UPath
 from ..validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
 from .checks import check_camera_clock, check_settled, check_t_op
-from .outcome import TrialOutcome, cycle_time_s
+from .outcome import RunTrialAnswer, cycle_time_s
 from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
 # After an aborted trial the TCP is retraced to P_S when farther than this (mm): above the
@@ -121,8 +121,8 @@ class Sequencer:
                 stop(reason)
 
     # ---- one trial -------------------------------------------------------------------------
-    def run(self, trial_id, velocity_mm_s, acceleration_mm_s2) -> TrialOutcome:
-        out = TrialOutcome(RunTrialStatus.INTERNAL)
+    def run(self, trial_id, velocity_mm_s, acceleration_mm_s2) -> RunTrialAnswer:
+        out = RunTrialAnswer(RunTrialStatus.INTERNAL)
         try:
             traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
         except RequestRejected as exc:
@@ -145,7 +145,7 @@ class Sequencer:
             self._busy.release()
         return out
 
-    def _trial(self, trial_id: int, traj, out: TrialOutcome) -> None:
+    def _trial(self, trial_id: int, traj, out: RunTrialAnswer) -> None:
         cfg = self._config
         why = self._ready(out)
         if why:
@@ -206,7 +206,7 @@ class Sequencer:
         self._judge(trial_id, report, wait_s, out)
         self._go_home(trial_id, out)
 
-    def _judge(self, trial_id: int, report: Optional[SettledReport], wait_s: float, out: TrialOutcome):
+    def _judge(self, trial_id: int, report: Optional[SettledReport], wait_s: float, out: RunTrialAnswer):
         cfg = self._config
         if report is None:
             reason = (f"no Settled for trial {trial_id} within settle_wait_timeout_s="
@@ -228,7 +228,7 @@ class Sequencer:
                 out.t_cy_s = cycle_time_s(out.t_op_s, out.t_vib_s)
 
     # ---- steps ----------------------------------------------------------------------------
-    def _ready(self, out: TrialOutcome) -> str:
+    def _ready(self, out: RunTrialAnswer) -> str:
         cfg = self._config
         deadline = time.monotonic() + cfg.ready_wait_s
         status = self.backend.status()
@@ -297,7 +297,7 @@ class Sequencer:
             return 0.0
         return float(np.linalg.norm(np.asarray(tcp) - self.path.points_mm()[0]))
 
-    def _retrace(self, out: TrialOutcome) -> str:
+    def _retrace(self, out: RunTrialAnswer) -> str:
         """After an aborted trial: back along the U-path to P_S before anything else."""
         cfg = self._config
         tcp = self.backend.tcp_position_mm()
@@ -325,7 +325,7 @@ class Sequencer:
         self._held_since_home = True
         return ""
 
-    def _go_home(self, trial_id: int, out: TrialOutcome) -> None:
+    def _go_home(self, trial_id: int, out: RunTrialAnswer) -> None:
         why = self._return(self._home)
         if not why:
             self._publish(trial_id, MotionPhase.HOME, self.backend.now_s(), "")
