@@ -4,14 +4,16 @@ The same structure goes twice into a bag: as `metadata.yaml` in the bag director
 `rosbag2_bagfile_information` key; what `ros2 bag info/play` read first), and as the
 `serialized_metadata` entry of the MCAP metadata record named `rosbag2` (without that key;
 what a bare .mcap file is read with). `custom_data` is rosbag2's free string-to-string map:
-softbo keeps its campaign description there (see campaign_info.py).
+softbo keeps its campaign description there (campaign/bag_contents.py reads it back).
+The text is PyYAML's `safe_dump` in block style, keys in rosbag2's order; rosbag2 (yaml-cpp)
+and `rosbags` read it.
 """
 import os
 import tempfile
 from dataclasses import dataclass, field
 from typing import Dict, List
 
-from .yaml_emit import dump
+import yaml
 
 VERSION = 9
 ROS_DISTRO = 'jazzy'
@@ -90,6 +92,12 @@ class BagInfo:
 
     def yaml_file_text(self) -> str:
         return dump({'rosbag2_bagfile_information': self.to_dict()})
+
+
+def dump(value) -> str:
+    """Block-style YAML of plain data, keys in their given order, ending in a newline."""
+    return yaml.safe_dump(value, default_flow_style=False, sort_keys=False, allow_unicode=False,
+                          width=1 << 16)
 
 
 def write_metadata_file(bag_dir: str, info: BagInfo):

@@ -77,8 +77,8 @@ class Qos:
 
 
 def channel_metadata_string(profiles) -> str:
-    """The `offered_qos_profiles` string of an MCAP channel, as yaml-cpp dumps it."""
-    from .yaml_emit import dump
+    """The `offered_qos_profiles` string of an MCAP channel (a YAML list, as rosbag2 reads it)."""
+    from .metadata import dump
     return dump([p.to_dict() for p in profiles]).rstrip('\n')
 
 
