@@ -1,27 +1,30 @@
-"""The optimiser's RunTrial client: one call per attempt, with its own timeout and cancel.
+"""The optimiser's RunTrial client: one call per attempt, and the one place that notices a
+driver that went away or restarted.
 
-`run(trial_id, setting)` is the campaign loop's `run_trial`. It waits for the answer in
-short steps so that it can give up: on a second stop signal (AbortCampaign, nothing
-recorded), when no answer came within trial_timeout_s, or when the driver went away or
-restarted (driver_watch.py). A missing answer is STATUS_ABORTED with moved = True (the robot
-may have moved; campaign/outcome.py). The answer itself is taken as the driver typed it:
-`status`, `moved` and the times; `message` only for people.
+`run(trial_id, setting)` is the campaign loop's `run_trial`. rclpy's `Client.call(request,
+timeout_sec)` gives a timeout but cannot be interrupted, so the request is sent with
+`call_async` and its future is waited on in steps of POLL_S: the wait gives up on a second stop
+signal (Aborted: nothing is recorded), after trial_timeout_s, when the driver has had no
+RunTrial server for driver_lost_s (`Client.service_is_ready`), or when the driver node
+restarted (its motion-event publisher is back under a new endpoint gid). A lost answer is
+ABORTED with moved = True: the robot may have moved (campaign/outcome.py). The answer itself is
+taken as the driver typed it: `status`, `moved` and the times; `message` only for people.
 """
 from __future__ import annotations
 
 import threading
 import time
+from typing import Dict, Optional, Set
 
-from softbo_common.interfaces import RUN_TRIAL_SERVICE
+from softbo_common.interfaces import MOTION_EVENT_TOPIC, RUN_TRIAL_SERVICE
+from softbo_common.status import RunTrialStatus
 from softbo_msgs.srv import RunTrial
 
 from ..campaign.loop import AbortCampaign
-from .driver_watch import DriverWatch, restarted
 from ..campaign.outcome import RunTrialAnswer
-from softbo_common.status import RunTrialStatus
 
-POLL_S = 0.1
-GRAPH_CHECK_S = 1.0
+POLL_S = 0.1         # how often a wait looks at the stop signals, s
+GRAPH_CHECK_S = 1.0  # how often it looks at the ROS graph, s
 
 
 class DriverUnavailable(AbortCampaign):
@@ -41,7 +44,6 @@ class TrialClient:
         self._settings = settings
         self._stop = stop_requested
         self._abort = abort_requested
-        self._watch = DriverWatch(node)
         self.client = node.create_client(RunTrial, RUN_TRIAL_SERVICE,
                                          callback_group=callback_group)
 
@@ -60,43 +62,62 @@ class TrialClient:
     def run(self, trial_id: int, setting) -> RunTrialAnswer:
         if not self.client.service_is_ready():
             self.wait_for_driver()  # DriverUnavailable ends the campaign
-        settings = self._settings()
-        request = RunTrial.Request(trial_id=int(trial_id), velocity_mm_s=float(setting[0]),
-                                   acceleration_mm_s2=float(setting[1]))
+        drivers_before = self._drivers()
+        future = self.client.call_async(RunTrial.Request(
+            trial_id=int(trial_id), velocity_mm_s=float(setting[0]),
+            acceleration_mm_s2=float(setting[1])))
+        try:
+            lost = self._wait(future, trial_id, drivers_before)
+        except Aborted:
+            self._forget(future)
+            raise
+        if lost:
+            self._forget(future)
+            return RunTrialAnswer(RunTrialStatus.ABORTED, lost, moved=True)
+        response = future.result()
+        if response is None:
+            return RunTrialAnswer(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)',
+                                  moved=True)
+        return from_response(response)
+
+    def _wait(self, future, trial_id: int, drivers_before) -> str:
+        """'' once the answer is in; else why it will never come."""
         done = threading.Event()
-        drivers_before = self._watch.snapshot()
-        future = self.client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
-        deadline = time.monotonic() + settings['trial_timeout_s']
-        no_server_since = None
+        timeout_s = self._settings()['trial_timeout_s']
+        deadline = time.monotonic() + timeout_s
         next_check = time.monotonic() + GRAPH_CHECK_S
+        no_server_since = None
         while not done.wait(POLL_S):
             if self._abort.is_set():
-                self._forget(future)
                 raise Aborted('stopped twice: trial in progress abandoned')
             now = time.monotonic()
             if now > deadline:
-                self._forget(future)
-                return RunTrialAnswer(RunTrialStatus.ABORTED, 'no RunTrial answer within trial_timeout_s = '
-                                   f'{settings["trial_timeout_s"]:g} s', moved=True)
+                return f'no RunTrial answer within trial_timeout_s = {timeout_s:g} s'
             if now < next_check:
                 continue
             next_check = now + GRAPH_CHECK_S
-            if self.client.service_is_ready():
-                no_server_since = None
-            else:
-                no_server_since = no_server_since or now
-            who = restarted(drivers_before, self._watch.snapshot())
-            if who or (no_server_since and now - no_server_since >= settings['driver_lost_s']):
-                self._forget(future)
-                what = (f'the driver node {who} restarted' if who
-                        else 'the driver\'s RunTrial server went away')
-                return RunTrialAnswer(RunTrialStatus.ABORTED, f'{what} during trial {trial_id}: its answer is '
-                                   'lost', moved=True)
-        response = future.result()
-        if response is None:
-            return RunTrialAnswer(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)', moved=True)
-        return from_response(response)
+            no_server_since = None if self.client.service_is_ready() else no_server_since or now
+            who = restarted(drivers_before, self._drivers())
+            if who:
+                return f'the driver node {who} restarted during trial {trial_id}: its answer is lost'
+            if no_server_since and now - no_server_since >= self._settings()['driver_lost_s']:
+                return (f'the driver\'s RunTrial server went away during trial {trial_id}: its '
+                        'answer is lost')
+        return ''
+
+    def _drivers(self) -> Dict[str, Set[bytes]]:
+        """{node name: endpoint gids} of the publishers of softbo/motion_event (the driver's)."""
+        out: Dict[str, Set[bytes]] = {}
+        try:
+            infos = self._node.get_publishers_info_by_topic(
+                self._node.resolve_topic_name(MOTION_EVENT_TOPIC))
+        except Exception:  # the graph is advisory here; never fail a trial because of it
+            return out
+        for info in infos:
+            name = info.node_namespace.rstrip('/') + '/' + info.node_name
+            out.setdefault(name, set()).add(bytes(info.endpoint_gid))
+        return out
 
     def _forget(self, future):
         future.cancel()
@@ -108,6 +129,14 @@ class TrialClient:
             pass
 
 
+def restarted(before: Dict[str, Set[bytes]], now: Dict[str, Set[bytes]]) -> Optional[str]:
+    """Name of a node that published before and does so now under a new identity, or None."""
+    for name, gids in now.items():
+        if name in before and gids - before[name]:
+            return name
+    return None
+
+
 def from_response(response) -> RunTrialAnswer:
     """The typed answer; an answer that contradicts itself is not taken as a success."""
     status = int(response.status)
@@ -117,5 +146,5 @@ def from_response(response) -> RunTrialAnswer:
                    f'(a driver older than the status contract?): {message}')
         status = RunTrialStatus.INTERNAL
     return RunTrialAnswer(status, message, t_op_s=response.t_op_s,
-                       t_op_measured_s=response.t_op_measured_s, t_vib_s=response.t_vib_s,
-                       t_cy_s=response.t_cy_s, moved=bool(response.moved))
+                          t_op_measured_s=response.t_op_measured_s, t_vib_s=response.t_vib_s,
+                          t_cy_s=response.t_cy_s, moved=bool(response.moved))
