@@ -75,6 +75,29 @@ class BackendStopped(MotionAborted):
     """stop() was called (shutdown): the wait in progress ended early; the robot is being stopped."""
 
 
+class FramePacing:
+    """The node's side of a backend's frames: called before each frame is published, at a
+    trial's ARRIVED and end, and with the camera's acknowledgements (softbo/energy). This
+    default paces nothing: a backend that publishes no frames, or a real camera."""
+
+    wants_acks = False   # whether the node should listen to the camera's acknowledgements
+
+    def before_publish(self, stamp_s: float) -> None:
+        """Block until the frame stamped stamp_s may be published."""
+
+    def open(self, trial_id: int, arrival_s: float) -> None:
+        """A trial arrived: its frames from arrival_s on are the measured ones."""
+
+    def close(self) -> None:
+        """The trial's measurement ended (settled, aborted, answered)."""
+
+    def cancel(self) -> None:
+        """Shutdown: no wait blocks from now on."""
+
+    def ack(self, trial_id: int, stamp_s: float) -> None:
+        """The camera has processed the trial's frames stamped up to stamp_s."""
+
+
 @dataclass(frozen=True)
 class BackendStatus:
     ready: bool              # a motion may be started now
@@ -170,9 +193,9 @@ class Backend(abc.ABC):
                     errors.append(problem)
         return errors
 
-    # True for a backend that renders the webcam itself (mujoco): the sequencer then lets it
-    # render a few frames at P_S before it arms the camera, so the camera has fresh frames.
-    PUBLISHES_FRAMES = False
+    #: How the node paces the frames this backend renders itself (the simulated webcam's
+    #: backpressure, sim/frame_gate.py); the default, stateless, paces nothing.
+    frame_gate: FramePacing = FramePacing()
 
     @abc.abstractmethod
     def status(self) -> BackendStatus:
@@ -220,6 +243,11 @@ class Backend(abc.ABC):
     @abc.abstractmethod
     def settle_home(self, duration_s: float) -> None:
         """Hold still at P_S for duration_s of the backend's time (a simulation simulates it)."""
+
+    def warm_up_camera(self, duration_s: float) -> None:
+        """Before the camera is armed: give it fresh frames to measure its rate and report a
+        stamp. A backend that renders the webcam only while it runs (the simulated lab) holds
+        still at P_S for duration_s; the default does nothing (a real camera runs by itself)."""
 
     def stop(self, reason: str = "shutdown") -> None:
         """Stop now (shutdown: Ctrl-C, SIGTERM): may be called from any thread, at any time.

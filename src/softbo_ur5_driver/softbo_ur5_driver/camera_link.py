@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 import threading
 import time
+from typing import Optional
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from softbo_common import interfaces
 from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
+from .backend import FramePacing
 from .trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
 from softbo_common.status import SettledResult
 
@@ -31,17 +33,18 @@ def stamp_s(t) -> float:
 
 
 class CameraLink:
-    def __init__(self, node, sequencer, trusted_node: str, arm_timeout_s: float, gate=None):
+    def __init__(self, node, sequencer, trusted_node: str, arm_timeout_s: float,
+                 gate: Optional[FramePacing] = None):
         self.node = node
         self.sequencer = sequencer
         self.trusted = trusted_node
         self.arm_timeout_s = arm_timeout_s
-        self.gate = gate
+        self.gate = gate or FramePacing()
         group = ReentrantCallbackGroup()
         self.client = node.create_client(ArmCamera, interfaces.ARM_CAMERA_SERVICE, callback_group=group)
         node.create_subscription(Settled, interfaces.SETTLED_TOPIC, self._on_settled,
                                  interfaces.SETTLED_QOS.to_rclpy(), callback_group=group)
-        if gate is not None:
+        if self.gate.wants_acks:
             node.create_subscription(VibrationEnergy, interfaces.ENERGY_TOPIC, self._on_energy,
                                      interfaces.ENERGY_QOS.live_only().to_rclpy(),
                                      callback_group=group)
@@ -81,7 +84,7 @@ class CameraLink:
                 result = SettledResult.TIMED_OUT
             report = SettledReport(msg.trial_id, result, float(msg.t_vib_s), msg.reason, stamp_s(msg.stamp),
                                    float(msg.max_frame_gap_s))
-        if self.sequencer.on_settled(report) and self.gate is not None:
+        if self.sequencer.on_settled(report):
             self.gate.close()
 
     def _on_energy(self, msg: VibrationEnergy) -> None:

@@ -34,11 +34,10 @@ from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
 
 from . import node_parameters
-from .backend import load_backend_class
+from .backend import FramePacing, load_backend_class
 from .camera_link import CameraLink
 from .geometry import UPath
 from .parameters import SPECS, ParameterError, Spec, backend_relations, backend_spec
-from .sim.frame_gate import FrameGate
 from .trial.sequencer import Sequencer, SequencerConfig
 from .validation import Limits
 from softbo_common.status import MotionPhase
@@ -74,13 +73,13 @@ class DriverNode(Node):
         self.params = p
         backend_cls = load_backend_class(p["backend"])
         # A backend's entry is (default, description[, ...]) or a parameters.Spec of its own.
-        ranges = getattr(backend_cls, "PARAMETER_RANGES", {})
+        ranges = backend_cls.PARAMETER_RANGES
         specs = {f"{p['backend']}.{name}": entry if isinstance(entry, Spec) else
                  backend_spec(name, *entry[:2], rule=ranges.get(name))
-                 for name, entry in getattr(backend_cls, "PARAMETERS", {}).items()}
+                 for name, entry in backend_cls.PARAMETERS.items()}
         values = {k.split(".", 1)[1]: v for k, v in node_parameters.declare(self, specs).items()}
         backend_relations(f"{p['backend']}.", values)
-        errors = backend_cls.validate_params(values) if hasattr(backend_cls, "validate_params") else []
+        errors = backend_cls.validate_params(values)
         if errors:
             raise ParameterError(errors[0] + (f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""))
         backend_params = dict(p, path=self.path, **values)
@@ -89,11 +88,10 @@ class DriverNode(Node):
                                              interfaces.MOTION_EVENT_QOS.to_rclpy())
         self._image_pub = None
         self._image_lock = threading.Lock()
-        self.gate = None
-        if getattr(backend_cls, "PUBLISHES_FRAMES", False):
-            self.gate = FrameGate(p["frame_ack_window"], p["frame_ack_timeout_s"], self.get_logger().warning)
+        self.gate = FramePacing()   # the backend's own, once it exists
         config = SequencerConfig(**{k: p[k] for k in CONFIG_KEYS})
         self.backend = backend_cls(backend_params, self._publish_frame, self.get_logger())
+        self.gate = self.backend.frame_gate
         try:
             self.sequencer = Sequencer(self.backend, self.path, limits, config, self._publish_event,
                                        log=self.get_logger().info)
@@ -143,8 +141,7 @@ class DriverNode(Node):
         rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
         if rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ValueError(f"frames must be HxWx3 uint8 RGB, got shape {rgb.shape}")
-        if self.gate is not None:
-            self.gate.before_publish(stamp_s)
+        self.gate.before_publish(stamp_s)
         msg = Image(height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8", is_bigendian=0,
                     step=rgb.shape[1] * 3)
         msg.header.stamp = to_time_msg(stamp_s)
@@ -153,11 +150,10 @@ class DriverNode(Node):
         self._image_pub.publish(msg)
 
     def _publish_event(self, trial_id: int, phase: MotionPhase, stamp_s: float, reason: str = ""):
-        if self.gate is not None:
-            if phase == MotionPhase.ARRIVED:
-                self.gate.open(trial_id, stamp_s)
-            else:
-                self.gate.close()
+        if phase == MotionPhase.ARRIVED:
+            self.gate.open(trial_id, stamp_s)
+        else:
+            self.gate.close()
         msg = MotionEvent(trial_id=int(trial_id), phase=int(phase), reason=reason)
         msg.stamp = to_time_msg(stamp_s)
         self._events.publish(msg)
@@ -165,8 +161,7 @@ class DriverNode(Node):
     # ---- the service ---------------------------------------------------------------------------
     def _on_run_trial(self, request: RunTrial.Request, response: RunTrial.Response):
         out = self.sequencer.run(request.trial_id, request.velocity_mm_s, request.acceleration_mm_s2)
-        if self.gate is not None:
-            self.gate.close()
+        self.gate.close()
         response.status, response.moved, response.success = int(out.status), bool(out.moved), out.success
         response.message = out.message
         response.t_op_s, response.t_op_measured_s = out.t_op_s, out.t_op_measured_s
@@ -184,8 +179,7 @@ class DriverNode(Node):
 
     def shutdown(self, reason: str = "shutdown") -> None:
         self.sequencer.shutdown(reason)
-        if self.gate is not None:
-            self.gate.cancel()
+        self.gate.cancel()
 
     def destroy_node(self):
         try:

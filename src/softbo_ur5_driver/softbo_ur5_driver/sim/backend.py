@@ -27,7 +27,9 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..backend import Backend, BackendStatus, MotionAborted, MotionStamps, NotReady
+from ..parameters import SPECS
 from ..geometry import Trajectory, UPath
+from .frame_gate import FrameGate
 from .trial import FrameClock, start_trial
 from .world import FlangePath, HandParams, Variations, World, trial_rng
 
@@ -45,7 +47,6 @@ def scaled_variations(scale: float) -> Variations:
 
 
 class MujocoBackend(Backend):
-    PUBLISHES_FRAMES = True
     PARAMETERS = {
         "camera_width_px": (640, "width of the rendered webcam images, px"),
         "camera_height_px": (360, "height of the rendered webcam images, px"),
@@ -65,6 +66,11 @@ class MujocoBackend(Backend):
     def __init__(self, params: dict, frame_publisher: Callable[[float, np.ndarray], None], logger):
         self._logger = logger
         self._publish = frame_publisher
+        # The driver's own parameters, passed with the backend's (the defaults live in SPECS).
+        self.frame_gate = FrameGate(
+            int(params.get("frame_ack_window", SPECS["frame_ack_window"].default)),
+            float(params.get("frame_ack_timeout_s", SPECS["frame_ack_timeout_s"].default)),
+            logger.warning if logger is not None else None)
         self._path: UPath = params.get("path") or UPath()
         # The defaults live once, in PARAMETERS; the node passes every one of them.
         p = {name: params.get(name, default) for name, (default, _) in self.PARAMETERS.items()}
@@ -264,6 +270,10 @@ class MujocoBackend(Backend):
             self._note_state()
             return stamps
         return self._call(job)
+
+    def warm_up_camera(self, duration_s: float) -> None:
+        # The webcam renders only while the simulation runs.
+        self.settle_home(duration_s)
 
     def settle_home(self, duration_s: float) -> None:
         def job():

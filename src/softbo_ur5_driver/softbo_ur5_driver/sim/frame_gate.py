@@ -16,8 +16,12 @@ import time
 from collections import deque
 from typing import Callable, Optional
 
+from ..backend import FramePacing
 
-class FrameGate:
+
+class FrameGate(FramePacing):
+    wants_acks = True
+
     def __init__(self, window: int, timeout_s: float, warn: Optional[Callable[[str], None]] = None):
         self.window = int(window)
         self.timeout_s = float(timeout_s)

@@ -116,9 +116,7 @@ class Sequencer:
             self.stopping.set()
         self._wake.set()
         if self.busy:
-            stop = getattr(self.backend, "stop", None)
-            if stop is not None:
-                stop(reason)
+            self.backend.stop(reason)
 
     # ---- one trial -------------------------------------------------------------------------
     def run(self, trial_id, velocity_mm_s, acceleration_mm_s2) -> RunTrialAnswer:
@@ -265,10 +263,10 @@ class Sequencer:
         deadline = time.monotonic() + cfg.arm_retry_s
         attempt = 0
         while True:
-            if getattr(self.backend, "PUBLISHES_FRAMES", False) and (attempt or not self._held_since_home):
-                # The simulated webcam renders only while the backend runs: give the camera
-                # (perhaps just restarted) fresh frames to measure its rate and report a stamp.
-                self.backend.settle_home(cfg.arm_warmup_s)
+            if attempt or not self._held_since_home:
+                # A camera perhaps just restarted needs fresh frames (the simulated webcam
+                # renders only while its backend runs).
+                self.backend.warm_up_camera(cfg.arm_warmup_s)
             attempt += 1
             why = self._ask_camera(trial_id)
             if not why or self._no_answer or time.monotonic() >= deadline or self.stopping.wait(0.1):
