@@ -25,6 +25,8 @@ class Fake:
     def __init__(self, proc, ports):
         self.proc = proc
         self.secondary_port = ports["secondary_port"]
+        self.primary_port = ports["primary_port"]
+        self.dashboard_port = ports["dashboard_port"]
         self.control_port = ports["control_port"]
 
     def cmd(self, line):
@@ -43,7 +45,8 @@ def driver_args(fake, callback_port, **overrides):
         "p_s_mm": "[%s]" % ", ".join(str(x) for x in P_S_MM), "d1_mm": D1_MM, "d2_mm": D2_MM,
         "home_velocity_mm_s": 500.0, "home_acceleration_mm_s2": 2000.0, "home_settle_s": 0.3,
         "settle_wait_timeout_s": 5.0, "motion_timeout_margin_s": 3.0,
-        "urscript.robot_host": "127.0.0.1", "urscript.secondary_port": fake.secondary_port,
+        "urscript.robot_host": "127.0.0.1", "urscript.primary_port": fake.primary_port,
+        "urscript.dashboard_port": fake.dashboard_port,
         "urscript.pc_host": "127.0.0.1", "urscript.callback_bind_host": "127.0.0.1",
         "urscript.callback_port": callback_port, "urscript.reconnect_backoff_initial_s": 0.1,
         "urscript.reconnect_backoff_max_s": 0.4, "trusted_camera_node": "settled_peer",

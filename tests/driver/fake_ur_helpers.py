@@ -11,8 +11,8 @@ from driver_helpers import D1_MM, D2_MM, P_S_MM, free_port
 PATH = UPath(P_S_MM, D1_MM, D2_MM)
 
 
-def backend_params(secondary_port, **overrides):
-    params = {"robot_host": "127.0.0.1", "secondary_port": secondary_port, "pc_host": "127.0.0.1",
+def backend_params(primary_port, **overrides):
+    params = {"robot_host": "127.0.0.1", "primary_port": primary_port, "pc_host": "127.0.0.1",
               "callback_port": free_port(), "reconnect_backoff_initial_s": 0.1,
               "reconnect_backoff_max_s": 0.4, "start_timeout_s": 2.0,
               "tool_rotvec_rad": list(PATH.rotvec_rad), "start_tolerance_mm": 5.0, "path": PATH}
@@ -20,8 +20,8 @@ def backend_params(secondary_port, **overrides):
     return params
 
 
-def make_backend(secondary_port, ready=True, **overrides):
-    b = URScriptBackend(backend_params(secondary_port, **overrides), None, logging.getLogger("test"))
+def make_backend(primary_port, ready=True, **overrides):
+    b = URScriptBackend(backend_params(primary_port, **overrides), None, logging.getLogger("test"))
     if ready:
         wait_until(lambda: b.status().ready, 10, lambda: f"backend never became ready: {b.status().reason}")
     return b

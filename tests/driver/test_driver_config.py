@@ -23,7 +23,8 @@ def test_driver_yaml_matches_the_declared_parameters():
     with open(path) as f:
         params = _flatten(yaml.safe_load(f)["driver"]["ros__parameters"])
     declared = {name: (spec.default, spec.description) for name, spec in SPECS.items()}
-    declared.update({f"urscript.{k}": v for k, v in URScriptBackend.PARAMETERS.items()})
+    declared.update({f"urscript.{k}": (v.default, v.description) if hasattr(v, "default") else v
+                     for k, v in URScriptBackend.PARAMETERS.items()})
     assert set(params) == set(declared)
     for name, value in params.items():
         default = declared[name][0]

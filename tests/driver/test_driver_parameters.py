@@ -14,7 +14,7 @@ BAD = [
     ("motion_timeout_margin_s", "0.0", "motion_timeout_margin_s must be a number > 0"),
     ("start_tolerance_mm", "0", "start_tolerance_mm must be a number > 0"),
     ("tool_rotvec_rad", "[0.0, 1.0e+300, 0.0]", "tool_rotvec_rad components must be within +-6.28319"),
-    ("urscript.secondary_port", "70000", "urscript.secondary_port must be an integer >= 1 and <= 65535"),
+    ("urscript.primary_port", "70000", "urscript.primary_port must be an integer >= 1 and <= 65535"),
     ("urscript.callback_port", "-1", "urscript.callback_port must be an integer >= 1 and <= 65535"),
     ("urscript.reconnect_backoff_max_s", "0.1",
      "urscript.reconnect_backoff_max_s (0.1) must be >= urscript.reconnect_backoff_initial_s (0.5)"),

@@ -108,7 +108,7 @@ def test_rejects_what_it_cannot_run(text, fragment):
 
 @pytest.fixture
 def inproc_fake():
-    fake = FakeController(secondary_port=0, control_port=0, tcp_mm=PATH.p_s_mm, log=lambda m: None).start()
+    fake = FakeController(secondary_port=0, control_port=0, primary_port=0, dashboard_port=0, tcp_mm=PATH.p_s_mm, log=lambda m: None).start()
     yield fake
     fake.close()
 
@@ -118,7 +118,7 @@ def test_a_wrong_driver_profile_is_caught(inproc_fake, monkeypatch):
     # The paper's eq. 4 sign error makes every segment take L/v. A driver with that bug
     # computes a wrong t_op; the fake, timing moves with its own model, disagrees.
     monkeypatch.setattr(profile.SegmentProfile, "duration", property(lambda s: s.length / s.v_max))
-    b = make_backend(inproc_fake.secondary_port)
+    b = make_backend(inproc_fake.primary_port)
     try:
         traj = validate_request(1, 200.0, 1000.0, PATH, Limits())
         wrong_t_op = traj.t_op_s
@@ -218,7 +218,7 @@ def test_the_executable_starts_with_the_slider_down(spawn, python_exe):
                   "--control-port", "0", "--speed-fraction", "0.3"], name="fake_slow")
     assert proc.wait_for_output('"control_port"', 30), proc.output()
     ports = json.loads(next(ln for ln in proc.output().splitlines() if ln.startswith("{")))
-    b = make_backend(ports["secondary_port"], ready=False)
+    b = make_backend(ports["primary_port"], ready=False)
     try:
         wait_until(lambda: "speed slider at 30 %" in b.status().reason, 10, lambda: b.status().reason)
     finally:

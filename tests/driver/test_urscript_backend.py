@@ -1,5 +1,6 @@
 """The urscript backend against the fake controller, running in its own process (real TCP)."""
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from fake_ur_helpers import PATH, make_backend, wait_until
 
 @pytest.fixture
 def backend(fake):
-    b = make_backend(fake.secondary_port)
+    b = make_backend(fake.primary_port)
     yield b
     b.close()
 
@@ -42,14 +43,14 @@ def test_protective_stop_aborts_and_blocks_until_cleared(fake, backend):
     with pytest.raises(MotionAborted) as err:
         backend.run_motion(slow, 2, None, None, timeout_s=10.0)
     assert err.value.reason == "protective stop"
-    assert not backend.status().ready and backend.status().reason == "protective stop"
+    assert not backend.status().ready and backend.status().reason.startswith("protective stop")
     with pytest.raises(NotReady):
         backend.run_motion(slow, 3, None, None, timeout_s=10.0)
     assert [p["trial_id"] for p in fake.programs()] == [2]            # nothing sent while stopped
     fake.cmd("clear")
     _wait(lambda: backend.status().ready, 3, "not ready after clear")
     fake.cmd("emergency_stop")
-    _wait(lambda: backend.status().reason == "emergency stop", 3, "emergency stop not seen")
+    _wait(lambda: backend.status().reason.startswith("emergency stop"), 3, "emergency stop not seen")
     assert not backend.status().transient
     fake.cmd("clear")
     _wait(lambda: backend.status().ready, 3, "not ready after clearing the emergency stop")
@@ -73,11 +74,14 @@ def test_late_answer_times_out_and_not_at_start_is_refused(fake, backend):
     with pytest.raises(MotionAborted) as err:
         backend.run_motion(traj, 5, None, None, timeout_s=traj.t_op_s + 0.5)
     assert "no arrival within" in err.value.reason
-    _wait(lambda: backend.status().ready, 3, "not ready after the stop program")
-    # The robot is now at P_E: a trial program refuses to move from there.
+    _wait(lambda: backend.status().ready, 3, "not ready after `stop program`")
+    # The robot is now at P_E: a trial program refuses to move from there, and the controller's
+    # own words (its textmsg on the primary interface) end the wait at once, not a timeout.
+    t0 = time.monotonic()
     with pytest.raises(NotReady) as err:
         backend.run_motion(validate_request(6, 900.0, 3700.0, PATH, Limits()), 6, None, None, 5.0)
-    assert "did not report 'started'" in err.value.reason
+    assert "controller: softbo: TCP not at the start point, trial 6 not run" in err.value.reason
+    assert time.monotonic() - t0 < 1.0     # start_timeout_s is 2 s
     outcomes = [(p["kind"], p.get("outcome")) for p in fake.programs()]
-    assert outcomes[0] == ("trial", "stopped: replaced while late") and ("stop", "done") in outcomes
-    assert outcomes[2][0] == "trial" and outcomes[2][1].startswith("halted: softbo: TCP not at the start point")
+    assert outcomes[0] == ("trial", "stopped: stop program while late")
+    assert outcomes[1][0] == "trial" and outcomes[1][1].startswith("halted: softbo: TCP not at the start point")

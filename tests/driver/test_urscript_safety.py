@@ -20,7 +20,7 @@ from fake_ur_helpers import PATH, backend_params, callback_port, make_backend, s
 
 @pytest.fixture
 def backend(fake):
-    b = make_backend(fake.secondary_port)
+    b = make_backend(fake.primary_port)
     yield b
     b.close()
 
@@ -116,7 +116,6 @@ def test_stop_ends_the_settle_wait_at_once_and_the_robot_acknowledges(fake, back
     assert not waiter.is_alive(), "the settle wait ignored stop()"
     assert "stopped" in outcome and outcome["t"] - t_stop < 1.0, outcome
     assert backend.stop_acknowledged is True
-    assert fake.programs()[-1]["kind"] == "stop" and fake.programs()[-1]["outcome"] == "done"
     assert not fake.cmd("status")["program_running"]
     with pytest.raises(NotReady):
         backend.run_motion(traj, 7, None, None, timeout_s=5.0)
@@ -142,9 +141,10 @@ def test_stop_during_a_motion_brakes_the_robot_and_ends_the_wait(fake, backend):
     assert backend.stop_acknowledged is True
     status = fake.cmd("status")
     assert status["speed_mm_s"] == 0.0 and not status["program_running"]
+    # `stop program` on the primary interface, no second program: the trial's own move brakes
     kinds = [(p["kind"], p["outcome"]) for p in fake.programs()]
-    assert kinds[0] == ("trial", "stopped: replaced") and kinds[-1] == ("stop", "done")
-    assert fake.programs()[-1]["braked_s"] > 0      # it was moving, and braked with stopl
+    assert kinds == [("trial", "stopped: stop program")]
+    assert fake.programs()[-1]["stop_program_braked_s"] > 0
 
 
 def test_a_late_arrival_is_reported_with_its_true_stamp(fake, backend):
@@ -156,10 +156,10 @@ def test_a_late_arrival_is_reported_with_its_true_stamp(fake, backend):
 
 
 @pytest.mark.parametrize("bad, fragment", [
-    ({"secondary_port": 70000}, "urscript.secondary_port must be an integer in [1, 65535], got 70000"),
+    ({"primary_port": 70000}, "urscript.primary_port must be an integer in [1, 65535], got 70000"),
     ({"callback_port": -1}, "urscript.callback_port must be an integer in [1, 65535], got -1"),
     ({"callback_port": 0}, "urscript.callback_port must be"),
-    ({"secondary_port": 30002.0}, "urscript.secondary_port must be an integer"),
+    ({"primary_port": 30001.0}, "urscript.primary_port must be an integer"),
     ({"robot_host": ""}, "urscript.robot_host must be a non-empty string"),
     ({"pc_host": "robot.local"}, "urscript.pc_host must be an IPv4 address"),
     ({"reconnect_backoff_initial_s": 2.0, "reconnect_backoff_max_s": 1.0},
@@ -169,7 +169,8 @@ def test_a_late_arrival_is_reported_with_its_true_stamp(fake, backend):
     ({"stop_ack_timeout_s": -1.0}, "urscript.stop_ack_timeout_s must be"),
 ])
 def test_bad_parameters_are_refused_with_one_line_each(bad, fragment):
-    defaults = {k: d for k, (d, _) in URScriptBackend.PARAMETERS.items()}
+    defaults = {k: getattr(e, "default", None) if hasattr(e, "default") else e[0]
+                for k, e in URScriptBackend.PARAMETERS.items()}
     assert URScriptBackend.validate_params(defaults) == []
     errors = URScriptBackend.validate_params({**defaults, **bad})
     assert len(errors) == 1 and fragment in errors[0], errors

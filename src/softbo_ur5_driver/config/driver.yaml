@@ -49,7 +49,8 @@ driver:
 
     urscript:
       robot_host: 127.0.0.1        # the UR controller: set your robot's address (default: a fake controller here)
-      secondary_port: 30002
+      primary_port: 30001          # programs, robot state and the controller's messages
+      dashboard_port: 29999        # e-Series: asked whether the robot is in Remote control
       pc_host: 127.0.0.1           # this PC as the robot sees it (the script connects back): set it for a real robot
       callback_port: 30010
       connect_timeout_s: 2.0
@@ -57,7 +58,13 @@ driver:
       start_timeout_s: 5.0
       reconnect_backoff_initial_s: 0.5
       reconnect_backoff_max_s: 5.0
-      stop_deceleration_mm_s2: 1500.0
       stop_ack_timeout_s: 3.0
+      unsupported_retry_s: 60.0
+      tcp_offset_mm: [0.0, 0.0, 0.0]     # the installation's TCP (Installation > General > TCP): set it
+      tcp_rotvec_rad: [0.0, 0.0, 0.0]
+      payload_kg: 0.0                    # the soft hand's mass: set it (every program sets it)
+      payload_cog_mm: [0.0, 0.0, 0.0]
+      reduced_velocity_mm_s: 0.0         # the safety configuration's reduced-mode limits (0: none)
+      reduced_acceleration_mm_s2: 0.0
     # mujoco: the simulated backend's parameters (mujoco.*), see docs/driver.md and
     # `MujocoBackend.PARAMETERS` in softbo_ur5_driver/sim/backend.py.

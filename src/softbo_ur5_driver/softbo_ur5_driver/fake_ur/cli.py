@@ -1,7 +1,9 @@
 """The `fake_controller` executable: a fake UR controller on 127.0.0.1.
 
 Prints one JSON line with the ports it listens on, then serves until Ctrl-C or `quit` on
-the control port (commands: see server.COMMANDS).
+the control port (commands: see commands.COMMANDS). --firmware picks the software version it
+speaks (its byte layouts, e-Series Local/Remote control); --replay streams a captured
+ROBOT_STATE message (a file holding one, e.g. a real controller's bytes) instead of its own.
 """
 from __future__ import annotations
 
@@ -10,7 +12,8 @@ import json
 import math
 import sys
 
-from .server import COMMANDS, FakeController
+from .commands import COMMANDS
+from .server import FakeController
 
 
 def _triple(text: str):
@@ -20,12 +23,33 @@ def _triple(text: str):
     return vals
 
 
+def _firmware(text: str):
+    try:
+        parts = [int(x) for x in text.split(".")]
+    except ValueError:
+        parts = []
+    if not 2 <= len(parts) <= 3 or not all(0 <= p < 256 for p in parts):
+        raise argparse.ArgumentTypeError(f"expected a version major.minor[.bugfix], got {text!r}")
+    return tuple(parts + [0] * (3 - len(parts)))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="fake_controller",
                                  description="A fake UR controller on 127.0.0.1 (secondary interface, "
                                              f"program playback). Control port commands: {COMMANDS}")
     ap.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    ap.add_argument("--primary-port", type=int, default=None,
+                    help="primary interface: programs, state, robot messages (0: any free; "
+                         "default 30001, or any free when --secondary-port is 0)")
     ap.add_argument("--secondary-port", type=int, default=30002, help="program/state port (0: any free)")
+    ap.add_argument("--dashboard-port", type=int, default=None,
+                    help="dashboard server (0: any free; default 29999, or any free when "
+                         "--secondary-port is 0)")
+    ap.add_argument("--firmware", type=_firmware, default=(3, 15, 0),
+                    help="controller software version major.minor[.bugfix] (default 3.15: CB3; "
+                         "5.x: e-Series; 1.8: a CB2, which the driver refuses)")
+    ap.add_argument("--replay", metavar="FILE",
+                    help="stream this file's ROBOT_STATE message verbatim at --state-hz")
     ap.add_argument("--control-port", type=int, default=30020, help="control port (0: any free)")
     ap.add_argument("--tcp-mm", type=_triple, default=[250.0, -400.0, 150.0],
                     help="initial TCP position x,y,z in mm (put it at the driver's P_S)")
@@ -43,17 +67,32 @@ def main(argv=None) -> int:
         ap.error("--tick-s must be in [0.0005, 0.1]")
     if not (math.isfinite(args.speed_fraction) and 0 < args.speed_fraction <= 1):
         ap.error("--speed-fraction must be in (0, 1]")
-    for name in ("secondary_port", "control_port"):
+    for name, real in (("primary_port", 30001), ("dashboard_port", 29999)):
+        if getattr(args, name) is None:
+            setattr(args, name, 0 if args.secondary_port == 0 else real)
+    for name in ("primary_port", "secondary_port", "dashboard_port", "control_port"):
         if not 0 <= getattr(args, name) <= 65535:
             ap.error(f"--{name.replace('_', '-')} must be in 0..65535")
+    replay = None
+    if args.replay:
+        try:
+            with open(args.replay, "rb") as f:
+                replay = f.read()
+        except OSError as exc:
+            ap.error(f"--replay: cannot read {args.replay}: {exc}")
+        if len(replay) < 5 or replay[4] != 16 or int.from_bytes(replay[:4], "big") != len(replay):
+            ap.error(f"--replay: {args.replay} is not one ROBOT_STATE message (type 16, length first)")
     try:
         fake = FakeController(args.host, args.secondary_port, args.control_port, args.tcp_mm,
                               args.rotvec_rad, args.state_hz, tick_s=args.tick_s,
-                              speed_fraction=args.speed_fraction).start()
+                              speed_fraction=args.speed_fraction, primary_port=args.primary_port,
+                              dashboard_port=args.dashboard_port, firmware=args.firmware,
+                              replay=replay).start()
     except OSError as exc:
         print(f"fake_controller: cannot listen on {args.host}: {exc}", file=sys.stderr)
         return 1
-    print(json.dumps({"listening": args.host, "secondary_port": fake.secondary_port,
+    print(json.dumps({"listening": args.host, "primary_port": fake.primary_port,
+                      "secondary_port": fake.secondary_port, "dashboard_port": fake.dashboard_port,
                       "control_port": fake.control_port}), flush=True)
     try:
         fake.wait()

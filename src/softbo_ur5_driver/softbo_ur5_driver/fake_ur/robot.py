@@ -1,5 +1,11 @@
 """The fake controller's robot: where the TCP is, how fast it moves, and the safety state.
 
+Modes as UR's client interface documentation numbers them: robot mode 7 = RUNNING (3 =
+POWER_OFF, 5 = IDLE, ...), safety mode 1 = NORMAL, 2 = REDUCED, 3 = PROTECTIVE_STOP, 5 =
+SAFEGUARD_STOP, 6/7 = SYSTEM/ROBOT_EMERGENCY_STOP, 8 = VIOLATION, 9 = FAULT. The arm moves
+only in RUNNING with safety mode NORMAL or REDUCED; in REDUCED the controller caps the TCP
+speed at the reduced-mode limit by slowing the trajectory (the speed scaling it reports).
+
 One lock guards everything; the state stream, the control port and the program runner all
 read or change it from their own threads.
 """
@@ -10,6 +16,12 @@ import threading
 from typing import Tuple
 
 from .motion_model import Vec
+
+ROBOT_RUNNING = 7
+SAFETY_NORMAL, SAFETY_REDUCED, SAFETY_PROTECTIVE = 1, 2, 3
+SAFETY_WORDS = {3: "protective stop", 4: "recovery", 5: "safeguard stop",
+                6: "system emergency stop", 7: "robot emergency stop", 8: "safety violation",
+                9: "safety fault"}
 
 
 class Robot:
@@ -23,6 +35,13 @@ class Robot:
         self.protective_stopped = False
         self.emergency_stopped = False
         self.program_running = False
+        self.robot_mode = ROBOT_RUNNING
+        self.safety_mode = SAFETY_NORMAL
+        self.reduced_speed_m_s = 0.25           # the reduced-mode TCP speed limit
+        self.remote = True                      # e-Series: Remote control (False: Local)
+        self.tcp_offset = (0.0,) * 6            # installation TCP (m, rad)
+        self.payload = (0.0, (0.0, 0.0, 0.0))   # the last set_payload (kg, cog m)
+        self.scaling = 1.0                      # the controller's own slow-down (reduced mode)
 
     def pose(self) -> Tuple[float, ...]:
         with self.lock:
@@ -34,7 +53,17 @@ class Robot:
                 return "emergency stop"
             if self.protective_stopped:
                 return "protective stop"
+            if self.safety_mode not in (SAFETY_NORMAL, SAFETY_REDUCED):
+                return SAFETY_WORDS.get(self.safety_mode, f"safety mode {self.safety_mode}")
+            if self.robot_mode != ROBOT_RUNNING:
+                return f"robot mode {self.robot_mode}"
             return ""
+
+    def speed_scaling(self) -> float:
+        """What the controller reports as speed scaling: 0.0 with no program running (as
+        URSim 5.8 does), else the slider times the controller's own slow-down."""
+        with self.lock:
+            return self.speed_fraction * self.scaling if self.program_running else 0.0
 
     def set_motion(self, position_m: Vec, unit: Vec, speed_m_s: float):
         with self.lock:

@@ -6,6 +6,14 @@ that follow run in that tick. Besides the program's own effects the runner recor
 tests and the timing script, the true (model) wall-clock times at which the TCP left its
 first point and reached its last one, and every line it sent with its send time.
 
+`stop program` on the primary interface (stop_request) is a controlled stop: the arm brakes
+along its path at the running move's own acceleration `a`, then the program ends (the fake's
+model; `entry["stop_program_braked_s"]` records how long the braking took). A new program
+instead cuts the running one dead, and brakes first with its own first move's `a`. In REDUCED
+safety mode the controller caps the TCP speed at the reduced-mode limit by slowing the
+trajectory clock, and reports that as speed scaling. The program's `textmsg` goes out as a
+TEXT robot message (emit), set_payload sets the robot's payload.
+
 Injections for tests (set on the controller, consumed by the next program): `late_s`
 delays the first line sent after a move (a late arrival report); `forge` makes the program
 also send, right after its first line, its final line early from a second connection:
@@ -32,6 +40,10 @@ class _Stopped(Exception):
     pass
 
 
+class _StopProgram(Exception):
+    pass
+
+
 def _send_line_literals(body) -> List[str]:
     out = []
     for st in body:
@@ -45,11 +57,15 @@ def _send_line_literals(body) -> List[str]:
 class Runner:
     def __init__(self, robot: Robot, program: Program, entry: dict, cancel: threading.Event,
                  tick_s: float, log: Callable[[str], None], late_s: float = 0.0, forge: bool = False,
-                 forge_seed: int = 0, connect_timeout_s: float = 1.0):
+                 forge_seed: int = 0, connect_timeout_s: float = 1.0, emit=None,
+                 stop_request: Optional[threading.Event] = None):
         self.robot, self.program, self.entry, self.cancel = robot, program, entry, cancel
         self.tick_s, self.log, self.late_s, self.forge = tick_s, log, late_s, forge
         self._forge_rng = random.Random(forge_seed)     # test injection, not security
         self.connect_timeout_s = connect_timeout_s
+        self.emit = emit or (lambda kind, *args: None)
+        self.stop_request = stop_request or threading.Event()
+        self._braking = False
         self.sockets: Dict[str, socket.socket] = {}
         self.last_textmsg = ""
         self.moved_since_send = False
@@ -69,6 +85,8 @@ class Runner:
                 raise _Stopped(why)
             if self.cancel.is_set():
                 raise _Stopped("replaced")
+            if self.stop_request.is_set() and not self._braking:
+                raise _StopProgram()
             left = self.tick_mono - time.monotonic()
             if left <= 0:
                 return
@@ -82,6 +100,8 @@ class Runner:
         while time.monotonic() < end:
             if self.robot.stop_reason() or self.cancel.is_set():
                 raise _Stopped(f"{self.robot.stop_reason() or 'replaced'} {why}")
+            if self.stop_request.is_set():
+                raise _Stopped(f"stop program {why}")
             time.sleep(0.005)
         self.tick_mono = max(self.tick_mono, time.monotonic())
 
@@ -92,6 +112,9 @@ class Runner:
             outcome = "done"
         except _Halted:
             outcome = f"halted: {self.last_textmsg}"
+        except _StopProgram:
+            outcome = "stopped: stop program"
+            self.log(f"program {self.program.name} stopped by `stop program`")
         except _Stopped as exc:
             outcome = f"stopped: {exc}"
             self.log(f"program {self.program.name} stopped: {exc}")
@@ -120,7 +143,7 @@ class Runner:
         kind = e[0]
         if kind in ("num", "str", "bool", "default"):
             return e[1]
-        if kind == "pose":
+        if kind in ("pose", "list"):
             return tuple(float(self._eval(x)) for x in e[1])
         if kind == "neg":
             return -self._eval(e[1])
@@ -148,6 +171,14 @@ class Runner:
     def _fn_textmsg(self, s1, s2=""):
         self.last_textmsg = f"{s1}{s2}"
         self.log(f"textmsg: {self.last_textmsg}")
+        self.emit("text", self.last_textmsg)
+
+    def _fn_set_payload(self, m, cog=None):
+        cog = tuple(cog) if cog is not None else (0.0, 0.0, 0.0)
+        if not (float(m) >= 0 and len(cog) == 3):
+            raise OSError(f"set_payload: bad mass or centre of gravity: {m!r}, {cog!r}")
+        with self.robot.lock:
+            self.robot.payload = (float(m), cog)
 
     def _fn_sleep(self, t):
         self._wait(float(t), "while sleeping")
@@ -211,8 +242,12 @@ class Runner:
         tau, tick_start = 0.0, self.tick_mono
         while tau < duration:
             tick_start = self.tick_mono
-            self._next_tick()
-            fraction = self.robot.speed_fraction
+            try:
+                self._next_tick()
+            except _StopProgram:
+                self._brake(float(a), "stop_program_braked_s")
+                raise
+            fraction = self.robot.speed_fraction * self._reduced_scaling(float(v))
             if tau + fraction * self.tick_s >= duration:
                 # The TCP stops on the target within this tick: the true arrival is inside it.
                 self.entry["arrived_true_s"] = self._wall(tick_start + (duration - tau) / fraction)
@@ -224,6 +259,28 @@ class Runner:
             self.entry["arrived_true_s"] = self._wall(self.tick_mono)
         self.entry["moves"] = self.entry.get("moves", 0) + 1
         self.moved_since_send = True
+
+    def _reduced_scaling(self, v: float) -> float:
+        """REDUCED mode: the trajectory slowed so the TCP stays under the reduced speed limit."""
+        with self.robot.lock:
+            reduced = self.robot.safety_mode == 2
+            scale = min(1.0, self.robot.reduced_speed_m_s / v) if reduced and v > 0 else 1.0
+            self.robot.scaling = scale
+        return scale
+
+    def _brake(self, a: float, record: str):
+        """Brake along the path at `a` to rest, tick by tick (a stop request is being served)."""
+        self._braking = True
+        with self.robot.lock:
+            brake = Braking(self.robot.position_m, self.robot.unit, self.robot.speed_m_s, a)
+        t = 0.0
+        while t < brake.duration_s:
+            self._next_tick()
+            t = min(t + self.tick_s, brake.duration_s)
+            self.robot.set_motion(brake.position(t), brake.unit, brake.speed_at(t))
+        self.robot.set_motion(brake.position(brake.duration_s), brake.unit, 0.0)
+        self.entry[record] = brake.duration_s
+        self.entry["stop_program_a"] = a
 
     def _fn_stopl(self, a, aRot=None):   # noqa: N803 (URScript's name)
         with self.robot.lock:

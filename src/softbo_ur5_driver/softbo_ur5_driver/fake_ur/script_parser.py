@@ -3,7 +3,7 @@
 Knows URScript, not softbo: a program is `def name():` ... `end` with statements one a line:
 calls of the functions in FUNCTIONS (arguments positional or by keyword, defaults as in the
 URScript manual), `if <expr>:` [`else:`] ... `end`, and `halt`. Expressions: numbers,
-"strings", True/False, poses `p[x, y, z, rx, ry, rz]`, calls, `not`, comparisons, unary
+"strings", True/False, poses `p[x, y, z, rx, ry, rz]`, lists `[a, b, c]`, calls, `not`, comparisons, unary
 minus. Anything else (another function, a blend radius the fake cannot play, a second
 program after `end`) rejects the whole program before any of it runs, like a controller's
 compile error. Nothing here imports the driver's script generator or its strict parser.
@@ -30,6 +30,7 @@ FUNCTIONS: Dict[str, Tuple[Tuple[str, ...], Dict[str, object]]] = {
     "point_dist": (("p_from", "p_to"), {}),
     "get_actual_tcp_pose": ((), {}),
     "sleep": (("t",), {}),
+    "set_payload": (("m", "cog"), {"cog": None}),
 }
 
 Expr = Tuple  # ("num", x) ("str", s) ("bool", b) ("pose", [e]) ("call", Call) ("not", e)
@@ -151,6 +152,14 @@ class _Line:
             if len(items) != 6:
                 raise ScriptError(f"line {self.line}: a pose has 6 numbers, not {len(items)}")
             return ("pose", items)
+        if kind == "op" and value == "[":
+            self.take()
+            items = [self.expr()]
+            while self.peek() == ("op", ","):
+                self.take()
+                items.append(self.expr())
+            self.take("op", "]")
+            return ("list", items)
         if kind == "name" and self.peek(1) == ("op", "("):
             return ("call", self.call())
         raise ScriptError(f"line {self.line}: unexpected {value!r}")

@@ -1,11 +1,20 @@
-"""The fake controller's sockets: the secondary interface (programs in, robot state out) and a control port.
+"""The fake controller's sockets: primary and secondary interface, dashboard server, control port.
 
-- secondary port: every client gets a VERSION message, then ROBOT_STATE at state_hz (10 Hz
-  like a real controller's secondary interface); text it sends is collected into programs
-  (`def ...:` to its matching `end`), parsed by script_parser and run by a Runner. A new
-  program replaces the running one, as on a real controller. Anything that does not parse is
-  rejected, logged and recorded; nothing of it runs.
-- control port: one command a line, one JSON answer a line (see COMMANDS).
+- primary port (30001 on a real controller): every client gets a VERSION message, then
+  ROBOT_STATE at state_hz (10 Hz), and robot messages: PROGRAM_XXX_STARTED/STOPPED key
+  messages, the program's textmsg as TEXT, a RUNTIME_EXCEPTION for a program that does not
+  compile, ERROR_CODE C210 for a program sent on a read-only connection. Text it sends is
+  collected into programs (`def ...:` to its matching `end`), parsed by script_parser and run
+  by a Runner; a new program replaces the running one, as on a real controller. The line
+  `stop program` stops the running program (a controlled stop, see runner.py).
+- secondary port (30002): the same state stream and programs, no robot messages except the
+  version.
+- On an e-Series (firmware 5.x) a connection opened in Local control stays read-only after
+  the switch to Remote (URCL primary_client.h); while in Local control every one is.
+- dashboard port (29999): dashboard.py. control port: one command a line, one JSON answer a
+  line (commands.py).
+- Firmware (major, minor) chooses the byte layout (wire.py); `replay` streams a captured
+  ROBOT_STATE message verbatim instead of the fake's own.
 """
 from __future__ import annotations
 
@@ -13,47 +22,69 @@ import json
 import socket
 import threading
 import time
-from typing import List, Optional
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
 
 from . import wire
+from .commands import COMMANDS, command
+from .dashboard import Dashboard
 from .robot import Robot
 from .runner import Runner, program_id
 from .script_parser import ScriptError, parse
 
 MAX_PROGRAM_BYTES = 64 * 1024
-COMMANDS = ("status | programs | protective_stop | emergency_stop | clear | drop [seconds] | "
-            "late <seconds> | speed <fraction 0..1> | forge | quit")
+LEVEL_VIOLATION = 3
+
+__all__ = ["COMMANDS", "FakeController"]
+
+
+@dataclass(eq=False)
+class Client:
+    sock: socket.socket
+    primary: bool
+    read_only: bool       # opened while an e-Series was in Local control
 
 
 class FakeController:
     def __init__(self, host: str = "127.0.0.1", secondary_port: int = 30002, control_port: int = 30020,
                  tcp_mm=(250.0, -400.0, 150.0), rotvec_rad=(0.0, 3.141592653589793, 0.0),
-                 state_hz: float = 10.0, log=None, tick_s: float = 0.008, speed_fraction: float = 1.0):
+                 state_hz: float = 10.0, log=None, tick_s: float = 0.008, speed_fraction: float = 1.0,
+                 primary_port: int = 30001, dashboard_port: int = 29999,
+                 firmware: Tuple[int, int, int] = (3, 15, 0), replay: Optional[bytes] = None):
         self._log_fn = log or (lambda msg: print(f"[fake_controller] {msg}", flush=True))
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self.robot = Robot(tuple(float(c) / 1000.0 for c in tcp_mm), rotvec_rad)
         self.robot.set_speed_fraction(speed_fraction)
+        self.firmware = tuple(int(x) for x in firmware)
+        self.replay = replay
         self.tick_s = float(tick_s)
         self.late_s = 0.0
         self.forge = False
         self._forge_count = 0
         self.programs: List[dict] = []
-        self._clients: List[socket.socket] = []
+        self._clients: List[Client] = []
         self._refuse_until = 0.0
         self._runner: Optional[threading.Thread] = None
         self._cancel = threading.Event()
+        self._stop_request = threading.Event()
         self._t0 = time.monotonic()
         self._period = 1.0 / state_hz
+        self._primary = socket.create_server((host, primary_port))
         self._secondary = socket.create_server((host, secondary_port))
         self._control = socket.create_server((host, control_port))
-        for s in (self._secondary, self._control):
+        self.dashboard = Dashboard(self, host, dashboard_port)
+        for s in (self._primary, self._secondary, self._control):
             s.settimeout(0.2)
+        self.primary_port = self._primary.getsockname()[1]
         self.secondary_port = self._secondary.getsockname()[1]
         self.control_port = self._control.getsockname()[1]
-        self._threads = [threading.Thread(target=f, daemon=True, name=n) for f, n in (
-            (self._accept_secondary, "fake-secondary"), (self._accept_control, "fake-control"),
-            (self._stream_state, "fake-state"))]
+        self.dashboard_port = self.dashboard.port
+        self._threads = [threading.Thread(target=f, args=a, daemon=True, name=n) for f, a, n in (
+            (self._accept, (self._primary, True), "fake-primary"),
+            (self._accept, (self._secondary, False), "fake-secondary"),
+            (self._accept_control, (), "fake-control"), (self._stream_state, (), "fake-state"),
+            (self.dashboard.serve, (), "fake-dashboard"))]
 
     def log(self, msg: str):
         self._log_fn(msg)
@@ -66,11 +97,12 @@ class FakeController:
     def close(self):
         self._stop.set()
         self._cancel.set()
-        for s in [self._secondary, self._control] + list(self._clients):
+        for s in [self._primary, self._secondary, self._control] + [c.sock for c in self._clients]:
             try:
                 s.close()
             except OSError:
                 pass
+        self.dashboard.close()
         for t in self._threads:
             t.join(timeout=2.0)
 
@@ -78,46 +110,62 @@ class FakeController:
     def tcp_mm(self):
         return [c * 1000.0 for c in self.robot.position_m]
 
-    # ---- robot state out ----------------------------------------------------------------------
+    @property
+    def e_series(self) -> bool:
+        return self.firmware[0] == 5
+
+    # ---- robot state and messages out -------------------------------------------------------
     def _packet(self) -> bytes:
+        if self.replay is not None:
+            return self.replay
         r = self.robot
         with r.lock:
             mode = wire.ModeFields(
                 timestamp_us=int((time.monotonic() - self._t0) * 1e6),
                 emergency_stopped=r.emergency_stopped, protective_stopped=r.protective_stopped,
                 program_running=r.program_running, target_speed_fraction=r.speed_fraction,
-                speed_scaling=r.speed_fraction)
-            pose = r.pose()
-        return wire.robot_state_message(mode, pose)
+                speed_scaling=r.speed_scaling(), robot_mode=r.robot_mode,
+                power_on=r.robot_mode >= 4)
+            pose, safety, tcp = r.pose(), r.safety_mode, r.tcp_offset
+        return wire.robot_state_message(mode, pose, self.firmware[:2], safety, safety == 2, tcp)
 
     def _stream_state(self):
         next_t = time.monotonic()
         while not self._stop.is_set():
-            packet = self._packet()
-            with self._lock:
-                clients = list(self._clients)
-            for c in clients:
-                try:
-                    c.sendall(packet)
-                except OSError:
-                    self._drop_client(c)
+            self._send_to(self._packet(), primary_only=False)
             next_t += self._period
             self._stop.wait(max(0.0, next_t - time.monotonic()))
 
-    def _drop_client(self, c: socket.socket):
+    def _send_to(self, data: bytes, primary_only: bool = True, only: Optional[Client] = None):
+        with self._lock:
+            clients = [only] if only is not None else [
+                c for c in self._clients if c.primary or not primary_only]
+        for c in clients:
+            try:
+                c.sock.sendall(data)
+            except OSError:
+                self._drop_client(c)
+
+    def emit(self, kind: str, *args):
+        """A robot message to every primary-interface client (runner and dashboard call it)."""
+        data = {"text": wire.text_message, "key": wire.key_message,
+                "error": wire.error_code_message, "exception": wire.runtime_exception_message}[kind](*args)
+        self._send_to(data)
+
+    def _drop_client(self, c: Client):
         with self._lock:
             if c in self._clients:
                 self._clients.remove(c)
         try:
-            c.close()
+            c.sock.close()
         except OSError:
             pass
 
     # ---- programs in --------------------------------------------------------------------------
-    def _accept_secondary(self):
+    def _accept(self, server: socket.socket, primary: bool):
         while not self._stop.is_set():
             try:
-                conn, addr = self._secondary.accept()
+                conn, addr = server.accept()
             except socket.timeout:
                 continue
             except OSError:
@@ -126,18 +174,21 @@ class FakeController:
                 conn.close()
                 continue
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            client = Client(conn, primary, self.e_series and not self.robot.remote)
             try:
-                conn.sendall(wire.version_message())
+                conn.sendall(wire.version_message(*self.firmware))
             except OSError:
                 conn.close()
                 continue
             with self._lock:
-                self._clients.append(conn)
-            self.log(f"client connected from {addr[0]}:{addr[1]}")
-            threading.Thread(target=self._read_programs, args=(conn,), daemon=True).start()
+                self._clients.append(client)
+            self.log(f"{'primary' if primary else 'secondary'} client connected from "
+                     f"{addr[0]}:{addr[1]}{' (read-only: Local control)' if client.read_only else ''}")
+            threading.Thread(target=self._read_programs, args=(client,), daemon=True).start()
 
-    def _read_programs(self, conn: socket.socket):
+    def _read_programs(self, client: Client):
         buf, current, depth = b"", [], 0
+        conn = client.sock
         conn.settimeout(0.5)
         while not self._stop.is_set():
             try:
@@ -154,7 +205,9 @@ class FakeController:
                 line = raw.decode(errors="replace")
                 words = line.split()
                 if not current and (not words or words[0] != "def"):
-                    if words:
+                    if words == ["stop", "program"] and client.primary:
+                        self._stop_program(client)
+                    elif words:
                         self._record(line + "\n", False, "script text outside a def ... end program")
                     continue
                 current.append(line)
@@ -164,12 +217,12 @@ class FakeController:
                 elif words == ["end"]:
                     depth -= 1
                 if depth == 0:
-                    self._on_program("\n".join(current) + "\n")
+                    self._on_program("\n".join(current) + "\n", client)
                     current = []
                 elif sum(len(x) for x in current) > MAX_PROGRAM_BYTES:
                     self._record("\n".join(current)[:1000], False, "program too long")
                     current, depth = [], 0
-        self._drop_client(conn)
+        self._drop_client(client)
 
     def _record(self, text: str, accepted: bool, reason: str = "", **extra) -> dict:
         entry = dict(text=text, accepted=accepted, reason=reason, received_s=time.time(), **extra)
@@ -181,11 +234,28 @@ class FakeController:
             self.log(f"REJECTED program: {reason}")
         return entry
 
-    def _on_program(self, text: str):
+    def _read_only(self, client: Client) -> bool:
+        return self.e_series and (client.read_only or not self.robot.remote)
+
+    def _stop_program(self, client: Client):
+        if self._read_only(client):
+            self._send_to(wire.error_code_message(210, LEVEL_VIOLATION, "read-only interface"), only=client)
+            return
+        self.log("`stop program` received")
+        self._stop_request.set()
+
+    def _on_program(self, text: str, client: Client):
+        if self._read_only(client):
+            self._record(text, False, "C210: sent on a read-only interface (Local control)")
+            self._send_to(wire.error_code_message(
+                210, LEVEL_VIOLATION, "Socket is read-only: the robot is in Local control"), only=client)
+            return
         try:
             prog = parse(text)
         except ScriptError as exc:
             self._record(text, False, str(exc))
+            if client.primary:
+                self._send_to(wire.runtime_exception_message(0, 0, f"compile_error: {exc}"), only=client)
             return
         kind, trial_id = program_id(prog.name) or (prog.name, 0)
         entry = self._record(text, True, name=prog.name, kind=kind, trial_id=trial_id)
@@ -197,19 +267,24 @@ class FakeController:
             runner.join(timeout=2.0)
         with self._lock:
             self._cancel = threading.Event()
+            self._stop_request = threading.Event()
             cancel = self._cancel
-            if self.robot.stop_reason():
+            why = self.robot.stop_reason()
+            if why:
                 entry["outcome"] = "not run: robot stopped"
-                self.log("program not run: the robot is stopped")
+                self.log(f"program not run: {why}")
+                self.emit("error", 0, LEVEL_VIOLATION, f"cannot start {prog.name}: {why}")
                 return
             late, self.late_s = self.late_s, 0.0
             forge, self.forge = self.forge, False
             self._forge_count += 1
             self.robot.program_running = True
             run = Runner(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
-                         forge=forge, forge_seed=self._forge_count)
+                         forge=forge, forge_seed=self._forge_count, emit=self.emit,
+                         stop_request=self._stop_request)
             self._runner = threading.Thread(target=self._play, args=(run, cancel), daemon=True)
             self._runner.start()
+        self.emit("key", "PROGRAM_XXX_STARTED", prog.name)
 
     def _play(self, run: Runner, cancel: threading.Event):
         try:
@@ -218,65 +293,28 @@ class FakeController:
             with self._lock:
                 if not cancel.is_set() or self._runner is None:
                     self.robot.program_running = False
+                    self.robot.scaling = 1.0
+            self.emit("key", "PROGRAM_XXX_STOPPED", run.program.name)
+
+    def stop_program(self):
+        """`stop program` / the dashboard's `stop`: a controlled stop of the running program."""
+        self._stop_request.set()
 
     # ---- control ------------------------------------------------------------------------------
     def command(self, line: str) -> dict:
-        parts = line.split()
-        if not parts:
-            return {"ok": False, "error": "empty command"}
-        cmd, args = parts[0], parts[1:]
-        r = self.robot
+        return command(self, line)
+
+    def drop(self, seconds: float) -> int:
         with self._lock:
-            if cmd == "status":
-                with r.lock:
-                    return {"ok": True, "tcp_mm": self.tcp_mm, "protective_stopped": r.protective_stopped,
-                            "emergency_stopped": r.emergency_stopped, "program_running": r.program_running,
-                            "speed_fraction": r.speed_fraction, "speed_mm_s": r.speed_m_s * 1000.0,
-                            "clients": len(self._clients), "programs": len(self.programs)}
-            if cmd == "programs":
-                return {"ok": True, "programs": list(self.programs)}
-            if cmd in ("protective_stop", "emergency_stop"):
-                with r.lock:
-                    setattr(r, cmd.replace("_stop", "_stopped"), True)
-                    r.halt()
-                self.log(f"{cmd.replace('_', ' ').upper()} injected")
-                return {"ok": True}
-            if cmd == "clear":
-                with r.lock:
-                    r.protective_stopped = r.emergency_stopped = False
-                self.log("stops cleared")
-                return {"ok": True}
-            if cmd == "late":
-                if len(args) != 1:
-                    return {"ok": False, "error": "usage: late <seconds>"}
-                self.late_s = float(args[0])
-                return {"ok": True}
-            if cmd == "speed":
-                if len(args) != 1:
-                    return {"ok": False, "error": "usage: speed <fraction 0..1>"}
-                r.set_speed_fraction(float(args[0]))
-                self.log(f"speed slider at {100 * r.speed_fraction:g} %")
-                return {"ok": True}
-            if cmd == "forge":
-                self.forge = True
-                return {"ok": True}
-            if cmd == "quit":
-                self._stop.set()
-                return {"ok": True}
-            if cmd != "drop":
-                return {"ok": False, "error": f"unknown command {cmd!r}; commands: {COMMANDS}"}
-            seconds = float(args[0]) if args else 0.0
             self._refuse_until = time.monotonic() + seconds
             clients = list(self._clients)
-        # drop: outside the lock (closing may wake other threads that take it)
         for c in clients:
             try:
-                c.shutdown(socket.SHUT_RDWR)
+                c.sock.shutdown(socket.SHUT_RDWR)
             except OSError:
                 pass
             self._drop_client(c)
-        self.log(f"dropped {len(clients)} connection(s); refusing new ones for {seconds:g} s")
-        return {"ok": True, "dropped": len(clients)}
+        return len(clients)
 
     def _accept_control(self):
         while not self._stop.is_set():

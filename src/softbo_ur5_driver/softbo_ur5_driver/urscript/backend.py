@@ -1,19 +1,23 @@
 """The `urscript` backend: a UR5 controller over TCP (or the fake controller).
 
 Two links, both plain TCP:
-- to the controller's secondary client interface (port 30002): programs go out on it and the
-  robot state comes back on it at 10 Hz (ur_state.py). A background thread keeps it
-  connected, reconnecting with exponential backoff when it drops.
+- to the controller's primary client interface (port 30001, link.py): programs and the
+  `stop program` command go out on it; the version message, the robot state (10 Hz) and the
+  controller's own messages (textmsg, errors such as C210, runtime exceptions, program
+  started/stopped) come back on it. A background thread keeps it connected.
 - from the robot to this PC (urscript_callback.py): each program connects back and reports
   "softbo started <id> <nonce>" before its first move and "softbo arrived|home <id> <nonce>"
   after its last, with a fresh secret nonce per program; lines without it are rejected.
   Each line is stamped with this PC's system clock when read: the MotionEvent stamps.
 
-The arrival line is authoritative for the end of a motion; the state stream supervises it
-(protective/emergency stop aborts at once; the speed slider must be at 100 % before a trial
-and the speed scaling must stay at 100 % during it). A state link that drops during a motion
-does not abort it: the program runs on in the controller, and the arrival line still comes.
-stop() wakes every wait and stops the robot (docs/urscript_timing.md, docs/driver.md).
+Before a program goes out, readiness.py's checks must pass, in the order a lab fixes them
+(firmware, Remote control, robot mode, safety mode, stops, slider, installation TCP). The
+arrival line is authoritative for the end of a motion; the state stream and the controller's
+messages supervise it: a protective/emergency stop, a runtime exception, an error or the
+program's own refusal (textmsg) ends the wait at once with the controller's words. A state
+link that drops during a motion does not abort it: the program runs on in the controller, and
+the arrival line still comes. stop() wakes every wait and stops the program with `stop
+program`, as URCL does (docs/urscript_timing.md, docs/driver.md).
 """
 from __future__ import annotations
 
@@ -22,25 +26,33 @@ import secrets
 import socket
 import threading
 import time
-from typing import List, Optional, Tuple
+from typing import List, Optional
 
 import numpy as np
 
 from . import params as urscript_params
 from . import program as urscript
+from . import readiness
 from ..backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
                       MotionStamps, NotReady)
 from ..geometry import Trajectory
-from .robot_state import MSG_ROBOT_STATE, ProtocolError, RobotState, StreamDecoder, apply_robot_state
+from ..parameters import Spec
 from .callback import CallbackServer
+from .link import ControllerLink
+from .robot_messages import KEY, PROGRAM_STOPPED, TEXT, RobotMessage
 
-# Speed fractions at or above this count as 100 % (the controller reports doubles).
-FULL_SPEED = 0.9995
-# The TCP counts as still when two consecutive state packets differ by less than this (m).
-STILL_M = 5e-5
+FULL_SPEED = readiness.FULL_SPEED
+# The primary interface's command that stops the running program (URCL commandStop).
+STOP_COMMAND = "stop program\n"
+# A PROGRAM_XXX_STOPPED may be read just before the arrival line it follows: wait this long (s).
+STOPPED_GRACE_S = 0.3
 
 
-class URScriptBackend(Backend):
+def _default(entry):
+    return entry.default if isinstance(entry, Spec) else entry[0]
+
+
+class URScriptBackend(Backend, ControllerLink):
     PARAMETERS = urscript_params.PARAMETERS
     PARAMETER_RANGES = urscript_params.PARAMETER_RANGES
 
@@ -50,34 +62,34 @@ class URScriptBackend(Backend):
 
     def __init__(self, params: dict, frame_publisher=None, logger=None):
         self._log = logger
-        self._p = {k: params.get(k, d) for k, (d, _) in self.PARAMETERS.items()}
+        self._p = {k: params.get(k, _default(e)) for k, e in self.PARAMETERS.items()}
         errors = self.validate_params(self._p)
         if errors:
             raise ValueError("; ".join(errors))
         self._rotvec = [float(x) for x in params.get("tool_rotvec_rad", (0.0, math.pi, 0.0))]
         self._start_tol_mm = float(params.get("start_tolerance_mm", 5.0))
         self._callback = urscript.Callback(str(self._p["pc_host"]), int(self._p["callback_port"]))
-        for key, (default, _) in self.PARAMETERS.items():
-            if isinstance(default, float):
+        for key, entry in self.PARAMETERS.items():
+            if isinstance(_default(entry), float):
                 self._p[key] = float(self._p[key])
+        self._tcp_offset = ([float(c) / 1000.0 for c in self._p["tcp_offset_mm"]]
+                            + [float(r) for r in self._p["tcp_rotvec_rad"]])
+        self._payload = urscript.Payload(self._p["payload_kg"],
+                                         tuple(float(c) for c in self._p["payload_cog_mm"]))
 
         self._cond = threading.Condition()
         self._stop = threading.Event()       # close(): the threads end
         self._cancel = threading.Event()     # stop(): every wait ends, no new motion
-        self._sock: Optional[socket.socket] = None
         self._send_lock = threading.Lock()
-        self._state = RobotState()
-        self._state_time = -math.inf         # monotonic time of the last state message
-        self._still = False                  # the last two state packets had the same TCP
-        self._connected = False
-        self._last_error = "not connected yet"
-        self._watch: Optional[List[Tuple[float, float, float]]] = None   # (mono, slider, scaling)
+        link_threads = self._init_link()
         self._last_trial_id = 1
+        self._sent_mono = math.inf           # when the current program went out (monotonic)
+        self._program_name = ""
         self.stop_acknowledged: Optional[bool] = None   # what the last stop() saw
 
         self._server = CallbackServer(str(self._p["pc_host"]), int(self._p["callback_port"]),
                                       str(self._p["robot_host"]), self._cond, self._warn)
-        self._threads = [threading.Thread(target=self._link_loop, name="ur-link", daemon=True)]
+        self._threads = link_threads
         for t in self._threads:
             t.start()
 
@@ -96,89 +108,23 @@ class URScriptBackend(Backend):
         if self._log:
             self._log.warning(msg)
 
-    # ---- the state link -------------------------------------------------------------------
-    def _link_loop(self):
-        backoff = self._p["reconnect_backoff_initial_s"]
-        host, port = str(self._p["robot_host"]), int(self._p["secondary_port"])
-        while not self._stop.is_set():
-            try:
-                sock = socket.create_connection((host, port), timeout=self._p["connect_timeout_s"])
-            except OSError as exc:
-                with self._cond:
-                    self._last_error = f"cannot connect to the controller at {host}:{port}: {exc}"
-                self._stop.wait(backoff)
-                backoff = min(2 * backoff, self._p["reconnect_backoff_max_s"])
-                continue
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            sock.settimeout(self._p["state_timeout_s"])
-            with self._cond:
-                self._sock = sock
-                self._connected = True
-                self._cond.notify_all()
-            self._info(f"connected to the controller at {host}:{port}")
-            decoder = StreamDecoder()
-            got_state = False
-            try:
-                while not self._stop.is_set():
-                    try:
-                        data = sock.recv(65536)
-                    except socket.timeout:
-                        continue      # staleness is judged in status()
-                    if not data:
-                        raise ConnectionError("the controller closed the connection")
-                    for kind, body in decoder.feed(data):
-                        if kind == MSG_ROBOT_STATE:
-                            self._on_state(body)
-                            if not got_state:
-                                got_state = True
-                                backoff = self._p["reconnect_backoff_initial_s"]
-            except (OSError, ConnectionError, ProtocolError) as exc:
-                if not self._stop.is_set():
-                    self._warn(f"link to the controller lost: {exc}; reconnecting")
-                with self._cond:
-                    self._last_error = f"connection to the controller lost: {exc}"
-            finally:
-                with self._cond:
-                    self._connected = False
-                    self._sock = None
-                    self._cond.notify_all()
-                try:
-                    sock.close()
-                except OSError:
-                    pass
-            self._stop.wait(backoff)
-            backoff = min(2 * backoff, self._p["reconnect_backoff_max_s"])
-
-    def _on_state(self, body: bytes):
-        with self._cond:
-            before = self._state.cartesian
-            apply_robot_state(self._state, body)
-            now = time.monotonic()
-            after = self._state.cartesian
-            self._still = (before is not None and after is not None
-                           and math.dist(before.pose[:3], after.pose[:3]) < STILL_M)
-            self._state_time = now
-            mode = self._state.mode
-            if self._watch is not None and mode is not None:
-                self._watch.append((now, mode.target_speed_fraction, mode.speed_scaling))
-            self._cond.notify_all()
-
     # ---- Backend --------------------------------------------------------------------------
-    def _status_locked(self) -> BackendStatus:
+    def _status_locked(self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0
+                       ) -> BackendStatus:
         if self._cancel.is_set():
             return BackendStatus(False, "the driver is stopping (stop() was called)")
-        if not self._connected:
-            return BackendStatus(False, f"not connected: {self._last_error}", transient=True)
-        age = time.monotonic() - self._state_time
-        mode = self._state.mode
-        if mode is None or age > self._p["state_timeout_s"]:
-            return BackendStatus(False, "no fresh robot state from the controller", transient=True)
-        reason = mode.not_ready_reason()
-        if not reason and mode.target_speed_fraction < FULL_SPEED:
-            # Every move would take longer than its computed profile, and t_op with it.
-            reason = (f"speed slider at {100 * mode.target_speed_fraction:.0f} %: set it to 100 % "
-                      f"on the teach pendant")
-        return BackendStatus(not reason, reason)
+        snap = self._snapshot_locked()
+        reason = readiness.first_reason(self.checks_locked(velocity_mm_s, acceleration_mm_s2))
+        # Reconnecting, or waiting for the first state: likely to clear by itself.
+        transient = bool(reason) and not snap.firmware_error and (
+            not snap.connected or snap.mode is None or not snap.fresh or snap.firmware is None)
+        return BackendStatus(not reason, reason, transient=transient)
+
+    def checks_locked(self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0):
+        """readiness.checks on the current state (check_robot prints them all)."""
+        limits = (self._p["reduced_velocity_mm_s"], self._p["reduced_acceleration_mm_s2"])
+        return readiness.checks(self._snapshot_locked(), self._tcp_offset, velocity_mm_s,
+                                acceleration_mm_s2, limits)
 
     def status(self) -> BackendStatus:
         with self._cond:
@@ -211,11 +157,11 @@ class URScriptBackend(Backend):
 
     def _stop_robot(self, why: str) -> bool:
         try:
-            self._send(urscript.stop_program(self._p["stop_deceleration_mm_s2"]), even_if_stopping=True)
-            self._warn(f"sent a stop program: {why}")
+            self._send(STOP_COMMAND, even_if_stopping=True)
+            self._warn(f"sent `stop program`: {why}")
             return True
         except NotReady as exc:
-            self._warn(f"could not send a stop program ({why}): {exc.reason}")
+            self._warn(f"could not send `stop program` ({why}): {exc.reason}")
             return False
 
     def _wait_for(self, predicate, timeout_s: float, what: str):
@@ -236,12 +182,14 @@ class URScriptBackend(Backend):
              timeout_s: float) -> MotionStamps:
         nonce = secrets.token_hex(16)
         text = urscript.program(kind, trial_id, trajectory, self._rotvec, self._callback,
-                                self._start_tol_mm, nonce=nonce)
+                                self._start_tol_mm, nonce=nonce, payload=self._payload)
         end_word = urscript.ARRIVAL_WORD[kind]
         with self._cond:
-            status = self._status_locked()
+            status = self._status_locked(trajectory.velocity_mm_s, trajectory.acceleration_mm_s2)
             if not status.ready:
                 raise NotReady(status.reason)
+            self._sent_mono = time.monotonic()
+            self._program_name = f"softbo_{kind}_{int(trial_id)}"
             # Programs run one at a time: only this one's reports count from now on.
             self._server.expect(trial_id, nonce)
             self._watch = []
@@ -255,7 +203,7 @@ class URScriptBackend(Backend):
 
     def _supervise(self, kind, trajectory, trial_id, end_word, on_started, on_arrived, timeout_s):
         def stop_seen():
-            return self._stop_reason_locked()
+            return self._stop_reason_locked() or self._controller_refusal_locked()
 
         with self._cond:
             started = self._wait_for(lambda: self._server.find("started", trial_id) or stop_seen(),
@@ -312,6 +260,23 @@ class URScriptBackend(Backend):
             if not self._wait_for(ended, self._p["state_timeout_s"] + 0.5, "the program's end"):
                 self._warn("the controller still reports a running program after the arrival")
 
+    def _controller_refusal_locked(self) -> str:
+        """The controller's own words when it refused or ended the program sent; '' otherwise."""
+        stopped_at = None
+        for mono, msg in self.messages[::-1]:
+            if mono < self._sent_mono:
+                break
+            if msg.read_only:
+                return (f"{msg.words()}: the robot is in Local control (or was when the link "
+                        f"was opened): switch it to Remote control on the teach pendant")
+            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith("softbo:")):
+                return msg.words()
+            if msg.kind == KEY and msg.title == PROGRAM_STOPPED and msg.text == self._program_name:
+                stopped_at = mono
+        if stopped_at is not None and time.monotonic() - stopped_at > STOPPED_GRACE_S:
+            return f"the controller reports {self._program_name} stopped before it reported back"
+        return ""
+
     def _stop_reason_locked(self) -> str:
         """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
         mode = self._state.mode
@@ -361,7 +326,7 @@ class URScriptBackend(Backend):
         def acknowledged():
             mode = self._state.mode
             return (self._state_time > sent_mono and self._connected and mode is not None
-                    and not mode.is_program_running and self._still)
+                    and not mode.is_program_running and not mode.is_program_paused and self._still)
 
         deadline = sent_mono + self._p["stop_ack_timeout_s"]
         with self._cond:

@@ -50,6 +50,25 @@ def _host(host: str) -> str:
 
 
 @dataclass(frozen=True)
+class Payload:
+    """The hand's mass (kg) and centre of gravity from the flange (mm); set by every program,
+    because the controller's protective stops depend on it and the robot-state stream does
+    not carry the installation's payload to check it against."""
+
+    mass_kg: float
+    cog_mm: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        vals = [self.mass_kg, *self.cog_mm]
+        if len(self.cog_mm) != 3 or not all(math.isfinite(float(v)) for v in vals) or self.mass_kg < 0:
+            raise ValueError(f"payload must be a finite mass >= 0 kg and a 3-vector, got {self!r}")
+
+    def line(self) -> str:
+        cog = ", ".join(_num(c / 1000.0) for c in self.cog_mm)
+        return f"  set_payload({_num(self.mass_kg)}, [{cog}])"
+
+
+@dataclass(frozen=True)
 class Callback:
     """Where the script connects back to (the robot PC)."""
 
@@ -63,7 +82,8 @@ class Callback:
 
 
 def program(kind: str, trial_id: int, trajectory: Trajectory, rotvec_rad: Sequence[float],
-            callback: Callback, start_tolerance_mm: float, nonce: Optional[str] = None) -> str:
+            callback: Callback, start_tolerance_mm: float, nonce: Optional[str] = None,
+            payload: Optional[Payload] = None) -> str:
     """The URScript program that runs `trajectory` (from its first point) for `trial_id`.
 
     kind is "trial" (the U-path) or "home" (the return). The script refuses to move unless
@@ -88,8 +108,7 @@ def program(kind: str, trial_id: int, trajectory: Trajectory, rotvec_rad: Sequen
     pts = trajectory.points_mm
     name = f"softbo_{kind}_{trial_id}"
     host = _host(callback.host)
-    lines = [
-        f"def {name}():",
+    lines = [f"def {name}():"] + ([payload.line()] if payload is not None else []) + [
         f"  if point_dist(get_actual_tcp_pose(), {_pose(pts[0], rotvec_rad)}) > "
         f"{_num(start_tolerance_mm / 1000.0)}:",
         f'    textmsg("softbo: TCP not at the start point, {kind} {trial_id} not run")',
@@ -121,6 +140,7 @@ _F = r"(-?\d+\.\d{6})"
 _POSE = r"p\[" + r", ".join([_F] * 6) + r"\]"
 _RE = {
     "def": re.compile(r"def softbo_(trial|home)_([1-9]\d*)\(\):"),
+    "payload": re.compile(r"  set_payload\(" + _F + r", \[" + r", ".join([_F] * 3) + r"\]\)"),
     "check": re.compile(r"  if point_dist\(get_actual_tcp_pose\(\), " + _POSE + r"\) > " + _F + r":"),
     "msg_tcp": re.compile(r'    textmsg\("softbo: TCP not at the start point, (trial|home) ([1-9]\d*) not run"\)'),
     "halt": re.compile(r"    halt"),
@@ -145,6 +165,7 @@ class ParsedProgram:
     callback_port: int
     moves: List[Tuple[Tuple[float, ...], float, float]]   # (pose m/rad, a m/s^2, v m/s)
     nonce: Optional[str] = None       # of both report lines (None: a program without one)
+    payload: Optional[Tuple[float, ...]] = None   # mass (kg), cog x, y, z (m) of set_payload
 
     def points_mm(self) -> np.ndarray:
         """Start point then each move's target (mm)."""
@@ -172,6 +193,10 @@ def parse_program(text: str) -> ParsedProgram:
 
     m, _ = expect("def")
     kind, tid = m.group(1), int(m.group(2))
+    payload = None
+    if len(lines) > 1 and _RE["payload"].fullmatch(lines[1]):
+        m, _ = expect("payload")
+        payload = tuple(float(x) for x in m.groups())
     m, _ = expect("check")
     start_pose = tuple(float(x) for x in m.groups()[:6])
     tol = float(m.group(7))
@@ -226,7 +251,7 @@ def parse_program(text: str) -> ParsedProgram:
     rest = [line for _, line in it]
     if rest:
         raise ProgramRejected(f"text after the final end: {rest[0][:120]!r}")
-    return ParsedProgram(kind, tid, start_pose, tol, host, port, moves, nonce)
+    return ParsedProgram(kind, tid, start_pose, tol, host, port, moves, nonce, payload)
 
 
 # ---- stopping -----------------------------------------------------------------------------
