@@ -13,12 +13,7 @@ from softbo_ur5_driver.urscript import readiness
 from softbo_ur5_driver.urscript import robot_messages as rm
 from softbo_ur5_driver.urscript import robot_state as us
 
-FIXTURES = os.path.join(os.path.dirname(__file__), "fixtures")
-URSIM58 = os.path.join(FIXTURES, "urcl_ursim58_ur5e_robot_state.bin")
-CB2 = os.path.join(FIXTURES, "python_urx_cb2_packet.bin")
-URSIM58_POSE = (-0.14396865671352163, -0.43562006080319216, 0.2020300254283846,
-                -0.0012213596815925638, 3.1162765284819756, 0.038891915636886834)
-
+from ur_fakes import CB2, FIXTURES, URSIM58, URSIM58_POSE, patched_ursim58  # noqa: F401
 
 def _read(name):
     with open(os.path.join(FIXTURES, name), "rb") as f:
@@ -29,20 +24,6 @@ def _one_message(raw):
     msgs = list(us.StreamDecoder().feed(raw))
     assert len(msgs) == 1
     return msgs[0]
-
-
-def patched_ursim58(safety_mode=None, slider=None):
-    """The URSim 5.8 capture with its masterboard safety mode and/or slider replaced."""
-    raw = bytearray(open(URSIM58, "rb").read())
-    offset = 5
-    while offset < len(raw):
-        length, kind = struct.unpack_from(">iB", raw, offset)
-        if kind == us.SUB_MASTERBOARD_DATA and safety_mode is not None:
-            raw[offset + 5 + 60] = safety_mode
-        if kind == us.SUB_ROBOT_MODE_DATA and slider is not None:
-            struct.pack_into(">d", raw, offset + 5 + 17, slider)
-        offset += length
-    return bytes(raw)
 
 
 def test_ursim58_robot_state_decodes_with_urcls_values():

@@ -39,6 +39,7 @@ def _status(fake) -> dict:
                 "safety_mode": r.safety_mode, "robot_mode": r.robot_mode, "remote": r.remote,
                 "tcp_offset": list(r.tcp_offset), "payload": [r.payload[0], list(r.payload[1])],
                 "firmware": list(fake.firmware), "clients": len(fake._clients),
+                "connections": fake.connections,
                 "programs": len(fake.programs)}
 
 

@@ -65,6 +65,7 @@ class FakeController:
         self.programs: List[dict] = []
         self._clients: List[Client] = []
         self._refuse_until = 0.0
+        self.connections = 0              # accepted on the primary and secondary ports, ever
         self._runner: Optional[threading.Thread] = None
         self._cancel = threading.Event()
         self._stop_request = threading.Event()
@@ -182,6 +183,7 @@ class FakeController:
                 continue
             with self._lock:
                 self._clients.append(client)
+                self.connections += 1
             self.log(f"{'primary' if primary else 'secondary'} client connected from "
                      f"{addr[0]}:{addr[1]}{' (read-only: Local control)' if client.read_only else ''}")
             threading.Thread(target=self._read_programs, args=(client,), daemon=True).start()

@@ -166,15 +166,19 @@ class ControllerLink:
             with self._cond:
                 was = self._remote
                 self._remote, self._remote_error = remote, why
+                if remote and was is False:
+                    # A connection opened in Local control stays read-only: reopen it (no
+                    # program goes out on the old one: status is not ready until then).
+                    self._reopen.set()
                 self._cond.notify_all()
             if remote and was is False:
-                # A connection opened in Local control stays read-only: reopen it.
                 self._info("the robot is now in Remote control: reopening the primary interface")
-                self._reopen.set()
             self._stop.wait(REMOTE_POLL_S)
 
     def _snapshot_locked(self) -> Snapshot:
         fresh = time.monotonic() - self._state_time <= self._p["state_timeout_s"]
+        if self._reopen.is_set():
+            return Snapshot(False, "reopening the primary interface (it was read-only)")
         return Snapshot(self._connected or bool(self._firmware_error), self._last_error,
                         self._state.firmware, self._firmware_error, self._remote,
                         self._remote_error, self._state.mode, self._state.masterboard,
