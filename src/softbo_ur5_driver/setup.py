@@ -28,6 +28,7 @@ setup(
             'driver = softbo_ur5_driver.driver_node:main',
             'plan = softbo_ur5_driver.plan:main',
             'fake_controller = softbo_ur5_driver.fake_controller:main',
+            'check_robot = softbo_ur5_driver.check_robot:main',
         ],
     },
 )
