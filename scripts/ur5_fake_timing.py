@@ -100,7 +100,7 @@ def start_fake(path, state_hz, tick_s):
 def one_pass(path, state_hz, tick_s, trials, seed):
     proc, ports = start_fake(path, state_hz, tick_s)
     fake = argparse.Namespace(secondary_port=ports["secondary_port"], control_port=ports["control_port"])
-    params = {"robot_host": "127.0.0.1", "secondary_port": fake.secondary_port, "pc_host": "127.0.0.1",
+    params = {"robot_host": "127.0.0.1", "primary_port": ports["primary_port"], "pc_host": "127.0.0.1",
               "callback_port": _free_port(), "tool_rotvec_rad": list(path.rotvec_rad)}
     backend = URScriptBackend(params, None, logging.getLogger("timing"))
     watcher = StateWatcher(fake.secondary_port)

@@ -65,7 +65,8 @@ def test_full_trial_invalid_requests_and_busy(spawn, python_exe, fake, caller):
     assert [(p["kind"], p["trial_id"], p["accepted"]) for p in programs] == [("trial", 1, True), ("home", 1, True)]
     expected = urscript.program(urscript.TRIAL, 1, Trajectory.u_path(PATH, 900.0, 3700.0), PATH.rotvec_rad,
                                 urscript.Callback("127.0.0.1", callback_port), 5.0,
-                                nonce=urscript.parse_program(programs[0]["text"]).nonce)
+                                nonce=urscript.parse_program(programs[0]["text"]).nonce,
+                                payload=urscript.Payload(0.0))
     assert programs[0]["text"] == expected
 
     # Bad requests: refused with the reason, nothing sent.
@@ -113,7 +114,8 @@ def test_protective_stop_recovery_and_dropped_connection(spawn, python_exe, fake
     stopped_at = fake.cmd("status")["tcp_mm"]
 
     refused = caller.call(11, 900.0, 3700.0)
-    assert not refused.success and refused.message == "robot not ready: protective stop", refused.message
+    assert not refused.success and refused.message.startswith("robot not ready: protective stop"), \
+        refused.message
     assert refused.status == S.STATUS_NOT_READY and not refused.moved
     assert [p["trial_id"] for p in fake.programs()] == [10]
 

@@ -56,7 +56,7 @@ def driver_graph(spawn, python_exe):
     ports = json.loads(fake.output().strip().splitlines()[0])
     driver = spawn([executable('softbo_ur5_driver', 'driver'), '--ros-args',
                     '-p', 'backend:=urscript', '-p', 'urscript.robot_host:=127.0.0.1',
-                    '-p', f"urscript.secondary_port:={ports['secondary_port']}",
+                    '-p', f"urscript.primary_port:={ports['primary_port']}",
                     '-p', 'urscript.pc_host:=127.0.0.1',
                     '-p', 'urscript.callback_bind_host:=127.0.0.1',
                     '-p', f'urscript.callback_port:={free_port()}',

@@ -241,9 +241,11 @@ class URScriptBackend(Backend, ControllerLink):
         return stamps
 
     def _slowest_speed(self, from_mono: float, to_mono: float) -> float:
-        """The lowest speed slider / speed scaling in state packets read during the motion."""
+        """The lowest speed slider / speed scaling in state packets read during the motion
+        (speed scaling only from packets that say the program runs: it is 0.0 otherwise)."""
         with self._cond:
-            seen = [min(f, s) for t, f, s in (self._watch or []) if from_mono <= t <= to_mono]
+            seen = [min(f, f if s is None else s) for t, f, s in (self._watch or [])
+                    if from_mono <= t <= to_mono]
         return min(seen, default=1.0)
 
     def _wait_program_end(self, after_mono: float):

@@ -46,7 +46,8 @@ class ControllerLink:
         self._remote: Optional[bool] = None
         self._remote_error = "not asked yet"
         self.messages: List[Tuple[float, RobotMessage]] = []   # (monotonic time, message)
-        self._watch: Optional[List[Tuple[float, float, float]]] = None   # (mono, slider, scaling)
+        # (mono, slider, speed scaling or None while no program runs: the controller reports 0.0 then)
+        self._watch: Optional[List[Tuple[float, float, Optional[float]]]] = None
         return [threading.Thread(target=self._link_loop, name="ur-link", daemon=True),
                 threading.Thread(target=self._remote_loop, name="ur-dashboard", daemon=True)]
 
@@ -150,7 +151,8 @@ class ControllerLink:
             self._state_time = now
             mode = self._state.mode
             if self._watch is not None and mode is not None:
-                self._watch.append((now, mode.target_speed_fraction, mode.speed_scaling))
+                self._watch.append((now, mode.target_speed_fraction,
+                                    mode.speed_scaling if mode.is_program_running else None))
             self._cond.notify_all()
 
     # ---- Remote control (e-Series) ----------------------------------------------------------
