@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.mark.parametrize("mode, name", [(5, "SAFEGUARD_STOP"), (8, "VIOLATION")])
-def test_the_urisim58_capture_in_a_safety_stop_is_refused_before_anything_is_sent(
+def test_the_ursim58_capture_in_a_safety_stop_is_refused_before_anything_is_sent(
         spawn, python_exe, tmp_path, mode, name):
     capture = tmp_path / "ursim58.bin"
     capture.write_bytes(patched_ursim58(safety_mode=mode, slider=1.0))
