@@ -139,18 +139,21 @@ def report(s: readiness.Snapshot, p: Dict[str, object], velocity: float, acceler
     """Print the checks and the verdict; the exit code."""
     tcp = ([float(x) / 1000.0 for x in p["urscript.tcp_offset_mm"]]
            + [float(r) for r in p["urscript.tcp_rotvec_rad"]])
-    limits = (float(p["urscript.reduced_velocity_mm_s"]), float(p["urscript.reduced_acceleration_mm_s2"]))
+    limits = (float(p["urscript.reduced_velocity_mm_s"]),
+              float(p["urscript.reduced_acceleration_mm_s2"]))
     results = readiness.checks(s, tcp, velocity, acceleration, limits)
     if capture:
         results = [(n, "" if n == "remote control" else r) for n, r in results]
     values = _values(s, capture)
-    path = UPath(tuple(p["p_s_mm"]), float(p["d1_mm"]), float(p["d2_mm"]), tuple(p["tool_rotvec_rad"]))
+    path = UPath(tuple(p["p_s_mm"]), float(p["d1_mm"]), float(p["d2_mm"]),
+                 tuple(p["tool_rotvec_rad"]))
     tol = float(p["start_tolerance_mm"])
     if s.cartesian is not None and len(results) > 3:
         pose_mm = [1000.0 * x for x in s.cartesian.pose[:3]]
         dist = math.dist(pose_mm, path.p_s_mm)
-        values["TCP at P_S"] = (f"TCP [{pose_mm[0]:.1f}, {pose_mm[1]:.1f}, {pose_mm[2]:.1f}] mm, P_S "
-                                f"[{path.p_s_mm[0]:.1f}, {path.p_s_mm[1]:.1f}, {path.p_s_mm[2]:.1f}] mm: "
+        here = ", ".join(f"{c:.1f}" for c in pose_mm)
+        p_s = ", ".join(f"{c:.1f}" for c in path.p_s_mm)
+        values["TCP at P_S"] = (f"TCP [{here}] mm, P_S [{p_s}] mm: "
                                 f"{dist:.1f} mm apart (start_tolerance_mm {tol:g})")
         results.append(("TCP at P_S", "" if dist <= tol else
                         f"the TCP is {dist:.1f} mm from P_S (p_s_mm): move it to P_S on the teach "
@@ -163,16 +166,18 @@ def report(s: readiness.Snapshot, p: Dict[str, object], velocity: float, acceler
             print(f"  {'':<{w}}  NOT READY: {reason}", file=out)
     payload = urscript.Payload(float(p["urscript.payload_kg"]), tuple(p["urscript.payload_cog_mm"]))
     cog = ", ".join(f"{c:.1f}" for c in payload.cog_mm)
-    note = " (0 kg: set urscript.payload_kg to the soft hand's mass)" if payload.mass_kg == 0 else ""
+    note = (" (0 kg: set urscript.payload_kg to the soft hand's mass)"
+            if payload.mass_kg == 0 else "")
     print(f"  {'payload':<{w}}: set by every program: {payload.mass_kg:g} kg at [{cog}] mm "
           f"(urscript.payload_kg, payload_cog_mm){note}", file=out)
     try:
         traj = validate_request(1, velocity, acceleration, path, Limits())
-        text = urscript.program(urscript.TRIAL, 1, traj, path.rotvec_rad,
-                                urscript.Callback(str(p["urscript.pc_host"]), int(p["urscript.callback_port"])),
-                                tol, payload=payload)
+        callback = urscript.Callback(str(p["urscript.pc_host"]), int(p["urscript.callback_port"]))
+        text = urscript.program(urscript.TRIAL, 1, traj, path.rotvec_rad, callback, tol,
+                                payload=payload)
         print(f"program it would send for one trial at {velocity:g} mm/s, {acceleration:g} mm/s^2 "
-              f"(t_op {traj.t_op_s:.3f} s; each program carries a fresh nonce on its report lines):",
+              f"(t_op {traj.t_op_s:.3f} s; each program carries a fresh nonce on its report "
+              f"lines):",
               file=out)
         print("".join("    " + line + "\n" for line in text.splitlines()), end="", file=out)
     except (RequestRejected, ValueError) as exc:
@@ -186,13 +191,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="check_robot", description=__doc__.split("\n\n")[0])
     ap.add_argument("--robot-host", help="the controller's IP address")
     ap.add_argument("--capture", metavar="FILE", help="read recorded controller bytes instead")
-    ap.add_argument("--firmware", help="with --capture: the version, when the file has no version message")
-    ap.add_argument("--params", metavar="YAML", help="the driver's parameter file (p_s_mm, urscript.*)")
+    ap.add_argument("--firmware",
+                    help="with --capture: the version, when the file has no version message")
+    ap.add_argument("--params", metavar="YAML",
+                    help="the driver's parameter file (p_s_mm, urscript.*)")
     ap.add_argument("--primary-port", type=int, help="default: urscript.primary_port (30001)")
     ap.add_argument("--dashboard-port", type=int, help="default: urscript.dashboard_port (29999)")
     ap.add_argument("--velocity", type=float, default=100.0, help="the trial to check, mm/s")
     ap.add_argument("--acceleration", type=float, default=500.0, help="the trial to check, mm/s^2")
-    ap.add_argument("--timeout-s", type=float, default=5.0, help="longest wait for the robot state, s")
+    ap.add_argument("--timeout-s", type=float, default=5.0,
+                    help="longest wait for the robot state, s")
     args = ap.parse_args(argv)
     if bool(args.robot_host) == bool(args.capture):
         ap.error("give exactly one of --robot-host IP and --capture FILE")

@@ -81,7 +81,8 @@ def main(argv=None) -> int:
         except OSError as exc:
             ap.error(f"--replay: cannot read {args.replay}: {exc}")
         if len(replay) < 5 or replay[4] != 16 or int.from_bytes(replay[:4], "big") != len(replay):
-            ap.error(f"--replay: {args.replay} is not one ROBOT_STATE message (type 16, length first)")
+            ap.error(f"--replay: {args.replay} is not one ROBOT_STATE message "
+                     f"(type 16, length first)")
     try:
         fake = FakeController(args.host, args.secondary_port, args.control_port, args.tcp_mm,
                               args.rotvec_rad, args.state_hz, tick_s=args.tick_s,

@@ -3,8 +3,8 @@
 Knows URScript, not softbo: a program is `def name():` ... `end` with statements one a line:
 calls of the functions in FUNCTIONS (arguments positional or by keyword, defaults as in the
 URScript manual), `if <expr>:` [`else:`] ... `end`, and `halt`. Expressions: numbers,
-"strings", True/False, poses `p[x, y, z, rx, ry, rz]`, lists `[a, b, c]`, calls, `not`, comparisons, unary
-minus. Anything else (another function, a blend radius the fake cannot play, a second
+"strings", True/False, poses `p[x, y, z, rx, ry, rz]`, lists `[a, b, c]`, calls, `not`,
+comparisons, unary minus. Anything else (another function, a blend radius the fake cannot play, a second
 program after `end`) rejects the whole program before any of it runs, like a controller's
 compile error. Nothing here imports the driver's script generator or its strict parser.
 """

@@ -48,8 +48,9 @@ class Client:
 class FakeController:
     def __init__(self, host: str = "127.0.0.1", secondary_port: int = 30002, control_port: int = 30020,
                  tcp_mm=(250.0, -400.0, 150.0), rotvec_rad=(0.0, 3.141592653589793, 0.0),
-                 state_hz: float = 10.0, log=None, tick_s: float = 0.008, speed_fraction: float = 1.0,
-                 primary_port: int = 30001, dashboard_port: int = 29999,
+                 state_hz: float = 10.0, log=None, tick_s: float = 0.008,
+                 speed_fraction: float = 1.0, primary_port: int = 30001,
+                 dashboard_port: int = 29999,
                  firmware: Tuple[int, int, int] = (3, 15, 0), replay: Optional[bytes] = None):
         self._log_fn = log or (lambda msg: print(f"[fake_controller] {msg}", flush=True))
         self._lock = threading.RLock()
@@ -149,9 +150,9 @@ class FakeController:
 
     def emit(self, kind: str, *args):
         """A robot message to every primary-interface client (runner and dashboard call it)."""
-        data = {"text": wire.text_message, "key": wire.key_message,
-                "error": wire.error_code_message, "exception": wire.runtime_exception_message}[kind](*args)
-        self._send_to(data)
+        encode = {"text": wire.text_message, "key": wire.key_message,
+                  "error": wire.error_code_message, "exception": wire.runtime_exception_message}
+        self._send_to(encode[kind](*args))
 
     def _drop_client(self, c: Client):
         with self._lock:
@@ -185,7 +186,8 @@ class FakeController:
                 self._clients.append(client)
                 self.connections += 1
             self.log(f"{'primary' if primary else 'secondary'} client connected from "
-                     f"{addr[0]}:{addr[1]}{' (read-only: Local control)' if client.read_only else ''}")
+                     f"{addr[0]}:{addr[1]}"
+                     f"{' (read-only: Local control)' if client.read_only else ''}")
             threading.Thread(target=self._read_programs, args=(client,), daemon=True).start()
 
     def _read_programs(self, client: Client):
@@ -241,7 +243,8 @@ class FakeController:
 
     def _stop_program(self, client: Client):
         if self._read_only(client):
-            self._send_to(wire.error_code_message(210, LEVEL_VIOLATION, "read-only interface"), only=client)
+            self._send_to(wire.error_code_message(210, LEVEL_VIOLATION, "read-only interface"),
+                          only=client)
             return
         self.log("`stop program` received")
         self._stop_request.set()
@@ -250,14 +253,16 @@ class FakeController:
         if self._read_only(client):
             self._record(text, False, "C210: sent on a read-only interface (Local control)")
             self._send_to(wire.error_code_message(
-                210, LEVEL_VIOLATION, "Socket is read-only: the robot is in Local control"), only=client)
+                210, LEVEL_VIOLATION, "Socket is read-only: the robot is in Local control"),
+                only=client)
             return
         try:
             prog = parse(text)
         except ScriptError as exc:
             self._record(text, False, str(exc))
             if client.primary:
-                self._send_to(wire.runtime_exception_message(0, 0, f"compile_error: {exc}"), only=client)
+                self._send_to(wire.runtime_exception_message(0, 0, f"compile_error: {exc}"),
+                              only=client)
             return
         kind, trial_id = program_id(prog.name) or (prog.name, 0)
         entry = self._record(text, True, name=prog.name, kind=kind, trial_id=trial_id)

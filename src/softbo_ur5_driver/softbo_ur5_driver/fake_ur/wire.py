@@ -1,4 +1,5 @@
-"""The bytes a UR controller sends on its primary (30001) and secondary (30002) client interface, as the fake writes them.
+"""The bytes a UR controller sends on its primary (30001) and secondary (30002) client
+interface, as the fake writes them.
 
 Written from Universal Robots' client interface documentation ("Client Interfaces", the
 primary/secondary message tables of each software version), independently of the driver's
@@ -145,7 +146,8 @@ def error_code_message(code: int, level: int, text: str) -> bytes:
 def key_message(title: str, text: str) -> bytes:
     # int32 code, int32 argument, uint8 title length, title, text.
     raw = title.encode()
-    return _robot_message(ROBOT_MESSAGE_KEY, struct.pack(">iiB", 0, 0, len(raw)) + raw + text.encode())
+    return _robot_message(ROBOT_MESSAGE_KEY,
+                          struct.pack(">iiB", 0, 0, len(raw)) + raw + text.encode())
 
 
 def runtime_exception_message(line: int, column: int, text: str) -> bytes:

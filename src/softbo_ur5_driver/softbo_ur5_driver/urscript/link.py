@@ -46,7 +46,7 @@ class ControllerLink:
         self._remote: Optional[bool] = None
         self._remote_error = "not asked yet"
         self.messages: List[Tuple[float, RobotMessage]] = []   # (monotonic time, message)
-        # (mono, slider, speed scaling or None while no program runs: the controller reports 0.0 then)
+        # (mono, slider, speed scaling or None while no program runs: it is 0.0 then)
         self._watch: Optional[List[Tuple[float, float, Optional[float]]]] = None
         return [threading.Thread(target=self._link_loop, name="ur-link", daemon=True),
                 threading.Thread(target=self._remote_loop, name="ur-dashboard", daemon=True)]

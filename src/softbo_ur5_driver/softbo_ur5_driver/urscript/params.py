@@ -31,13 +31,14 @@ PARAMETERS = {
     "start_timeout_s": (5.0, "a sent program must report 'started' within this, s"),
     "reconnect_backoff_initial_s": (0.5, "first wait before reconnecting after a drop, s; doubles"),
     "reconnect_backoff_max_s": (5.0, "longest wait between reconnection attempts, s (>= the initial wait)"),
-    "stop_ack_timeout_s": (3.0, "after `stop program`, wait at most this for the robot state to show "
-                           "no program running or paused and the TCP still, s"),
+    "stop_ack_timeout_s": (3.0, "after `stop program`, wait at most this for the robot state to "
+                           "show no program running or paused and the TCP still, s"),
     "unsupported_retry_s": (60.0, "after finding firmware softbo does not support, look again only "
                             "after this, s"),
-    "tcp_offset_mm": Spec([0.0, 0.0, 0.0], "the installation's TCP offset from the flange the driver "
-                          "expects, mm (Installation > General > TCP on the pendant); a trial is "
-                          "refused while the controller reports another", "double3", max_abs=2000.0),
+    "tcp_offset_mm": Spec([0.0, 0.0, 0.0], "the installation's TCP offset from the flange the "
+                          "driver expects, mm (Installation > General > TCP on the pendant); a "
+                          "trial is refused while the controller reports another", "double3",
+                          max_abs=2000.0),
     "tcp_rotvec_rad": Spec([0.0, 0.0, 0.0], "the installation's TCP rotation the driver expects "
                            "(rotation vector, rad)", "double3", max_abs=6.3),
     "payload_kg": (0.0, "mass of the soft hand and what it holds, kg; every program sets it with "

@@ -60,7 +60,8 @@ class Payload:
 
     def __post_init__(self):
         vals = [self.mass_kg, *self.cog_mm]
-        if len(self.cog_mm) != 3 or not all(math.isfinite(float(v)) for v in vals) or self.mass_kg < 0:
+        finite = all(math.isfinite(float(v)) for v in vals)
+        if len(self.cog_mm) != 3 or not finite or self.mass_kg < 0:
             raise ValueError(f"payload must be a finite mass >= 0 kg and a 3-vector, got {self!r}")
 
     def line(self) -> str:

@@ -73,8 +73,9 @@ def checks(s: Snapshot, tcp_offset_m_rad: Sequence[float], velocity_mm_s: float 
     out.append(("firmware", ""))
     if s.firmware.e_series:
         if s.remote is None:
-            out.append(("remote control", f"cannot tell whether the robot is in Remote control: "
-                                          f"{s.remote_error or 'no answer from the dashboard server'}"))
+            why = s.remote_error or "no answer from the dashboard server"
+            out.append(("remote control",
+                        f"cannot tell whether the robot is in Remote control: {why}"))
         elif not s.remote:
             out.append(("remote control", "the robot is in Local control: switch it to Remote "
                                           "control on the teach pendant (top right icon)"))
@@ -150,8 +151,8 @@ def _tcp_reason(cart: Optional[CartesianInfo], expected: Sequence[float]) -> str
     if off_mm <= TCP_OFFSET_TOL_MM and off_rad <= TCP_OFFSET_TOL_RAD:
         return ""
     return (f"the installation's TCP is {tcp_offset_text(got)}, the driver expects "
-            f"{tcp_offset_text(expected)} (urscript.tcp_offset): set the same TCP in Installation > "
-            f"General > TCP on the pendant, or correct the parameter")
+            f"{tcp_offset_text(expected)} (urscript.tcp_offset): set the same TCP in "
+            f"Installation > General > TCP on the pendant, or correct the parameter")
 
 
 def first_reason(results: List[Tuple[str, str]]) -> str:

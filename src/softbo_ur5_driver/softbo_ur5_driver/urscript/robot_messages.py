@@ -75,7 +75,8 @@ class RobotMessage:
             level = LEVEL_NAMES.get(self.level, str(self.level))
             return f"controller error C{self.code} ({level}): {self.text}"
         if self.kind == RUNTIME_EXCEPTION:
-            return f"controller runtime exception at line {self.line}, column {self.column}: {self.text}"
+            return (f"controller runtime exception at line {self.line}, column {self.column}: "
+                    f"{self.text}")
         if self.kind == KEY:
             return f"controller: {self.title} {self.text}"
         return f"controller: {self.text}"
@@ -104,7 +105,8 @@ def decode_robot_message(body: bytes) -> RobotMessage:
                                 text=_text(p[9 + n:]))
         if kind == RUNTIME_EXCEPTION:
             line, column = struct.unpack_from(">ii", p)
-            return RobotMessage(kind, timestamp, source, line=line, column=column, text=_text(p[8:]))
+            return RobotMessage(kind, timestamp, source, line=line, column=column,
+                                text=_text(p[8:]))
         if kind == SAFETY_MODE:
             code, _arg, mode = struct.unpack_from(">iiB", p)
             return RobotMessage(kind, timestamp, source, code=code, safety_mode=mode)

@@ -198,7 +198,7 @@ def _sub(kind: int, payload: bytes) -> bytes:
 def encode_robot_state(mode: RobotModeData, cartesian: Optional[CartesianInfo] = None,
                        reserved: bytes = b"\x00",
                        extra_subpackages: List[Tuple[int, bytes]] = ()) -> bytes:
-    """One ROBOT_STATE message (type 16) with ROBOT_MODE_DATA (3.5 layout), extras, CARTESIAN_INFO."""
+    """One ROBOT_STATE message (type 16): ROBOT_MODE_DATA (3.5 layout), extras, CARTESIAN_INFO."""
     body = _sub(SUB_ROBOT_MODE_DATA, _MODE_32.pack(
         int(mode.timestamp), mode.is_real_robot_connected, mode.is_real_robot_enabled,
         mode.is_robot_power_on, mode.is_emergency_stopped, mode.is_protective_stopped,
@@ -208,7 +208,8 @@ def encode_robot_state(mode: RobotModeData, cartesian: Optional[CartesianInfo] =
     for kind, payload in extra_subpackages:
         body += _sub(kind, payload)
     if cartesian is not None:
-        body += _sub(SUB_CARTESIAN_INFO, struct.pack(">12d", *cartesian.pose, *cartesian.tcp_offset))
+        body += _sub(SUB_CARTESIAN_INFO,
+                     struct.pack(">12d", *cartesian.pose, *cartesian.tcp_offset))
     return _HEADER.pack(len(body) + 5, MSG_ROBOT_STATE) + body
 
 
@@ -228,8 +229,10 @@ def decode_robot_mode(payload: bytes, firmware: Optional[Firmware] = None) -> Ro
     layout = firmware.mode_layout() if firmware is not None else (
         "1.x" if n < MODE_BYTES["3.0"] else "3.0" if n < MODE_BYTES["3.2"] else "3.2")
     if layout == "1.x":
-        found = f"firmware {firmware}" if firmware else f"a {n}-byte ROBOT_MODE_DATA (firmware 1.x, CB2)"
-        raise UnsupportedFirmware(f"controller sends {found}: not supported; softbo supports {SUPPORTED}")
+        found = (f"firmware {firmware}" if firmware else
+                 f"a {n}-byte ROBOT_MODE_DATA (firmware 1.x, CB2)")
+        raise UnsupportedFirmware(f"controller sends {found}: not supported; softbo supports "
+                                  f"{SUPPORTED}")
     need = MODE_BYTES[layout]
     if layout == "3.5":
         need = MODE_BYTES["3.2"]     # the reserved byte is not read
