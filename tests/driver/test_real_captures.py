@@ -129,3 +129,24 @@ def test_each_firmware_layout_decodes(version, size):
     assert state.mode.target_speed_fraction == 0.5 and state.mode.speed_scaling == 0.25
     assert state.masterboard.safety_mode == 5 and state.cartesian.pose[:3] == (0.1, 0.2, 0.3)
     assert state.cartesian.tcp_offset == ((0.0,) * 6 if version < (3, 1) else (0.0, 0.0, 0.1, 0.0, 0.0, 0.0))
+
+
+# URCL include/ur_client_library/ur/datatypes.h (commit in fixtures/README.md): RobotMode and
+# SafetyMode as UR numbers them.
+URCL_ROBOT_MODE = {-1: "NO_CONTROLLER", 0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING",
+                   3: "POWER_OFF", 4: "POWER_ON", 5: "IDLE", 6: "BACKDRIVE", 7: "RUNNING",
+                   8: "UPDATING_FIRMWARE"}
+URCL_SAFETY_MODE = {1: "NORMAL", 2: "REDUCED", 3: "PROTECTIVE_STOP", 4: "RECOVERY",
+                    5: "SAFEGUARD_STOP", 6: "SYSTEM_EMERGENCY_STOP", 7: "ROBOT_EMERGENCY_STOP",
+                    8: "VIOLATION", 9: "FAULT", 10: "VALIDATE_JOINT_ID", 11: "UNDEFINED_SAFETY_MODE",
+                    12: "AUTOMATIC_MODE_SAFEGUARD_STOP", 13: "SYSTEM_THREE_POSITION_ENABLING_STOP",
+                    14: "TP_THREE_POSITION_ENABLING_STOP", 15: "IMMI_EMERGENCY_STOP",
+                    16: "IMMI_SAFEGUARD_STOP", 17: "PROFISAFE_WAITING_FOR_PARAMETERS",
+                    18: "PROFISAFE_AUTOMATIC_MODE_SAFEGUARD_STOP", 19: "PROFISAFE_SAFEGUARD_STOP",
+                    20: "PROFISAFE_EMERGENCY_STOP", 22: "SAFETY_API_SAFEGUARD_STOP"}
+
+
+def test_mode_numbers_match_urcls_datatypes():
+    assert {(k if k >= 0 else k & 0xFF): v for k, v in URCL_ROBOT_MODE.items()} == us.ROBOT_MODE_NAMES
+    assert URCL_SAFETY_MODE == us.SAFETY_MODE_NAMES
+    assert (us.ROBOT_MODE_RUNNING, us.SAFETY_NORMAL, us.SAFETY_REDUCED) == (7, 1, 2)

@@ -115,9 +115,13 @@ class URScriptBackend(Backend, ControllerLink):
             return BackendStatus(False, "the driver is stopping (stop() was called)")
         snap = self._snapshot_locked()
         reason = readiness.first_reason(self.checks_locked(velocity_mm_s, acceleration_mm_s2))
-        # Reconnecting, or waiting for the first state: likely to clear by itself.
+        # Reconnecting, waiting for the first state or the first Remote-control answer: likely
+        # to clear by itself.
+        first_remote = (snap.firmware is not None and snap.firmware.e_series
+                        and snap.remote is None and snap.remote_error == "not asked yet")
         transient = bool(reason) and not snap.firmware_error and (
-            not snap.connected or snap.mode is None or not snap.fresh or snap.firmware is None)
+            not snap.connected or snap.mode is None or not snap.fresh or snap.firmware is None
+            or first_remote)
         return BackendStatus(not reason, reason, transient=transient)
 
     def checks_locked(self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0):
