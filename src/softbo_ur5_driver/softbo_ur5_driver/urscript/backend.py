@@ -213,7 +213,9 @@ class URScriptBackend(Backend, ControllerLink):
             started = self._wait_for(lambda: self._server.find("started", trial_id) or stop_seen(),
                                      self._p["start_timeout_s"], f"the {kind} program to start")
         if isinstance(started, str):
-            raise NotReady(f"{started} before the {kind} program started")
+            # The controller's own words say what happened; a stop gets its moment added.
+            own = started.startswith(("controller", "the controller"))
+            raise NotReady(started if own else f"{started} before the {kind} program started")
         if not started:
             # It may still start late: make sure it does not.
             self._stop_robot("no 'started' report")
