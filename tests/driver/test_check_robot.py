@@ -25,6 +25,7 @@ STATES = [
     # (firmware, control commands, first reason)
     ("3.15", [], None),
     ("5.11", [], None),
+    ("5.5", [], None),             # before 5.6: no Local/Remote switch, no such dashboard command
     ("5.11", ["local"], "NOT READY: the robot is in Local control: switch it to Remote control"),
     ("3.15", ["robot_mode POWER_OFF"], "NOT READY: robot mode is POWER_OFF, not RUNNING"),
     ("3.15", ["robot_mode IDLE"], "NOT READY: robot mode is IDLE, not RUNNING"),
