@@ -39,7 +39,7 @@ from ..geometry import Trajectory
 from ..parameters import Spec
 from .callback import CallbackServer
 from .link import ControllerLink
-from .robot_messages import KEY, PROGRAM_STOPPED, TEXT, RobotMessage
+from .robot_messages import KEY, PROGRAM_STOPPED, TEXT
 
 FULL_SPEED = readiness.FULL_SPEED
 # The primary interface's command that stops the running program (URCL commandStop).
