@@ -229,8 +229,11 @@ class URScriptBackend(Backend, ControllerLink):
         with self._cond:
             arrived = self._wait_for(lambda: self._server.find(end_word, trial_id) or stop_seen(),
                                      timeout_s, f"the {kind} program's arrival")
+            robot_stop = isinstance(arrived, str) and arrived == self._stop_reason_locked()
         if isinstance(arrived, str):
-            raise ProtectiveStop(arrived)
+            # A protective or emergency stop needs a person; the controller's other words
+            # (a runtime exception, a refusal) end the motion as an abort.
+            raise (ProtectiveStop if robot_stop else MotionAborted)(arrived)
         if not arrived:
             self._stop_robot("motion timeout")
             raise MotionAborted(f"no arrival within {timeout_s:.2f} s (expected {trajectory.t_op_s:.2f} s)")
