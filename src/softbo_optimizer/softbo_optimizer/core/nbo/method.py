@@ -13,6 +13,12 @@ believed regret statistic is below epsilon_s.
 
 Everything a decision depends on is either the data or stored in the state (the last fitted
 hyperparameters, the belief, the generator entropy), so a resumed optimiser decides the same.
+Saved states carry a version (state.py converts older ones).
+
+Only the options that ship are here. The variants measured and rejected (other acquisitions,
+a selection phase, a linear trend, ...) live in scripts/nbo_variants.py, which subclasses this
+class through the hooks below (_features, _data, _fit, _posterior, _recommend, _inflation,
+_design_inputs, _acquire, _knowledge_gradient); scripts/nbo-screen runs them.
 """
 from __future__ import annotations
 
@@ -24,35 +30,20 @@ import numpy as np
 from ..acquisition import argmin_random_ties
 from ..motion_time import path_time_s
 from ..optimizer import Optimizer
-from .acquisition import (augmented_ei, knowledge_gradient, knowledge_gradient_star, maximin_next,
-                          ocba_next, thompson)
+from .acquisition import knowledge_gradient_star, maximin_next
 from .features import features
-from .model import PRIOR_SETTING_SD, TRANSFORMS, Data, Posterior, fit
+from .model import Data, Posterior, fit
+from .state import STATE_VERSION, current_state
 from .stopping import STATISTICS, belief, regret_draws, should_stop
-
-
-#: kg* (default): knowledge gradient per trial over 1, 3 or 9 trials; kg: plain one-trial KG;
-#: ts: Thompson sampling; lcb: mean - beta S.D.; aei: augmented expected improvement.
-ACQUISITIONS = ("kg*", "kg", "ts", "lcb", "aei")
-
-
-#: Options added after the first saved campaigns, with the value that reproduces the behaviour
-#: of a state saved without them (a missing key must not silently take a newer default).
-LEGACY_OPTIONS = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
-                  "select_share": 1.0, "recommend_kappa": 0.0,
-                  "linear_trend": False, "known_motion_time": False}
 
 
 class NBOOptimizer(Optimizer):
     method = "nbo"
+    #: epsilon_s, budget_trials (and min_trials, stop_statistic) are the lab's stopping rule;
+    #: known_motion_time with path_d1_mm / path_d2_mm the lab's U path (the driver's d1_mm, d2_mm).
     DEFAULTS = {"epsilon_s": 0.05, "stop_statistic": "mean", "budget_trials": 60,
-                "min_trials": 20, "n_init": 8, "use_v_over_a": True, "calibrate": True,
-                "acquisition": "kg*", "confirm_trials": 2, "transform": "relative", "beta": 2.0,
-                "design_space": "features", "ts_every": 0, "prior_length": 0.25,
-                "noise_shrink_dof": 0.0, "prior_setting_sd": PRIOR_SETTING_SD,
-                "select_from": 0, "select_top_k": 4, "select_share": 1.0, "recommend_kappa": 0.0,
-                "linear_trend": False, "known_motion_time": True, "path_d1_mm": 200.0,
-                "path_d2_mm": 500.0}
+                "min_trials": 20, "n_init": 8, "confirm_trials": 2, "known_motion_time": True,
+                "path_d1_mm": 200.0, "path_d2_mm": 500.0}
 
     def _setup(self):
         o = self.options
@@ -61,31 +52,18 @@ class NBOOptimizer(Optimizer):
             raise ValueError(f"epsilon_s must be a finite number of seconds >= 0, got {o['epsilon_s']!r}")
         if o["stop_statistic"] not in STATISTICS:
             raise ValueError(f"stop_statistic must be one of {STATISTICS}, got {o['stop_statistic']!r}")
-        for key, low in (("budget_trials", 1), ("min_trials", 0), ("n_init", 1), ("select_from", 0),
-                         ("select_top_k", 2)):
+        for key, low in (("budget_trials", 1), ("min_trials", 0), ("n_init", 1),
+                         ("confirm_trials", 0)):
             if int(o[key]) != o[key] or int(o[key]) < low:
                 raise ValueError(f"{key} must be an integer >= {low}, got {o[key]!r}")
-        for key, allowed in (("acquisition", ACQUISITIONS), ("transform", TRANSFORMS),
-                             ("design_space", ("features", "va"))):
-            if o[key] not in allowed:
-                raise ValueError(f"{key} must be one of {allowed}, got {o[key]!r}")
-        if not (math.isfinite(float(o["noise_shrink_dof"])) and float(o["noise_shrink_dof"]) >= 0):
-            raise ValueError(f"noise_shrink_dof must be a finite number >= 0, got {o['noise_shrink_dof']!r}")
-        if not (math.isfinite(float(o["recommend_kappa"])) and float(o["recommend_kappa"]) >= 0):
-            raise ValueError(f"recommend_kappa must be a finite number >= 0, got {o['recommend_kappa']!r}")
-        if not 0.0 < float(o["select_share"]) <= 1.0:
-            raise ValueError(f"select_share must be in (0, 1], got {o['select_share']!r}")
-        for key in ("prior_length", "prior_setting_sd", "path_d1_mm", "path_d2_mm"):
+        for key in ("path_d1_mm", "path_d2_mm"):
             if not (math.isfinite(float(o[key])) and float(o[key]) > 0):
                 raise ValueError(f"{key} must be a finite number > 0, got {o[key]!r}")
-        if o["known_motion_time"] and o["transform"] != "relative":
-            raise ValueError("known_motion_time needs transform='relative' (the motion time adds to "
-                             f"the cycle time in seconds, not on the log scale), got {o['transform']!r}")
         # The motion time of the U path is computed, not measured: only the ringing is left for
         # the GP to learn (docs/optimizer.md, round 4).
         d1, d2 = float(o["path_d1_mm"]), float(o["path_d2_mm"])
         self._t_op_s = path_time_s(self.domain, (d1, d2, d1)) if o["known_motion_time"] else None
-        self.x = features(self.domain, bool(o["use_v_over_a"]))
+        self.x = self._features()
         self._theta: Optional[np.ndarray] = None
         self._belief: Optional[dict] = None
         self._post: Optional[Posterior] = None
@@ -95,8 +73,18 @@ class NBOOptimizer(Optimizer):
         self._entropy = int(self.rng.integers(2 ** 62))
 
     # --- the model -------------------------------------------------------------------------
+    def _features(self) -> np.ndarray:
+        return features(self.domain)
+
     def _data(self) -> Data:
-        return Data.from_trials(self._obs_index, self._obs_value, self.options["transform"])
+        return Data.from_trials(self._obs_index, self._obs_value)
+
+    def _fit(self, data: Data) -> np.ndarray:
+        return fit(self.x, data, start=self._theta, offset=self._offset(data),
+                   restart=self.n_told % 5 == 0)
+
+    def _posterior(self, data: Data) -> Posterior:
+        return Posterior(self.x, data, self._theta, self._offset(data))
 
     def posterior(self):
         """(mean_s, std_s) of each setting's mean cycle time, as proposed/BA's posterior() gives.
@@ -113,9 +101,7 @@ class NBOOptimizer(Optimizer):
         if self._theta is None:
             return None
         if self._post_n != self.n_told:
-            data = self._data()
-            self._post = Posterior(self.x, data, self._theta,
-                                   float(self.options["noise_shrink_dof"]), self._offset(data))
+            self._post = self._posterior(self._data())
             self._post_n = self.n_told
         return self._post
 
@@ -132,20 +118,19 @@ class NBOOptimizer(Optimizer):
         return None if self._t_op_s is None else float(self._t_op_s[self.domain.index_of(setting)])
 
     def _recommend(self, post: Posterior) -> int:
+        """The tried setting with the lowest posterior mean (-1 if none is tried and allowed)."""
         tried = (self._counts > 0) & self._allowed
         if not tried.any():
             return -1
-        score = post.mean + float(self.options["recommend_kappa"]) * np.sqrt(post.var)
-        return int(np.flatnonzero(tried)[np.argmin(score[tried])])
+        return int(np.flatnonzero(tried)[np.argmin(post.mean[tried])])
+
+    def _inflation(self, post: Posterior) -> float:
+        """Variance inflation of the stopping belief: the model's leave-one-out calibration."""
+        return post.calibration_factor()
 
     def _after_tell(self, index, value):
         if self.n_told >= int(self.options["n_init"]) and np.count_nonzero(self._counts) >= 2:
-            data = self._data()
-            self._theta = fit(self.x, data, start=self._theta, offset=self._offset(data),
-                              restart=self.n_told % 5 == 0,
-                              prior_length=float(self.options["prior_length"]),
-                              prior_setting_sd=float(self.options["prior_setting_sd"]),
-                              trend=bool(self.options["linear_trend"]))
+            self._theta = self._fit(self._data())
             self._post_n = -1
             post = self.model()
             o = self.options
@@ -153,7 +138,7 @@ class NBOOptimizer(Optimizer):
                                                           or float(o["epsilon_s"]) == 0):
                 self._check_stop()
                 return      # the belief is only needed once a stopping rule may fire
-            inflate = post.calibration_factor() if self.options["calibrate"] else 1.0
+            inflate = self._inflation(post)
             rec = self._recommend(post)
             rng = np.random.default_rng([self._entropy, self.n_told])
             draws = regret_draws(post, rec, inflate, rng)
@@ -176,67 +161,41 @@ class NBOOptimizer(Optimizer):
             self._stop_rule = "budget" if reason.startswith("trial budget") else "epsilon"
 
     # --- decisions -------------------------------------------------------------------------
+    def _design_inputs(self) -> np.ndarray:
+        """Where the space-filling start measures distance: the GP inputs themselves."""
+        return self.x
+
     def _propose(self):
         tried = self._counts > 0
         post = self.model() if self.n_told >= int(self.options["n_init"]) else None
         if post is None:
-            # Space filling in (v, a) itself: in the log(v/a) input the slow settings are far
-            # apart and the fast ones crowded, so a design there would waste trials on slow ones.
-            xd = self.x[:, :2] if self.options["design_space"] == "va" else self.x
-            return maximin_next(xd, tried, self._allowed, self.rng), {}
-        t_all = post.expected_t_cy_s()
+            return maximin_next(self._design_inputs(), tried, self._allowed, self.rng), {}
         rec = self._recommend(post)
         if rec >= 0 and self._counts[rec] < int(self.options["confirm_trials"]):
             # The recommendation is re-measured until it has confirm_trials trials: a lucky
             # single trial cannot stay the answer, and repeats are what pin the noise down.
-            return rec, {"acquisition_value": float("nan"), "posterior_mean_s": float(t_all[rec]),
-                         "posterior_std_s": float(post.std_s()[rec])}
-        if self._selection_turn():
-            i = self._select(post)
-            return i, {"acquisition_value": float("nan"), "posterior_mean_s": float(t_all[i]),
-                       "posterior_std_s": float(post.std_s()[i])}
-        every = int(self.options["ts_every"])
-        if self.options["acquisition"] == "ts" or (every > 0 and self.n_told % every == 0):
-            i = thompson(post.mean, post.cov, self._allowed, self.rng)
-            return i, {"posterior_mean_s": float(t_all[i]),
-                       "posterior_std_s": float(post.std_s()[i])}
-        if self.options["acquisition"] == "lcb":
-            a = post.mean - float(self.options["beta"]) * np.sqrt(post.var)
-            i = argmin_random_ties(a, self.rng, self._allowed)
-            return i, {"acquisition_value": float(a[i]), "posterior_mean_s": float(t_all[i]),
-                       "posterior_std_s": float(post.std_s()[i])}
-        if self.options["acquisition"] == "aei":
-            a = augmented_ei(post.mean, post.var, post.noise_var, tried & self._allowed)
-            i = argmin_random_ties(-a, self.rng, self._allowed)
-            return i, {"acquisition_value": float(a[i]), "posterior_mean_s": float(t_all[i]),
-                       "posterior_std_s": float(post.std_s()[i])}
+            return rec, self._decision(post, rec, float("nan"))
+        return self._acquire(post, tried)
+
+    def _decision(self, post: Posterior, i: int, value: float) -> dict:
+        """What last_decision shows for a choice of setting i by the model."""
+        return {"acquisition_value": value, "posterior_mean_s": float(post.expected_t_cy_s()[i]),
+                "posterior_std_s": float(post.std_s()[i])}
+
+    def _knowledge_gradient(self, post: Posterior, tried: np.ndarray, cand: np.ndarray):
+        return knowledge_gradient_star(post.mean, post.cov, post.noise_var_at[cand], tried, cand)
+
+    def _acquire(self, post: Posterior, tried: np.ndarray):
+        """KG* over the allowed settings; flat to round-off: the lowest 2-sigma bound."""
         cand = np.flatnonzero(self._allowed)
-        kg_fn = knowledge_gradient_star if self.options["acquisition"] == "kg*" else knowledge_gradient
-        kg = kg_fn(post.mean, post.cov, post.noise_var_at[cand], tried & self._allowed, cand)
+        kg = self._knowledge_gradient(post, tried & self._allowed, cand)
         if float(kg.max()) > 1e-12:
             i = int(cand[argmin_random_ties(-kg, self.rng)])
             value = float(kg[np.searchsorted(cand, i)])
         else:   # KG flat to round-off: take the lowest 2-sigma bound instead of a blind draw
             i = argmin_random_ties(post.mean - 2.0 * np.sqrt(post.var), self.rng, self._allowed)
             value = 0.0
-        return i, {"acquisition_value": value, "posterior_mean_s": float(t_all[i]),
-                   "posterior_std_s": float(post.std_s()[i])}
-
-    def _selection_turn(self) -> bool:
-        """From select_from trials on, a share select_share of the trials is spent on selection."""
-        start, share = int(self.options["select_from"]), float(self.options["select_share"])
-        if start <= 0 or self.n_told < start:
-            return False
-        k = self.n_told - start
-        return math.floor((k + 1) * share) > math.floor(k * share)
-
-    def _select(self, post: Posterior) -> int:
-        """OCBA among the top-k tried settings by posterior mean (acquisition.ocba_next)."""
-        tried = np.flatnonzero((self._counts > 0) & self._allowed)
-        top = tried[np.argsort(post.mean[tried], kind="stable")[:int(self.options["select_top_k"])]]
-        if top.size < 2:
-            return int(top[0])
-        return ocba_next(post.mean, post.noise_var_at, self._counts, top)
+        return i, self._decision(post, i, value)
 
     # --- results ---------------------------------------------------------------------------
     def _best_index(self) -> int:
@@ -266,12 +225,13 @@ class NBOOptimizer(Optimizer):
                 "noise_sd_s": b.get("noise_sd_s")}
 
     # --- state -----------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "version": STATE_VERSION}
+
     @classmethod
     def from_state(cls, state: dict) -> "NBOOptimizer":
-        """A state saved before an option existed resumes with the value that version used."""
-        if isinstance(state, dict) and isinstance(state.get("options"), dict):
-            state = {**state, "options": {**LEGACY_OPTIONS, **state["options"]}}
-        return super().from_state(state)
+        """Any saved nbo state this code can resume exactly (state.py converts older versions)."""
+        return super().from_state(current_state(state))
 
     def _extra_state(self) -> dict:
         return {"theta": None if self._theta is None else [float(v) for v in self._theta],
