@@ -37,6 +37,20 @@ def test_registered_with_options_a_ros_parameter_can_carry():
         make_optimizer("nbo", Domain.eq28(), seed=1, m_th=10)
 
 
+def test_only_the_shipped_options_are_nbo_options():
+    # The variants measured and rejected are scripts/nbo_variants.py's, not the package's.
+    assert set(default_options("nbo")) == {
+        "max_failures_per_setting", "max_trials", "epsilon_s", "stop_statistic", "budget_trials",
+        "min_trials", "n_init", "confirm_trials", "known_motion_time", "path_d1_mm", "path_d2_mm"}
+    for key, value in (("acquisition", "lcb"), ("linear_trend", True), ("select_from", 25),
+                       ("noise_shrink_dof", 4.0), ("ts_every", 3), ("design_space", "va"),
+                       ("recommend_kappa", 1.0), ("transform", "log")):
+        with pytest.raises(ValueError, match=f"unknown option.*{key}"):
+            make_optimizer("nbo", Domain.eq28(), seed=1, **{key: value})
+    with pytest.raises(ValueError, match="confirm_trials must be an integer >= 0"):
+        make_optimizer("nbo", Domain.eq28(), seed=1, confirm_trials=-1)
+
+
 @pytest.mark.slow   # whole campaigns, a GP fit at every tell: seconds each
 def test_same_seed_same_campaign_other_seed_other_campaign(world):
     runs = [_drive(make_optimizer("nbo", world.domain, seed=s), world, np.random.default_rng(4), 25)
@@ -134,11 +148,8 @@ def test_the_known_motion_time_is_the_drivers_u_path_time_and_follows_the_path_o
         assert other.motion_time_s(setting) == pytest.approx(
             t_op_s(UPath(d1_mm=150.0, d2_mm=650.0), *s), abs=1e-9)
     assert make_optimizer("nbo", d, seed=0, known_motion_time=False).motion_time_s(d.setting(0)) is None
-    with pytest.raises(ValueError, match="known_motion_time needs transform='relative'"):
-        make_optimizer("nbo", d, seed=0, transform="log")
     with pytest.raises(ValueError, match="path_d1_mm must be a finite number > 0"):
         make_optimizer("nbo", d, seed=0, path_d1_mm=0.0)
-    assert make_optimizer("nbo", d, seed=0, transform="log", known_motion_time=False)
 
 
 def test_model_takes_over_after_eight_space_filling_settings(world):

@@ -37,3 +37,13 @@ def test_the_suite_is_averaged_and_bad_options_are_one_line():
     assert r.returncode != 0 and "nbo option" in r.stderr and "Traceback" not in r.stderr
     r = run("--set", "transform=sqrt", "--experiments", 2)
     assert r.returncode != 0 and "transform must be one of" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_screened_variant_is_set_like_an_option_and_named_in_the_header():
+    r = run("--landscapes", "mujoco_world", "--experiments", 2, "--budget", 10, "--workers", 1,
+            "--set", "known_motion_time=false", "--set", "linear_trend=true",
+            "--set", "acquisition=lcb")
+    assert r.returncode == 0, r.stderr
+    assert "'linear_trend': True" in r.stdout and "'acquisition': 'lcb'" in r.stdout
+    (row,) = _rows(r.stdout)[1:]
+    assert row[0].strip() == "mujoco_world" and float(row[1]) >= 0.0

@@ -27,6 +27,9 @@ SMOKE = {
     "nbo-screen": (["--landscapes", "mujoco_world", "--experiments", "2", "--budget", "15",
                     "--workers", "1"],
                    ["mujoco_world"], 300),
+    # The screened variants of nbo that nbo-screen imports: it lists them; the model imports.
+    "nbo_variants.py": ([], ["linear_trend = False"], 60),
+    "nbo_variant_model.py": ([], [], 60),
     "sim_benchmark.py": (["--resolutions", "32x18", "--ring-s", "0.2", "--repeats", "1"], ["32x18"], 300),
     "sim_landscape.py": (["--velocities", "900", "--accelerations", "3700", "--trials", "2",
                           "--workers", "1", "--timeout-s", "2", "--out", "{tmp}/land.csv"],
