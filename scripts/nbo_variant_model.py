@@ -127,7 +127,8 @@ class VariantPosterior(Posterior):
         return super().std_s()
 
 
-def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float, tried: np.ndarray) -> np.ndarray:
+def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float,
+                 tried: np.ndarray) -> np.ndarray:
     """Augmented expected improvement (Huang et al. 2006) for minimisation under noise.
 
     Target: the tried setting with the lowest mean + 1 S.D. (the 'effective best'); the factor
@@ -143,7 +144,8 @@ def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float, tried: np.
     return ei * (1.0 - np.sqrt(noise_var) / np.sqrt(var + noise_var))
 
 
-def thompson(mean: np.ndarray, cov: np.ndarray, allowed: np.ndarray, rng: np.random.Generator) -> int:
+def thompson(mean: np.ndarray, cov: np.ndarray, allowed: np.ndarray,
+             rng: np.random.Generator) -> int:
     """One joint posterior draw of f over the grid; its lowest allowed setting."""
     w, u = np.linalg.eigh(0.5 * (cov + cov.T))
     f = mean + u @ (np.sqrt(np.clip(w, 0.0, None)) * rng.standard_normal(mean.size))

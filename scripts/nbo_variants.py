@@ -28,7 +28,8 @@ from softbo_optimizer.core.acquisition import argmin_random_ties  # noqa: E402
 from softbo_optimizer.core.nbo.acquisition import knowledge_gradient  # noqa: E402
 from softbo_optimizer.core.nbo.features import features  # noqa: E402
 from softbo_optimizer.core.nbo.method import NBOOptimizer  # noqa: E402
-from softbo_optimizer.core.nbo.state import STATE_VERSION, split_v1_options, state_version  # noqa: E402
+from softbo_optimizer.core.nbo.state import (STATE_VERSION, split_v1_options,  # noqa: E402
+                                             state_version)
 
 #: kg* (shipped): knowledge gradient per trial over 1, 3 or 9 trials; kg: plain one-trial KG;
 #: ts: Thompson sampling; lcb: mean - beta S.D.; aei: augmented expected improvement.
@@ -86,8 +87,9 @@ class NBOVariant(NBOOptimizer):
         if not 0.0 < float(o["select_share"]) <= 1.0:
             raise ValueError(f"select_share must be in (0, 1], got {o['select_share']!r}")
         if o["known_motion_time"] and o["transform"] != "relative":
-            raise ValueError("known_motion_time needs transform='relative' (the motion time adds to "
-                             f"the cycle time in seconds, not on the log scale), got {o['transform']!r}")
+            raise ValueError("known_motion_time needs transform='relative' (the motion time adds "
+                             "to the cycle time in seconds, not on the log scale), got "
+                             f"{o['transform']!r}")
         super()._setup()
 
     # --- the model -------------------------------------------------------------------------

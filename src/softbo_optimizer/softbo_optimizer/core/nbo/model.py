@@ -239,7 +239,8 @@ class Posterior:
         z2 = alpha ** 2 / ainv_diag
         self.loo_z2 = float(np.mean(z2)) if z2.size >= 5 else 1.0
 
-    def cross_cov(self, x: np.ndarray, xo: np.ndarray, lengths: np.ndarray, sv: float) -> np.ndarray:
+    def cross_cov(self, x: np.ndarray, xo: np.ndarray, lengths: np.ndarray,
+                  sv: float) -> np.ndarray:
         """Prior covariance of g between every grid point and the tried settings xo."""
         return matern52(x, xo, lengths, sv)
 
