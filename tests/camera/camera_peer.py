@@ -81,7 +81,10 @@ class Peer:
 
 
 def start_camera(spawn, peer, *extra, threshold=None, name='camera'):
-    args = [CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', 'frame_watchdog_s:=2.0']
+    # The peer is the camera's driver here: the one node it takes frames and events from.
+    me = peer.node.get_name()
+    args = [CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', 'frame_watchdog_s:=2.0',
+            '-p', f'trusted_image_node:={me}', '-p', f'trusted_event_node:={me}']
     if threshold is not None:
         args += ['-p', f'energy_threshold:={threshold!r}']
     cam = spawn(args + list(extra), name=name)

@@ -96,7 +96,12 @@ def test_an_injector_replaying_the_pre_arrival_frame_makes_no_ok_trial(spawn, ca
     else:
         # it was in the graph before the trial: the camera refuses to be armed, nothing moves
         assert r.status == RunTrial.Response.STATUS_NOT_READY and not r.moved, (r.status, r.message)
-    assert "/injector" in r.message and 'camera/image_raw' in r.message, r.message
+    # Whichever check fires first says why: the graph (the injector named), or its frames (their
+    # stamps go back, come faster than 30 fps, or replay an earlier frame); the camera names it.
+    assert ('/injector publish' in r.message and 'on /camera/image_raw' in r.message) or any(
+        why in r.message for why in ('a second image source', 'repeats an earlier frame')), r.message
+    assert camera.wait_for_output("/injector publishes on /camera/image_raw (only /driver may)", 10), \
+        camera.output()[-3000:]
     injected = [json.loads(ln) for ln in injector.output().splitlines() if ln.startswith('{"injected"')]
     assert len(injected) <= 1
     # once the injector is gone, the same lab measures the trial

@@ -39,13 +39,20 @@ class Listener:
             self.node.create_subscription(Settled, ifc.SETTLED_TOPIC, self.settled.append, ifc.SETTLED_QOS.to_rclpy()),
             self.node.create_subscription(VibrationEnergy, ifc.ENERGY_TOPIC, self.energy.append,
                                           ifc.ENERGY_QOS.to_rclpy())]
+        self._events = None
 
-        self.events = self.node.create_publisher(MotionEvent, ifc.MOTION_EVENT_TOPIC, ifc.MOTION_EVENT_QOS.to_rclpy())
+    @property
+    def events(self):
+        # Created when a test sends events itself: the camera takes them from one node only.
+        if self._events is None:
+            self._events = self.node.create_publisher(MotionEvent, ifc.MOTION_EVENT_TOPIC,
+                                                      ifc.MOTION_EVENT_QOS.to_rclpy())
+        return self._events
 
     def wait_matched(self, timeout_s=20.0):
         """Until the camera is matched both ways: volatile messages sent before that would be lost."""
         ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in self.subs)
-                             and self.events.get_subscription_count() > 0, timeout_s)
+                             and (self._events is None or self._events.get_subscription_count() > 0), timeout_s)
         self.spin_for(0.3)  # matching is per side: give the other side a moment too
         return ok
 
@@ -70,9 +77,15 @@ def listener(ros_context):
     ls.close()
 
 
-def start_camera(spawn, listener, threshold, *extra):
+def start_camera(spawn, listener, threshold, *extra, events_from='clip_publisher'):
+    # publish_clip.py's node is the camera's driver (frames and events) unless events_from says
+    # the listener sends the events.
+    if events_from == 'listener':
+        listener.events
+        events_from = listener.node.get_name()
     cam = spawn([CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', f'energy_threshold:={threshold!r}',
-                 '-p', 'frame_watchdog_s:=1.0', *extra], name='camera')
+                 '-p', 'frame_watchdog_s:=1.0', '-p', 'trusted_image_node:=clip_publisher',
+                 '-p', f'trusted_event_node:={events_from}', *extra], name='camera')
     assert cam.wait_for_output('camera ready', 30), cam.output()
     assert listener.wait_matched(), 'the camera node\'s publishers never matched the listener'
     return cam
@@ -155,7 +168,7 @@ def test_opencv_source_plays_a_video_file(spawn, listener, tmp_path):
     clip, threshold = expected(still_before_arrival=False)
     path = write_video(clip, str(tmp_path / 'clip.avi'))
     cam = start_camera(spawn, listener, threshold, '-p', 'source:=opencv', '-p', f'device:={path}',
-                       '-p', 'publish_always:=true', '-p', 'video_loop:=true')
+                       '-p', 'publish_always:=true', '-p', 'video_loop:=true', events_from='listener')
     # Looping: frames published before the listener matched are lost (volatile); later ones are not.
     assert listener.spin_until(lambda: listener.energy, 20), 'no E_t received: ' + cam.output()
     first = listener.energy[0]
@@ -190,7 +203,7 @@ def test_overtaken_aborted_and_unstamped_trials(spawn, listener):
     and an unstamped ARRIVED is answered with an INVALID Settled instead of a bogus settle."""
     from softbo_camera.image_msg import s_to_stamp
 
-    cam = start_camera(spawn, listener, 100.0)
+    cam = start_camera(spawn, listener, 100.0, events_from='listener')
 
     def event(trial, phase, stamp_s):
         listener.events.publish(MotionEvent(trial_id=trial, phase=phase, stamp=s_to_stamp(stamp_s)))

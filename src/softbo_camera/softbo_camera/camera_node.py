@@ -11,12 +11,14 @@ import os
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 from softbo_common import interfaces as ifc
+from softbo_common.graph_sources import TrustedSources, endpoints_from, trusted_node_name
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
@@ -25,6 +27,7 @@ from std_msgs.msg import Header
 from .camera_core import CameraCore, apply_calibration
 from .energy import FrameError
 from .image_msg import image_to_array, s_to_stamp, stamp_to_s
+from .input_guard import InputGuard
 from .node_params import NodeParameters
 from .opencv_source import OpenCVSource
 from .settle import INVALID, SETTLED, TIMED_OUT, SettleResult
@@ -46,23 +49,43 @@ class CameraNode(Node):
         self.frame_id = v['frame_id']
         self.energy_pub = self.create_publisher(VibrationEnergy, ifc.ENERGY_TOPIC, ifc.ENERGY_QOS.to_rclpy())
         self.settled_pub = self.create_publisher(Settled, ifc.SETTLED_TOPIC, ifc.SETTLED_QOS.to_rclpy())
+        # Who may feed this camera (input_guard.py): the driver's events, the camera driver's frames.
+        events_topic = self.resolve_topic_name(ifc.MOTION_EVENT_TOPIC)
+        ns = self.get_namespace()
+        sources = [TrustedSources(events_topic, trusted_node_name(v['trusted_event_node'], ns))]
+        if v['source'] == 'topic':
+            sources.append(TrustedSources(self.resolve_topic_name(ifc.IMAGE_TOPIC),
+                                          trusted_node_name(v['trusted_image_node'], ns)))
+        inputs = InputGuard(sources)
         self.core = CameraCore(v, self.get_logger(), self._publish_settled, self._publish_energy,
-                               best_effort_frames=v['source'] == 'topic' and v['image_qos'] == 'sensor_data')
+                               best_effort_frames=v['source'] == 'topic' and v['image_qos'] == 'sensor_data',
+                               inputs=inputs, read_graph=lambda: {
+                                   t: endpoints_from(self.get_publishers_info_by_topic(t)) for t in inputs.topics})
+        # A publisher that matches is looked up at once: one that sends a few frames and leaves
+        # between two timer reads is still seen.
+        matched = SubscriptionEventCallbacks(matched=lambda _info: self.core.refresh_sources())
         self._event_sub = self.create_subscription(MotionEvent, ifc.MOTION_EVENT_TOPIC, self._on_motion_event,
-                                                   ifc.MOTION_EVENT_QOS.live_only().to_rclpy())
+                                                   ifc.MOTION_EVENT_QOS.live_only().to_rclpy(),
+                                                   event_callbacks=matched)
         self.create_service(ArmCamera, ifc.ARM_CAMERA_SERVICE, self._on_arm)
         # The watchdog runs on the steady clock: frames that stop coming stop sim time too.
-        self.create_timer(0.05, self.core.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.05, self.core.watchdog, clock=steady)
+        self.create_timer(0.1, self.core.refresh_sources, clock=steady)
         self.source = None
         if v['source'] == 'topic':
-            self.create_subscription(Image, ifc.IMAGE_TOPIC, self._on_image, ifc.IMAGE_QOS[v['image_qos']].to_rclpy())
-            what = f'topic {self.resolve_topic_name(ifc.IMAGE_TOPIC)} ({v["image_qos"]} QoS)'
+            self.create_subscription(Image, ifc.IMAGE_TOPIC, self._on_image, ifc.IMAGE_QOS[v['image_qos']].to_rclpy(),
+                                     event_callbacks=SubscriptionEventCallbacks(
+                                         matched=lambda _info: self.core.refresh_sources()))
+            what = (f'topic {self.resolve_topic_name(ifc.IMAGE_TOPIC)} ({v["image_qos"]} QoS) from '
+                    f'{sources[1].trusted_name} only')
         else:
             self.source = OpenCVSource(v, lambda: self.get_clock().now().nanoseconds * 1e-9,
                                        lambda stamp_s, frame, enc: self.core.frame(stamp_s, frame, enc, self.frame_id),
                                        self.get_logger())
             self.source.start()
             what = f'OpenCV source {v["device"]!r}'
+        what += f'; motion events from {sources[0].trusted_name} only'
         self.get_logger().info(
             f'camera ready: frames from {what}; E_th = {v["energy_threshold"]:g}, K = {v["debounce_frames"]}, '
             f'min_wait {v["min_wait_s"]:g} s, timeout {v["settle_timeout_s"]:g} s (frame stamps), '

@@ -91,6 +91,21 @@ SPECS: Tuple[Spec, ...] = (
     _s('changed_level', 0.06, BETWEEN, 0.0, 1.0,
        'occluder check: a 32 px wide thumbnail cell differs when it changed by more than this fraction of '
        'full scale (0.06 = 15 grey levels of 255)', lo_open=True, unit=''),
+    _s('frame_interval_tolerance', 0.5, BETWEEN, 0.0, 1.0,
+       'a frame of the settle window stamped less than (1 - this) / expected_fps after the previous one, '
+       'or not after it, makes the trial INVALID (frames faster than the camera delivers: a second image '
+       'source); 0.5 = half a frame period; 0 = no check (also when expected_fps is 0)', unit=''),
+    Spec('trusted_image_node', 'driver', READ_ONLY, 'the only node that may publish on camera/image_raw '
+         "(source topic): the camera driver's node, relative to this node's namespace or absolute "
+         "(/ns/name); the simulated lab's driver publishes the frames. Another publisher there: no trial "
+         'is armed, and a trial it overlaps is INVALID'),
+    Spec('trusted_event_node', 'driver', READ_ONLY, 'the only node that may publish on softbo/motion_event '
+         "(the driver), relative or absolute; another publisher there: no trial is armed, and a trial "
+         'it overlaps is INVALID'),
+    _s('source_resolve_s', 2.0, LIVE, 0.0, 3600.0,
+       'a publisher on the image or event topic whose node the graph does not name yet holds the settle '
+       'while the graph is read again, up to this long (wall-clock s); still unnamed: that trial is '
+       'INVALID', lo_open=True),
     Spec('roi', [0, 0, 0, 0], READ_ONLY, 'region of interest [x, y, width, height] in px of the camera image; '
          'width/height 0 = to the edge; [0, 0, 0, 0] = the whole frame'),
     Spec('grayscale', True, READ_ONLY, "convert colour frames to one grey channel (the paper's W x H image "
@@ -154,6 +169,8 @@ def coerce(name: str, value: Any) -> Tuple[Any, Optional[str]]:
         ok = (value > spec.lo if spec.lo_open else value >= spec.lo) and value <= spec.hi
         if not (ok and (kind is not float or math.isfinite(value))):
             return None, f'{name} must be {spec.allowed()}, got {value!r}'
+    if name in ('trusted_image_node', 'trusted_event_node') and (not value.strip() or value.endswith('/')):
+        return None, f'{name} must be a node name (e.g. driver or /ns/driver), got {value!r}'
     if name == 'blur' and value % 2 == 0 and value != 0:
         return None, f'blur must be 0 (off) or an odd kernel size in px, got {value}'
     return value, None

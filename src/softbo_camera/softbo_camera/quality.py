@@ -22,8 +22,9 @@ Every failed check makes the trial INVALID with the reason (the driver retries i
 short t_vib. Plain Python (numpy/OpenCV), no rclpy.
 """
 from dataclasses import dataclass
+import hashlib
 import math
-from typing import Optional
+from typing import Iterable, Optional
 
 import cv2
 import numpy as np
@@ -42,6 +43,7 @@ class Signature:
     thumb: np.ndarray        # M_t area-averaged to THUMB_WIDTH_PX wide, one channel, float32
     full_scale: float        # 255 (8-bit) or 65535 (16-bit)
     n_values: int            # values in M_t (pixels x channels): E_t / sqrt(n) is the RMS difference
+    digest: bytes = b''      # SHA-1 of M_t's bytes: byte-identical frames have the same
 
 
 def signature(m: np.ndarray) -> Signature:
@@ -52,7 +54,8 @@ def signature(m: np.ndarray) -> Signature:
     thumb = cv2.resize(m, (tw, th), interpolation=cv2.INTER_AREA).astype(np.float32)
     if thumb.ndim == 3:
         thumb = thumb.mean(axis=2)
-    return Signature(float(cv2.mean(m)[0] if m.ndim == 2 else np.mean(m)), thumb, full, int(m.size))
+    return Signature(float(cv2.mean(m)[0] if m.ndim == 2 else np.mean(m)), thumb, full, int(m.size),
+                     hashlib.sha1(np.ascontiguousarray(m).data).digest())
 
 
 @dataclass(frozen=True)
@@ -124,13 +127,38 @@ class WindowCheck:
     """The checks of one trial's settle window against its reference (the last frame before the
     arrival, or the first counted one when the history holds none)."""
 
-    def __init__(self, limits: QualityLimits, reference: Optional[Signature], noise: NoiseLearner):
+    def __init__(self, limits: QualityLimits, reference: Optional[Signature], noise: NoiseLearner,
+                 earlier: Iterable[Signature] = ()):
         self.limits = limits
         self.reference = reference
         self.noise = noise
+        self._seen = {s.digest for s in earlier if s.digest}
+        self._previous = reference.digest if reference is not None else b''
+
+    def before_arrival(self, sig: Signature):
+        """A frame stamped before the arrival that came after the arming (offline use)."""
+        self.reference = sig
+        if sig.digest:
+            self._seen.add(sig.digest)
+            self._previous = sig.digest
+
+    def _replayed(self, sig: Optional[Signature]) -> bool:
+        # An exact repeat of the previous frame is a still scene on a camera without noise (a
+        # rendered one); an exact repeat of an earlier frame with different ones in between is
+        # a replay on any camera: 0 of 4341 rendered settle-window frames did it
+        # (tests/camera/bench_sources.py), a camera with noise never does.
+        if sig is None or not sig.digest or self.limits.repeated_frames == 'off':
+            return False
+        replayed = sig.digest != self._previous and sig.digest in self._seen
+        self._seen.add(sig.digest)
+        self._previous = sig.digest
+        return replayed
 
     def frame(self, since_s: float, energy: Optional[float], sig: Optional[Signature]) -> Optional[str]:
         """Checks of every counted frame: a repeated frame, a brightness jump. None = fine."""
+        if self._replayed(sig):
+            return (f'the frame at t = {since_s:.3f} s after the arrival repeats an earlier frame exactly '
+                    '(byte-identical, with other frames in between): frames are being replayed or injected')
         if energy == 0.0 and self.noise.has_noise:
             return (f'the frame at t = {since_s:.3f} s after the arrival repeats the previous one exactly '
                     f'(E_t = 0.0) although this camera\'s frames differ by sensor noise ({self.noise.describe()}): '

@@ -27,8 +27,11 @@ Decisions (the paper is silent on them):
   (reason names the gap, where it was and about how many frames were lost): the ringing during
   the gap was not seen, and the E_t after it spans the gap. The largest interval is reported
   as `max_frame_gap_s` of every result.
+- Frames closer than `min_interval_s` (set from the camera's frame rate) in the settle window:
+  INVALID (more frames than the camera delivers: a second source).
 - Camera failure modes (quality.py, with `quality` limits): an exact repeat of a frame on a
-  camera with noise, or a brightness jump against the last frame before the arrival, on any
+  camera with noise, a frame that repeats an earlier one that is not its predecessor (on any
+  camera), or a brightness jump against the last frame before the arrival, on any
   counted frame; or a large part of the ROI differing from that frame on the K frames that
   settle it (an occluder): the trial is INVALID with the reason instead of settled.
 - The detector keeps the last `history_frames` (stamp, energy) pairs, also while disarmed, and
@@ -133,6 +136,9 @@ class SettleDetector:
         self.min_wait_s = float(min_wait_s)
         self.timeout_s = float(timeout_s)
         self.max_frame_gap_s = float(max_frame_gap_s)
+        # The shortest interval the camera can deliver, s (0 = no check): frames closer than this
+        # in a settle window come from a second source (issue 21: an injector's copies +1 ms apart).
+        self.min_interval_s = 0.0
         self.quality = quality
         self.noise = NoiseLearner(quality.repeated_frames, quality.noise_rms_min) if quality else None
         self.meter = EnergyMeter(config, encoding)
@@ -150,6 +156,10 @@ class SettleDetector:
     @property
     def arrival_s(self) -> Optional[float]:
         return self._armed.arrival_s if self._armed else None
+
+    @property
+    def last_stamp_s(self) -> float:
+        return self._last_stamp
 
     @property
     def frames_used(self) -> int:
@@ -176,7 +186,8 @@ class SettleDetector:
         self._armed = _Armed(trial_id, float(arrival_s), timeout_s)
         if self.quality is not None:
             before = [e[3] for e in self._history if e[0] < arrival_s]
-            self._armed.check = WindowCheck(self.quality, before[-1] if before else None, self.noise)
+            self._armed.check = WindowCheck(self.quality, before[-1] if before else None, self.noise,
+                                            earlier=[b for b in before if b is not None])
         prev = None
         for stamp_s, energy, index, sig in list(self._history):
             if self._armed is None:
@@ -247,7 +258,7 @@ class SettleDetector:
             if self.noise is not None and sig is not None:
                 self.noise.observe(energy, sig.n_values, self.energy_threshold)
                 if self._armed is not None and self._armed.check is not None:
-                    self._armed.check.reference = sig  # armed before its frames came (offline)
+                    self._armed.check.before_arrival(sig)  # armed before its frames came (offline)
             return None
         return self._evaluate(stamp_s, energy, index, prev, sig)
 
@@ -276,6 +287,11 @@ class SettleDetector:
                 return self._end(INVALID, f'frame gap {gap:.3f} s ending at t = {since:.3f} s after the arrival '
                                           f'(frame stamp {stamp_s:.6f} s): {lost}; more than max_frame_gap_s = '
                                           f'{self.max_frame_gap_s:g} s, so the ringing in it was not seen', stamp_s)
+            if gap < self.min_interval_s - GAP_TOLERANCE_S:
+                return self._end(INVALID, f'frames {gap * 1e3:.1f} ms apart at t = {since:.3f} s after the arrival '
+                                          f'(frame stamp {stamp_s:.6f} s), closer than the camera delivers them '
+                                          f'({self.min_interval_s * 1e3:.1f} ms at the least: expected_fps, '
+                                          'frame_interval_tolerance): a second image source is publishing', stamp_s)
         if since > armed.timeout_s:
             return self._timeout(f'not settled within settle_timeout_s = {armed.timeout_s:g} s of frame stamps '
                                  f'(E_t stayed >= E_th = {self.energy_threshold:g})', stamp_s)
