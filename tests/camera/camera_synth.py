@@ -100,3 +100,41 @@ def write_video(clip: Clip, path: str, fourcc: str = 'FFV1') -> str:
         writer.write(cv2.cvtColor(f, cv2.COLOR_RGB2BGR))
     writer.release()
     return path
+
+
+def with_person(frames, stamps_s, arrival_s, fraction, mode, center_xy, when_s, grey=40.0, seed=0):
+    """The frames with a dark person-like blob (a disk of `fraction` of the frame's area, in
+    clothes of mean `grey` with their own texture) composited in, as a person in view:
+
+    mode 'stand': it slides in from the right over 0.1 s, starting when_s after the arrival, and
+    stands centred on center_xy (over the hand) to the end; 'cross': it crosses the frame from
+    left to right at the hand's height in the 1.2 s centred on when_s after the arrival (as the
+    hand settles, when when_s is the true t_vib). Returns new frames; the input is unchanged."""
+    h, w = frames[0].shape[:2]
+    r = math.sqrt(fraction * w * h / math.pi)
+    rng = np.random.default_rng([seed, 2])
+    tex = cv2.GaussianBlur(rng.normal(0.0, 1.0, (h, w)).astype(np.float32), (0, 0), 2.0)
+    tex *= 10.0 / (tex.std() + 1e-9)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    cx0, cy = center_xy
+    out = []
+    for f, t in zip(frames, stamps_s):
+        s = t - arrival_s
+        if mode == 'stand':
+            if s < when_s:
+                out.append(f)
+                continue
+            cx = cx0 + max(0.0, when_s + 0.1 - s) / 0.1 * (w + r - cx0)
+        elif mode == 'cross':
+            t0, t1 = when_s - 0.6, when_s + 0.6
+            if not t0 <= s <= t1:
+                out.append(f)
+                continue
+            cx = -r + (w + 2 * r) * (s - t0) / (t1 - t0)
+        else:
+            raise ValueError(f"mode must be 'stand' or 'cross', got {mode!r}")
+        inside = (xx - cx) ** 2 + (yy - cy) ** 2 <= r * r
+        g = f.astype(np.float32)
+        g[inside] = (grey + tex[inside])[:, None] if g.ndim == 3 else grey + tex[inside]
+        out.append(np.clip(np.rint(g), 0, 255).astype(np.uint8))
+    return out

@@ -42,7 +42,7 @@ class ArmAnswer:
 
 def quality_limits(v: Dict[str, Any]) -> QualityLimits:
     return QualityLimits(v['repeated_frames'], v['noise_rms_min'], v['max_brightness_change'],
-                         v['max_changed_fraction'], v['changed_level'])
+                         v['max_changed_fraction'], v['changed_level'], v['max_stray_fraction'])
 
 
 def min_frame_interval_s(v: Dict[str, Any]) -> float:

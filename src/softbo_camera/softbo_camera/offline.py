@@ -41,7 +41,7 @@ def measure_pairs(pairs: Iterable[Tuple[float, np.ndarray]], arrival_s: float,
                   timeout_s: float = math.inf, roi=None, grayscale: bool = True, blur: int = 0,
                   downscale: int = 1, encoding: Optional[str] = None, trial_id: int = 1,
                   stop_at_settle: bool = False, max_frame_gap_s: float = math.inf,
-                  quality: Optional[QualityLimits] = None) -> Measurement:
+                  quality: Optional[QualityLimits] = None, min_frame_interval_s: float = 0.0) -> Measurement:
     """measure_frames over an iterable of (stamp_s, frame) pairs.
 
     Frames stamped before arrival_s are used only as references (see settle.py). E_t is computed
@@ -50,12 +50,13 @@ def measure_pairs(pairs: Iterable[Tuple[float, np.ndarray]], arrival_s: float,
     timeout_s: in frame stamps after arrival (default: none). encoding: of the frames (default
     inferred: H x W x 3 uint8 is rgb8, as numpy/MuJoCo renders; pass 'bgr8' for OpenCV frames).
     Stamps must increase; a frame that cannot be used raises energy.FrameError.
-    max_frame_gap_s, quality: the window checks of settle.py / quality.py (default: none, the
-    paper's method). Frames before the arrival teach `quality`'s noise learner.
+    max_frame_gap_s, quality, min_frame_interval_s: the window checks of settle.py / quality.py
+    (default: none, the paper's method). Frames before the arrival teach `quality`'s noise learner.
     """
     detector = SettleDetector(threshold, debounce_frames, min_wait_s, timeout_s,
                               config=PreprocessConfig(roi, grayscale, blur, downscale), encoding=encoding,
                               max_frame_gap_s=max_frame_gap_s, quality=quality)
+    detector.min_interval_s = float(min_frame_interval_s)
     detector.arm(trial_id, arrival_s)
     stamps: List[float] = []
     energies: List[Optional[float]] = []

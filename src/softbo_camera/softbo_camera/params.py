@@ -91,6 +91,11 @@ SPECS: Tuple[Spec, ...] = (
     _s('changed_level', 0.06, BETWEEN, 0.0, 1.0,
        'occluder check: a 32 px wide thumbnail cell differs when it changed by more than this fraction of '
        'full scale (0.06 = 15 grey levels of 255)', lo_open=True, unit=''),
+    _s('max_stray_fraction', 0.02, BETWEEN, 0.0, 1.0,
+       "a person in view: a frame of the settle window of which more than this fraction of the ROI moved "
+       "outside the hand's region (where the frames changed in the first 0.3 s after the arrival, plus one "
+       "32 px-thumbnail cell), or a settling frame of which more than this fraction outside it differs from "
+       'the last frame before the arrival, makes the trial INVALID; 0 = no check', unit=''),
     _s('frame_interval_tolerance', 0.5, BETWEEN, 0.0, 1.0,
        'a frame of the settle window stamped less than (1 - this) / expected_fps after the previous one, '
        'or not after it, makes the trial INVALID (frames faster than the camera delivers: a second image '

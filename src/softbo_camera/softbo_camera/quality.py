@@ -33,6 +33,10 @@ THUMB_WIDTH_PX = 32
 # Still frames (E_t < E_th) outside settle windows needed before a camera is taken to have noise.
 NOISE_LEARN_FRAMES = 30
 REPEATED_MODES = ('auto', 'on', 'off')
+# The hand's region is where the frames change in this long after the arrival, s: the ringing
+# is largest then, so its later, smaller swings stay inside (one thumbnail cell of margin).
+HAND_LEARN_S = 0.3
+_MARGIN = np.ones((3, 3), np.uint8)
 
 
 @dataclass(frozen=True)
@@ -67,13 +71,16 @@ class QualityLimits:
     max_brightness_change: float = 0.25  # fraction of the reference mean grey level
     max_changed_fraction: float = 0.25   # fraction of the ROI that may differ at the settle
     changed_level: float = 0.06          # fraction of full scale by which a thumbnail cell differs
+    max_stray_fraction: float = 0.02     # fraction of the ROI that may change outside the hand's region
+    hand_learn_s: float = HAND_LEARN_S   # s after the arrival from which the hand's region is learned
 
     def __post_init__(self):
         if self.repeated_frames not in REPEATED_MODES:
             raise ValueError(f"repeated_frames must be one of {', '.join(REPEATED_MODES)}, "
                              f"got {self.repeated_frames!r}")
         for name, lo, hi in (('noise_rms_min', 0.0, math.inf), ('max_brightness_change', 0.0, math.inf),
-                             ('max_changed_fraction', 0.0, 1.0), ('changed_level', 0.0, 1.0)):
+                             ('max_changed_fraction', 0.0, 1.0), ('changed_level', 0.0, 1.0),
+                             ('max_stray_fraction', 0.0, 1.0), ('hand_learn_s', 0.0, 60.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f'{name} must be in [{lo:g}, {hi:g}], got {v!r}')
@@ -134,13 +141,18 @@ class WindowCheck:
         self.noise = noise
         self._seen = {s.digest for s in earlier if s.digest}
         self._previous = reference.digest if reference is not None else b''
+        self._prev_thumb = reference.thumb if reference is not None else None
+        self._hand: Optional[np.ndarray] = None      # bool, thumbnail cells of the hand's region
+        self._hand_grown: Optional[np.ndarray] = None
 
-    def before_arrival(self, sig: Signature):
-        """A frame stamped before the arrival that came after the arming (offline use)."""
+    def before_arrival(self, sig: Signature, recent: bool = True):
+        """A frame stamped before the arrival that came after the arming (offline use); recent:
+        within the horizon in which replays are looked for."""
         self.reference = sig
-        if sig.digest:
+        self._previous = sig.digest
+        self._prev_thumb = sig.thumb
+        if sig.digest and recent:
             self._seen.add(sig.digest)
-            self._previous = sig.digest
 
     def _replayed(self, sig: Optional[Signature]) -> bool:
         # An exact repeat of the previous frame is a still scene on a camera without noise (a
@@ -167,7 +179,11 @@ class WindowCheck:
             return None
         if self.reference is None:
             self.reference = sig
+            self._prev_thumb = sig.thumb
             return None
+        stray = self._stray_motion(since_s, sig)
+        if stray:
+            return stray
         limit = self.limits.max_brightness_change
         ref = self.reference.mean
         change = (sig.mean - ref) / max(ref, 0.01 * sig.full_scale)
@@ -178,8 +194,53 @@ class WindowCheck:
                     'not comparable with E_th; fix the camera\'s exposure (docs/camera.md)')
         return None
 
+    # -- a person in view: change outside the hand's region ---------------------------------
+    def _cells(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.abs(a - b) > self.limits.changed_level * self.reference.full_scale
+
+    def _stray_motion(self, since_s: float, sig: Signature) -> Optional[str]:
+        # The hand rings where it arrived; a person crossing or stepping in moves elsewhere too.
+        prev, self._prev_thumb = self._prev_thumb, sig.thumb
+        limit = self.limits.max_stray_fraction
+        if not limit > 0 or prev is None or prev.shape != sig.thumb.shape:
+            return None
+        moved = self._cells(sig.thumb, prev)
+        if since_s <= self.limits.hand_learn_s:
+            self._hand = moved if self._hand is None else (self._hand | moved)
+            self._hand_grown = None
+            return None
+        stray = float(np.count_nonzero(moved & ~self._hand_region())) / moved.size
+        if stray > limit:
+            return (f'{stray * 100:.1f} % of the ROI moved outside the hand\'s region at t = {since_s:.3f} s '
+                    f'after the arrival (max_stray_fraction = {limit:g}; the region is where the frames changed '
+                    f'in the first {self.limits.hand_learn_s:g} s): a person or an object is moving in view, '
+                    'hiding or adding to the ringing')
+        return None
+
+    def _hand_region(self) -> np.ndarray:
+        if self._hand_grown is None:
+            hand = self._hand if self._hand is not None else np.zeros(self.reference.thumb.shape, bool)
+            self._hand_grown = cv2.dilate(hand.astype(np.uint8), _MARGIN).astype(bool)
+        return self._hand_grown
+
+    def _stray_change(self, since_s: float, sig: Signature) -> Optional[str]:
+        limit = self.limits.max_stray_fraction
+        if not limit > 0 or since_s <= self.limits.hand_learn_s or sig.thumb.shape != self.reference.thumb.shape:
+            return None
+        changed = self._cells(sig.thumb, self.reference.thumb) & ~self._hand_region()
+        stray = float(np.count_nonzero(changed)) / changed.size
+        if stray > limit:
+            return (f'{stray * 100:.1f} % of the ROI outside the hand\'s region differs from the last frame '
+                    f'before the arrival when E_t fell below E_th at t = {since_s:.3f} s (max_stray_fraction = '
+                    f'{limit:g}): something stands in view (a person?), and a still occluder hides the ringing')
+        return None
+
     def settling(self, since_s: float, sig: Optional[Signature]) -> Optional[str]:
         """Check of a frame of the run that settles the trial: an occluder. None = fine."""
+        if sig is not None and self.reference is not None:
+            why = self._stray_change(since_s, sig)
+            if why:
+                return why
         limit = self.limits.max_changed_fraction
         if sig is None or self.reference is None or not limit > 0 or sig.thumb.shape != self.reference.thumb.shape:
             return None

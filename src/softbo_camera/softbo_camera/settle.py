@@ -51,6 +51,8 @@ from .quality import NoiseLearner, QualityLimits, Signature, WindowCheck, signat
 REASON_OVERTAKEN = 'overtaken'
 # Stamps are integer nanoseconds on the wire: a gap equal to the bound must not fail by rounding.
 GAP_TOLERANCE_S = 1e-6
+# Frames stamped this long before the arrival are looked at for replays in the window, s.
+REPLAY_HORIZON_S = 1.0
 # Outcomes (the node maps them to Settled.RESULT_*).
 SETTLED = 'settled'
 TIMED_OUT = 'timed_out'
@@ -186,8 +188,12 @@ class SettleDetector:
         self._armed = _Armed(trial_id, float(arrival_s), timeout_s)
         if self.quality is not None:
             before = [e[3] for e in self._history if e[0] < arrival_s]
+            # Replays are looked for among the frames of the approach (the last REPLAY_HORIZON_S
+            # before the arrival) and of the window, not among an earlier trial's frames of the
+            # same still hand (a rendered camera gives those again, byte for byte).
+            recent = [e[3] for e in self._history if arrival_s - REPLAY_HORIZON_S <= e[0] < arrival_s]
             self._armed.check = WindowCheck(self.quality, before[-1] if before else None, self.noise,
-                                            earlier=[b for b in before if b is not None])
+                                            earlier=[b for b in recent if b is not None])
         prev = None
         for stamp_s, energy, index, sig in list(self._history):
             if self._armed is None:
@@ -258,7 +264,8 @@ class SettleDetector:
             if self.noise is not None and sig is not None:
                 self.noise.observe(energy, sig.n_values, self.energy_threshold)
                 if self._armed is not None and self._armed.check is not None:
-                    self._armed.check.before_arrival(sig)  # armed before its frames came (offline)
+                    # armed before its frames came (offline)
+                    self._armed.check.before_arrival(sig, stamp_s >= self._armed.arrival_s - REPLAY_HORIZON_S)
             return None
         return self._evaluate(stamp_s, energy, index, prev, sig)
 
