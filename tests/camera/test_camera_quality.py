@@ -11,7 +11,8 @@ from softbo_camera.calibration import noise_floor
 from softbo_camera.quality import NOISE_LEARN_FRAMES, NoiseLearner, QualityLimits
 from softbo_camera.settle import INVALID, SETTLED, SettleDetector
 
-from camera_synth import render_clip
+from bench_person import CHECKS as CHECKS_OF_THE_NODE, synth_clips
+from camera_synth import Clip, render_clip, with_person
 
 # A slowly decaying ringing after 40 still frames (the camera's view before the trial, from
 # which it learns that its sensor has noise); at rest from frame 95 on.
@@ -155,3 +156,73 @@ def test_gap_bound_and_max_gap_on_streams():
     assert r.outcome == INVALID and 'frame gap 0.250 s' in r.reason and math.isclose(r.max_frame_gap_s, 0.25)
     with pytest.raises(ValueError, match='max_frame_gap_s'):
         SettleDetector(10.0, max_frame_gap_s=0.0)
+
+
+# -- a person in view (issue 21 item 4) -------------------------------------------------------
+HAND_XY = (80.0, 45.0)  # camera_synth's hand rests at the centre of its 160x90 frame
+
+
+@pytest.mark.parametrize('fraction', [0.1, 0.2, 0.4])
+def test_a_person_standing_over_the_hand_is_invalid(fraction):
+    """A dark blob of 10/20/40 % of the ROI slides in 0.4 s after the arrival and stands over the
+    hand: it hides the ringing, so E_t falls early. Before, only the 40 % blob was flagged (by the
+    brightness check); the 10/20 % ones settled early with no flag."""
+    frames = with_person(NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'stand', HAND_XY, 0.4)
+    clip = Clip(frames, NORMAL.stamps_s, NORMAL.fps, NORMAL.arrival_s, A, NORMAL.still_from,
+                NORMAL.settle_frame, NORMAL.positions_px)
+    before = measure(clip, None)
+    assert before.outcome == SETTLED and before.t_vib_s < normal_t_vib() - 0.3  # the short t_vib
+    r = measure(clip)
+    assert r.outcome == INVALID and r.t_vib_s is None
+    if fraction < 0.4:
+        assert "outside the hand's region" in r.reason and 'a person' in r.reason, r.reason
+
+
+@pytest.mark.parametrize('fraction', [0.1, 0.2])
+def test_a_person_crossing_as_the_hand_settles_is_invalid(fraction):
+    """The blob crosses the frame in the 1.2 s around the true settle: E_t stays high while it
+    passes, so the settle comes late (a long, wrong t_vib), and nothing was flagged before."""
+    true = normal_t_vib()
+    frames = with_person(NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'cross', HAND_XY, true)
+    clip = Clip(frames, NORMAL.stamps_s, NORMAL.fps, NORMAL.arrival_s, A, NORMAL.still_from,
+                NORMAL.settle_frame, NORMAL.positions_px)
+    before = measure(clip, None)
+    assert before.outcome == SETTLED and before.t_vib_s > true + 0.3  # the long t_vib
+    r = measure(clip)
+    assert r.outcome == INVALID and "moved outside the hand's region" in r.reason, r.reason
+
+
+@pytest.mark.parametrize('name', [n for n, *_ in synth_clips()])
+def test_no_shipped_clip_is_flagged(name):
+    """Every synthetic clip the tests use, whole frame, tight ROI and K = 2: the node's checks
+    (quality, gap, frame interval) give the same settle as the paper's method alone."""
+    _, frames, stamps, arrival, th, opts, _ = next(c for c in synth_clips() if c[0] == name)
+    bare = measure_frames(stamps, frames, arrival, th, **opts).result
+    r = measure_frames(stamps, frames, arrival, th, **opts, **CHECKS_OF_THE_NODE).result
+    assert r.outcome == SETTLED and r.t_vib_s == bare.t_vib_s, r.reason
+
+
+def test_frames_faster_than_the_camera_delivers_are_invalid():
+    """Issue 21 item 1 in-process: three copies of the last frame before the arrival, stamped
+    +1/+2/+3 ms after it, inserted in the stream (an injector on the image topic)."""
+    clip = render_clip(**dict(BASE, noise_sigma=0.0))
+    k = A
+    stamps = clip.stamps_s[:k] + [clip.arrival_s + d for d in (0.001, 0.002, 0.003)] + clip.stamps_s[k:]
+    frames = clip.frames[:k] + [clip.frames[k - 1]] * 3 + clip.frames[k:]
+    before = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD, debounce_frames=2).result
+    assert before.outcome == SETTLED and before.t_vib_s == pytest.approx(0.001)  # what the camera did
+    r = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD, debounce_frames=2, **CHECKS_OF_THE_NODE).result
+    assert r.outcome == INVALID and ' ms apart at t = 0.00' in r.reason and 'second image source' in r.reason
+
+
+def test_a_replayed_earlier_frame_is_invalid_on_a_camera_without_noise():
+    """A rendered camera repeats a still frame legitimately, never an earlier one with other
+    frames in between: a copy of a frame of the approach inserted later in the window."""
+    clip = render_clip(**dict(BASE, noise_sigma=0.0, approach_px_per_frame=6.0))
+    frames = list(clip.frames)
+    frames[A + 5] = frames[A - 3]   # the hand 18 px away, 0.1 s before the arrival
+    r = measure_frames(clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE).result
+    assert r.outcome == INVALID and 'repeats an earlier frame exactly' in r.reason
+    still = render_clip(**dict(BASE, noise_sigma=0.0), freeze_from=A + 6)   # a still hand: fine
+    assert measure_frames(still.stamps_s, still.frames, still.arrival_s, THRESHOLD,
+                          **CHECKS_OF_THE_NODE).result.outcome == SETTLED
