@@ -1,4 +1,5 @@
 """Synthetic clips with a known settle frame, through the core, a video file and the `measure` tool."""
+import copy
 import json
 import os
 import subprocess
@@ -91,6 +92,29 @@ def test_measure_tool_matches_the_core(clean, tmp_path):
     assert never.returncode == 0
     report = json.loads(never.stdout)
     assert report['t_vib_s'] is None and report['settled'] is False and 'end of frames' in report['reason']
+
+
+def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_path):
+    """Issue 21 item 4: `measure` ran no quality checks (0.357 s for a 40 % blob, no word of
+    it). Now a person standing over the hand makes it answer invalid with the reason; with
+    --no-checks it measures the paper's way (the short t_vib)."""
+    from camera_synth import with_person
+    threshold = calibrated_threshold(clean)
+    seen = copy.copy(clean)
+    seen.frames = with_person(clean.frames, clean.stamps_s, clean.arrival_s, 0.4, 'stand', (80.0, 45.0), 0.4)
+    path = write_video(seen, str(tmp_path / 'person.avi'))
+    args = [tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', repr(threshold)]
+    report = json.loads(subprocess.run(args, capture_output=True, text=True, timeout=60, check=True).stdout)
+    assert report['outcome'] == 'invalid' and report['settled'] is False and report['t_vib_s'] is None
+    assert "outside the hand's region" in report['reason'], report['reason']
+    assert report['checks']['max_stray_fraction'] == 0.02 and report['checks']['min_frame_interval_s'] > 0
+    bare = json.loads(subprocess.run(args + ['--no-checks'], capture_output=True, text=True, timeout=60,
+                                     check=True).stdout)
+    assert bare['outcome'] == 'settled' and bare['checks'] is None
+    assert bare['t_vib_s'] < clean.t_vib_s - 0.3      # hidden ringing: the short t_vib
+    ok = json.loads(subprocess.run([tool('measure'), write_video(clean, str(tmp_path / 'clean.avi')),
+                                    *args[2:]], capture_output=True, text=True, timeout=60, check=True).stdout)
+    assert ok['outcome'] == 'settled' and ok['t_vib_s'] == pytest.approx(clean.t_vib_s, abs=1e-9)
 
 
 def test_measure_tool_refuses_missing_and_corrupt_videos(tmp_path):

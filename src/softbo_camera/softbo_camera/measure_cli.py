@@ -2,6 +2,10 @@
 
 This is how a lab checks its camera set-up before a campaign: record the hand at P_E, give the
 time of the arrival within the clip, and see E_t, the threshold and the settle point (--plot).
+It runs the node's checks with the node's default limits (frame gaps, frames closer than the
+clip's frame rate allows, repeated and replayed frames, brightness, an occluder, a person in
+view): `outcome` says settled, timed_out or invalid, `reason` what was found; `--no-checks`
+gives the paper's method alone.
 Exit status: 0 on a measurement (settled or not), 2 on bad input (missing/corrupt video, bad option).
 """
 import argparse
@@ -12,8 +16,11 @@ import sys
 
 from .cli_options import (add_preprocess_options, nonnegative, positive, positive_int,
                           preprocess_config)
+from .camera_core import min_frame_interval_s, quality_limits
 from .energy import FrameError
-from .offline import VideoError, measure_video
+from .offline import VideoError, measure_video, open_video
+from .params import defaults
+from .settle import SETTLED
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,8 +39,26 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--stamps', choices=('index', 'msec'), default='index',
                     help='frame stamps: frame index / fps (default) or the container\'s CAP_PROP_POS_MSEC')
     add_preprocess_options(ap)
+    ap.add_argument('--no-checks', action='store_true',
+                    help="the paper's method alone: none of the camera node's quality checks")
+    ap.add_argument('--repeated-frames', choices=('auto', 'on', 'off'), default='auto',
+                    help="as the node's repeated_frames: 'on' when the camera has sensor noise, 'off' for "
+                         "a heavily compressed clip (default auto: learned from the still frames before the arrival)")
     ap.add_argument('--plot', metavar='PNG', help='write E_t over time with E_th and the settle point')
     return ap
+
+
+def _checks(args) -> dict:
+    """The node's window checks at its default limits, with the clip's own frame rate as the
+    rate the camera delivers (frames closer than half its period are refused)."""
+    if args.no_checks:
+        return {}
+    cap, fps = open_video(args.video)
+    cap.release()
+    v = dict(defaults(), repeated_frames=args.repeated_frames,
+             expected_fps=fps if math.isfinite(fps) and args.stamps == 'index' else 0.0)
+    return {'quality': quality_limits(v), 'max_frame_gap_s': v['max_frame_gap_s'],
+            'min_frame_interval_s': min_frame_interval_s(v)}
 
 
 def _json_number(v):
@@ -45,9 +70,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         config = preprocess_config(args)
+        checks = _checks(args)
         fps, m = measure_video(args.video, args.arrival_s, args.threshold, stamps=args.stamps,
                                debounce_frames=args.debounce, min_wait_s=args.min_wait_s,
-                               timeout_s=args.timeout_s, **config.__dict__)
+                               timeout_s=args.timeout_s, **config.__dict__, **checks)
     except (VideoError, FrameError, ValueError) as exc:
         print(f'measure: {exc}', file=sys.stderr)
         return 2
@@ -62,10 +88,15 @@ def main(argv=None) -> int:
         'min_wait_s': args.min_wait_s,
         'timeout_s': _json_number(args.timeout_s),
         'preprocessing': config.as_dict(),
+        'checks': None if args.no_checks else {
+            'max_frame_gap_s': _json_number(checks['max_frame_gap_s']),
+            'min_frame_interval_s': _json_number(checks['min_frame_interval_s']),
+            **checks['quality'].__dict__},
+        'outcome': r.outcome,
         't_vib_s': r.t_vib_s,
-        'settled': not r.timed_out,
+        'settled': r.outcome == SETTLED,
         'settle_frame': r.settle_index,
-        'settle_stamp_s': r.stamp_s if not r.timed_out else None,
+        'settle_stamp_s': r.stamp_s if r.outcome == SETTLED else None,
         'settle_energy': r.energy,
         'frames_used': r.frames_used,
         'reason': r.reason,
