@@ -27,6 +27,7 @@ from softbo_camera.settle import INVALID, SETTLED  # noqa: E402
 
 CHECKS = dict(quality=QualityLimits(), max_frame_gap_s=0.1, min_frame_interval_s=0.5 / 30)
 PERSONS = [('stand', 0.1), ('stand', 0.2), ('stand', 0.4), ('cross', 0.1), ('cross', 0.2)]
+SETTINGS = [(v, a) for v in (300, 500, 700, 900, 1100) for a in (900, 2100, 3700)]
 SYNTH_BASE = dict(n_frames=130, still_from=95, decay_s=0.5, arrival_frame=40, approach_px_per_frame=0.0)
 
 
@@ -44,7 +45,9 @@ def synth_clips():
             yield f'{name}, {roi_name}', clip.frames, clip.stamps_s, clip.arrival_s, th, opts, (80.0, 45.0)
 
 
-def rendered_clips(n_settings, seed, width, height):
+def rendered_clips(n_settings, seed, width, height, indices=None):
+    """(name, frames, stamps, arrival, E_th, options, hand xy) of rendered trials: the first
+    n_settings of 15 settings (or those at `indices`), trial i drawn as (seed, i)."""
     from softbo_ur5_driver.geometry import Trajectory
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
     from softbo_ur5_driver.sim.trial import FrameClock, reset_to, start_trial, trial_frames
@@ -52,9 +55,11 @@ def rendered_clips(n_settings, seed, width, height):
     th = scaled_threshold(width, height)
     world = World(width_px=width, height_px=height)
     clock, var = FrameClock(world), Variations()
-    settings = [(v, a) for v in (300, 500, 700, 900, 1100) for a in (900, 2100, 3700)][:n_settings]
+    settings = SETTINGS[:n_settings]
     try:
         for i, (v, a) in enumerate(settings):
+            if indices is not None and i not in indices:
+                continue
             reset_to(world, world.p_s_mm)
             timing = start_trial(world, Trajectory(world.path.points_mm(), v, a), var.draw(trial_rng(seed, i)))
             frames, stamps = [], []
