@@ -107,7 +107,7 @@ def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_pa
     report = json.loads(subprocess.run(args, capture_output=True, text=True, timeout=60, check=True).stdout)
     assert report['outcome'] == 'invalid' and report['settled'] is False and report['t_vib_s'] is None
     assert "outside the hand's region" in report['reason'], report['reason']
-    assert report['checks']['max_stray_fraction'] == 0.02 and report['checks']['min_frame_interval_s'] > 0
+    assert report['checks']['max_stray_fraction'] == 0.01 and report['checks']['min_frame_interval_s'] > 0
     bare = json.loads(subprocess.run(args + ['--no-checks'], capture_output=True, text=True, timeout=60,
                                      check=True).stdout)
     assert bare['outcome'] == 'settled' and bare['checks'] is None

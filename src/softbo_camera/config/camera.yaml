@@ -18,6 +18,11 @@ camera:
     max_brightness_change: 0.25 # fraction of the pre-arrival mean grey level; 0 = off
     max_changed_fraction: 0.25  # fraction of the ROI differing at the settle (occluder); 0 = off
     changed_level: 0.06         # fraction of full scale by which a thumbnail cell differs
+    max_stray_fraction: 0.01    # fraction of the ROI moving/changed outside the hand's region (a person); 0 = off
+    frame_interval_tolerance: 0.5  # frames closer than (1 - this) / expected_fps in a trial -> INVALID; 0 = off
+    trusted_image_node: driver  # the only node that may publish camera/image_raw (the simulated lab's driver)
+    trusted_event_node: driver  # the only node that may publish softbo/motion_event
+    source_resolve_s: 2.0       # wall-clock s a settle waits for an unnamed publisher to be named
     roi: [0, 0, 0, 0]           # x, y, width, height px; 0 width/height = to the edge
     grayscale: true             # colour -> one grey channel (the paper's W x H image)
     blur: 0                     # Gaussian kernel px (odd), 0 = off

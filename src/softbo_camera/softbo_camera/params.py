@@ -91,7 +91,7 @@ SPECS: Tuple[Spec, ...] = (
     _s('changed_level', 0.06, BETWEEN, 0.0, 1.0,
        'occluder check: a 32 px wide thumbnail cell differs when it changed by more than this fraction of '
        'full scale (0.06 = 15 grey levels of 255)', lo_open=True, unit=''),
-    _s('max_stray_fraction', 0.02, BETWEEN, 0.0, 1.0,
+    _s('max_stray_fraction', 0.01, BETWEEN, 0.0, 1.0,
        "a person in view: a frame of the settle window of which more than this fraction of the ROI moved "
        "outside the hand's region (where the frames changed in the first 0.3 s after the arrival, plus one "
        "32 px-thumbnail cell), or a settling frame of which more than this fraction outside it differs from "

@@ -71,7 +71,7 @@ class QualityLimits:
     max_brightness_change: float = 0.25  # fraction of the reference mean grey level
     max_changed_fraction: float = 0.25   # fraction of the ROI that may differ at the settle
     changed_level: float = 0.06          # fraction of full scale by which a thumbnail cell differs
-    max_stray_fraction: float = 0.02     # fraction of the ROI that may change outside the hand's region
+    max_stray_fraction: float = 0.01     # fraction of the ROI that may change outside the hand's region
     hand_learn_s: float = HAND_LEARN_S   # s after the arrival from which the hand's region is learned
 
     def __post_init__(self):
