@@ -7,7 +7,7 @@ skipped; a frame-size change replaces the reference frame; frames that stop comi
 armed trial out through a wall-clock watchdog (`frame_watchdog_s`). Thread-safe: frames may come
 from a capture thread while events come from the executor.
 """
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 import threading
 import time
@@ -16,9 +16,10 @@ from typing import Any, Callable, Dict, Optional
 from .calibration import CalibrationError, load_calibration, preprocessing_mismatch
 from .energy import FrameError, PreprocessConfig
 from .frame_stats import FrameStats
-from .input_guard import INVALID_SOURCE, OK, InputGuard
+from .input_guard import InputGuard
 from .params import BETWEEN, BY_NAME
 from .quality import QualityLimits
+from .source_gate import SourceGate
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
 from .throttle import ThrottledLog
 from .trials import TrialBook
@@ -75,12 +76,6 @@ def apply_calibration(values: Dict[str, Any], node_name: str, log) -> Dict[str, 
     return out
 
 
-def invalidated(r: SettleResult, reason: str) -> SettleResult:
-    """The same trial's result as INVALID with reason (no t_vib)."""
-    return replace(r, t_vib_s=None, energy=None, settle_index=None, reason=reason, outcome=INVALID,
-                   timed_out=False)
-
-
 class CameraCore:
     """publish_settled(SettleResult); publish_energy(trial_id, stamp_s, E_t, since_s, index, frame_id);
     log: an object with info() and warning() (the node's logger)."""
@@ -91,10 +86,6 @@ class CameraCore:
         """inputs, read_graph: the source checks (input_guard.py); read_graph() -> {topic: [Endpoint]}
         of the publishers on each of inputs.topics now. None: no source checks (offline use)."""
         self.v = dict(values)
-        self.inputs = inputs
-        self._read_graph = read_graph
-        self._held = None            # (SettleResult, monotonic deadline): waits for a publisher's name
-        self._intruders_logged: Dict[str, tuple] = {}
         self.log = log
         self._publish_settled_cb = publish_settled
         self._publish_energy = publish_energy
@@ -111,6 +102,8 @@ class CameraCore:
         self.stats = FrameStats()
         self.throttled = ThrottledLog(log)
         self.lock = threading.RLock()
+        self.sources = None if inputs is None else SourceGate(
+            inputs, read_graph, log, self._emit, lambda: self.v['source_resolve_s'], self.throttled.warn)
         self._frame_index = 0
         self._frame_bytes = 0
         self._sample_published = False
@@ -164,11 +157,8 @@ class CameraCore:
             elif self.v['max_frame_age_s'] > 0 and time.monotonic() - self._frame_wall > self.v['max_frame_age_s']:
                 why = (f'the newest frame came in {time.monotonic() - self._frame_wall:.1f} s ago (wall clock), '
                        f'longer than max_frame_age_s = {self.v["max_frame_age_s"]:g} s: frames stopped?')
-            elif self.inputs is not None:
-                self._read_sources()
-                bad = self.inputs.intruders_now()
-                if bad:
-                    why = f'{bad}; stop it (or set trusted_image_node / trusted_event_node)'
+            elif self.sources is not None:
+                why = self.sources.refusal()
             if why:
                 message = f'camera not ready for trial {trial_id}: {why}'
                 self.log.warning(message)
@@ -187,10 +177,9 @@ class CameraCore:
             # The shorter of the driver's wait and this camera's own bound (the lab's statement of
             # how long a ringing may take), so the camera's TIMED_OUT comes before the driver gives up.
             timeout_s = min(timeout_s, self.detector.timeout_s)
-            self._release_held(f'trial {trial_id} was armed')
+            if self.sources is not None:
+                self.sources.open(trial_id, f'trial {trial_id} was armed')
             self.trials.arm(trial_id, timeout_s)
-            if self.inputs is not None:
-                self.inputs.open_window(trial_id)
             self.log.info(f'armed for trial {trial_id} (settle timeout {timeout_s:g} s; frames at '
                           f'{ready.frame_rate_hz:.1f} Hz, newest stamped {ready.last_frame_stamp_s:.6f} s)')
             return ArmAnswer(True, '', ready.frame_rate_hz, ready.last_frame_stamp_s)
@@ -218,11 +207,10 @@ class CameraCore:
                     f'ARRIVED stamp {arrival_s:.3f} s is {arrival_s - last:+.1f} s from the latest frame stamp '
                     f'{last:.3f} s: are the driver and the camera on the same clock (use_sim_time, camera '
                     'driver time stamps)?')
-            if self.inputs is not None:
-                self._read_sources()
-                self.inputs.open_window(trial_id)
-                status, why = self.inputs.window_verdict()
-                if status == INVALID_SOURCE:
+            if self.sources is not None:
+                self.sources.open(trial_id, f'trial {trial_id} arrived')
+                why = self.sources.intruder()
+                if why:
                     self._publish_settled(SettleResult(
                         trial_id, None, None, self.detector.energy_threshold, False, 0, why, arrival_s,
                         arrival_s, outcome=INVALID))
@@ -244,55 +232,18 @@ class CameraCore:
     def refresh_sources(self):
         """Read the graph (call on a timer and when a publisher matches): an intruder seen during
         a trial ends it as INVALID at once; a held settle is published once its sources are known."""
-        if self.inputs is None:
+        if self.sources is None:
             return
         with self.lock:
-            self._read_sources()
-            if self._held is not None:
-                self._settle_held()
+            self.sources.read()
+            if self.sources.held is not None:
+                self.sources.settle_held()
             elif self.detector.armed_trial is not None:
-                status, why = self.inputs.window_verdict()
-                if status == INVALID_SOURCE:
-                    result = self.detector.invalidate(why)
-                    if result is not None:
-                        self._publish_settled(result)
+                why = self.sources.intruder()
+                result = self.detector.invalidate(why) if why else None
+                if result is not None:
+                    self._publish_settled(result)
 
-    def _read_sources(self):
-        try:
-            graph = self._read_graph()
-        except Exception as exc:  # noqa: BLE001 - a graph query that fails is retried next time
-            self.throttled.warn('graph read failed', f'{type(exc).__name__}: {exc}')
-            return
-        for topic, endpoints in graph.items():
-            verdict = self.inputs.update(topic, endpoints)
-            names = tuple(verdict.intruder_names)
-            if names != self._intruders_logged.get(topic, ()):
-                self._intruders_logged[topic] = names
-                if names:
-                    self.log.warning(f'{verdict.describe()}: no trial is armed while it is there, and a trial it '
-                                     'overlaps is INVALID')
-                else:
-                    self.log.info(f'only {verdict.trusted_name} publishes on {topic} again')
-
-    def _settle_held(self, overtaken: str = ''):
-        result, deadline = self._held
-        status, why = self.inputs.window_verdict()
-        if status == OK:
-            self._held = None
-            self._emit(result)
-        elif status == INVALID_SOURCE or overtaken or time.monotonic() >= deadline:
-            self._held = None
-            if status != INVALID_SOURCE:
-                why = (f'{why} for {self.v["source_resolve_s"]:g} s (source_resolve_s)'
-                       + (f' before {overtaken}' if overtaken else '') +
-                       ': what was measured cannot be traced to the trusted nodes, so it is not counted; '
-                       'the graph is read afresh for the next trial')
-            self._emit(invalidated(result, why))
-
-    def _release_held(self, why: str):
-        if self._held is not None:
-            self._read_sources()
-            self._settle_held(overtaken=why)
 
     def watchdog(self):
         """Call periodically: times the armed trial out when its frames stopped coming (wall clock)."""
@@ -403,28 +354,13 @@ class CameraCore:
 
     def _publish_settled(self, r: SettleResult):
         # A settle is a number the driver will count: its inputs must have come from the trusted
-        # nodes only, checked on the graph as it is now and as it was during the trial.
-        if r.outcome == INVALID and self.inputs is not None and self.inputs.window is not None:
-            self._read_sources()
-            bad = self.inputs.window_intruders()
-            if bad and bad not in r.reason:   # a frame check fired first: say who else publishes
-                r = replace(r, reason=f'{r.reason}; {bad}')
-        if r.outcome == SETTLED and self.inputs is not None and self.inputs.window is not None:
-            self._read_sources()
-            status, why = self.inputs.window_verdict()
-            if status == INVALID_SOURCE:
-                r = invalidated(r, why)
-            elif status != OK:
-                self._release_held(f'trial {r.trial_id} settled')
-                self._held = (r, time.monotonic() + self.v['source_resolve_s'])
-                self.log.info(f'trial {r.trial_id} settled; its Settled waits until the graph names {why}')
-                return
-        self._emit(r)
+        # nodes only (source_gate.py), checked on the graph as it is now and during the trial.
+        if self.sources is not None:
+            self.sources.submit(r)
+        else:
+            self._emit(r)
 
     def _emit(self, r: SettleResult):
-        if self.inputs is not None and self.inputs.window is not None and \
-                self.inputs.window.trial_id == r.trial_id:
-            self.inputs.close_window()
         self._publish_settled_cb(r)
         self.trials.on_finished(r.trial_id, r.arrival_s)
         if r.outcome == SETTLED:
