@@ -226,3 +226,17 @@ def test_a_replayed_earlier_frame_is_invalid_on_a_camera_without_noise():
     still = render_clip(**dict(BASE, noise_sigma=0.0), freeze_from=A + 6)   # a still hand: fine
     assert measure_frames(still.stamps_s, still.frames, still.arrival_s, THRESHOLD,
                           **CHECKS_OF_THE_NODE).result.outcome == SETTLED
+
+
+def test_an_a_b_a_repeat_in_the_window_counts_only_where_frames_have_noise():
+    """A rendered hand ringing by sub-pixel amounts can show frame A, then B, then A again (the
+    first reference campaign with this rule on every camera lost a trial to it at t = 6.8 s);
+    on a camera with sensor noise that never happens: there it is a replay."""
+    for sigma, expected in ((0.0, SETTLED), (1.0, INVALID)):
+        clip = render_clip(**dict(BASE, noise_sigma=sigma))
+        frames = list(clip.frames)
+        frames[A + 12] = frames[A + 10]
+        r = measure_frames(clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE).result
+        assert r.outcome == expected, (sigma, r.reason)
+        if expected == INVALID:
+            assert 'repeats an earlier frame exactly' in r.reason

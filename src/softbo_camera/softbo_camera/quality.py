@@ -139,7 +139,8 @@ class WindowCheck:
         self.limits = limits
         self.reference = reference
         self.noise = noise
-        self._seen = {s.digest for s in earlier if s.digest}
+        self._approach = {s.digest for s in earlier if s.digest}   # frames before the arrival
+        self._window = set()                                          # frames of the window
         self._previous = reference.digest if reference is not None else b''
         self._prev_thumb = reference.thumb if reference is not None else None
         self._hand: Optional[np.ndarray] = None      # bool, thumbnail cells of the hand's region
@@ -152,18 +153,22 @@ class WindowCheck:
         self._previous = sig.digest
         self._prev_thumb = sig.thumb
         if sig.digest and recent:
-            self._seen.add(sig.digest)
+            self._approach.add(sig.digest)
 
     def _replayed(self, sig: Optional[Signature]) -> bool:
         # An exact repeat of the previous frame is a still scene on a camera without noise (a
-        # rendered one); an exact repeat of an earlier frame with different ones in between is
-        # a replay on any camera: 0 of 4341 rendered settle-window frames did it
-        # (tests/camera/bench_sources.py), a camera with noise never does.
+        # rendered one). A repeat of an earlier frame with others in between is a replay on a
+        # camera with noise; on a rendered one only a repeat of a frame of the approach is (the
+        # arm was elsewhere then): a rendered hand ringing by sub-pixel amounts late in a long
+        # window can show A B A (1 in a 42-trial campaign), none of 4341 window frames repeated
+        # an approach frame (tests/camera/bench_person.py, docs/camera.md).
         if sig is None or not sig.digest or self.limits.repeated_frames == 'off':
             return False
-        replayed = sig.digest != self._previous and sig.digest in self._seen
-        self._seen.add(sig.digest)
-        self._previous = sig.digest
+        d = sig.digest
+        pool = self._approach | self._window if self.noise.has_noise else self._approach
+        replayed = d != self._previous and d in pool
+        self._window.add(d)
+        self._previous = d
         return replayed
 
     def frame(self, since_s: float, energy: Optional[float], sig: Optional[Signature]) -> Optional[str]:
