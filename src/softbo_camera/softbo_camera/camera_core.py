@@ -16,8 +16,10 @@ from typing import Any, Callable, Dict, Optional
 from .calibration import CalibrationError, load_calibration, preprocessing_mismatch
 from .energy import FrameError, PreprocessConfig
 from .frame_stats import FrameStats
+from .input_guard import InputGuard
 from .params import BETWEEN, BY_NAME
 from .quality import QualityLimits
+from .source_gate import SourceGate
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
 from .throttle import ThrottledLog
 from .trials import TrialBook
@@ -41,7 +43,13 @@ class ArmAnswer:
 
 def quality_limits(v: Dict[str, Any]) -> QualityLimits:
     return QualityLimits(v['repeated_frames'], v['noise_rms_min'], v['max_brightness_change'],
-                         v['max_changed_fraction'], v['changed_level'])
+                         v['max_changed_fraction'], v['changed_level'], v['max_stray_fraction'])
+
+
+def min_frame_interval_s(v: Dict[str, Any]) -> float:
+    """The shortest frame interval the camera can deliver, s (0 = no check)."""
+    fps, tol = v['expected_fps'], v['frame_interval_tolerance']
+    return (1.0 - tol) / fps if fps > 0 and tol > 0 else 0.0
 
 
 def apply_calibration(values: Dict[str, Any], node_name: str, log) -> Dict[str, Any]:
@@ -73,7 +81,10 @@ class CameraCore:
     log: an object with info() and warning() (the node's logger)."""
 
     def __init__(self, values: Dict[str, Any], log, publish_settled: Callable[[SettleResult], None],
-                 publish_energy: Callable[..., None], best_effort_frames: bool = False):
+                 publish_energy: Callable[..., None], best_effort_frames: bool = False,
+                 inputs: Optional[InputGuard] = None, read_graph: Optional[Callable[[], Dict[str, list]]] = None):
+        """inputs, read_graph: the source checks (input_guard.py); read_graph() -> {topic: [Endpoint]}
+        of the publishers on each of inputs.topics now. None: no source checks (offline use)."""
         self.v = dict(values)
         self.log = log
         self._publish_settled_cb = publish_settled
@@ -86,10 +97,13 @@ class CameraCore:
                                        timeout, config=self.config, max_frame_gap_s=self.v['max_frame_gap_s'],
                                        quality=quality_limits(self.v))
         self.detector.on_sample = self._on_sample
+        self.detector.min_interval_s = min_frame_interval_s(self.v)
         self.trials = TrialBook(require_arm=self.v['require_arm'])
         self.stats = FrameStats()
         self.throttled = ThrottledLog(log)
         self.lock = threading.RLock()
+        self.sources = None if inputs is None else SourceGate(
+            inputs, read_graph, log, self._emit, lambda: self.v['source_resolve_s'], self.throttled.warn)
         self._frame_index = 0
         self._frame_bytes = 0
         self._sample_published = False
@@ -117,6 +131,7 @@ class CameraCore:
             det.min_wait_s = v['min_wait_s']
             det.timeout_s = v['settle_timeout_s'] or math.inf
             det.max_frame_gap_s = v['max_frame_gap_s']
+            det.min_interval_s = min_frame_interval_s(v)
             det.quality = quality_limits(v)
             det.noise.mode, det.noise.noise_rms_min = v['repeated_frames'], v['noise_rms_min']
             self.trials.require_arm = v['require_arm']
@@ -142,6 +157,8 @@ class CameraCore:
             elif self.v['max_frame_age_s'] > 0 and time.monotonic() - self._frame_wall > self.v['max_frame_age_s']:
                 why = (f'the newest frame came in {time.monotonic() - self._frame_wall:.1f} s ago (wall clock), '
                        f'longer than max_frame_age_s = {self.v["max_frame_age_s"]:g} s: frames stopped?')
+            elif self.sources is not None:
+                why = self.sources.refusal()
             if why:
                 message = f'camera not ready for trial {trial_id}: {why}'
                 self.log.warning(message)
@@ -160,6 +177,8 @@ class CameraCore:
             # The shorter of the driver's wait and this camera's own bound (the lab's statement of
             # how long a ringing may take), so the camera's TIMED_OUT comes before the driver gives up.
             timeout_s = min(timeout_s, self.detector.timeout_s)
+            if self.sources is not None:
+                self.sources.open(trial_id, f'trial {trial_id} was armed')
             self.trials.arm(trial_id, timeout_s)
             self.log.info(f'armed for trial {trial_id} (settle timeout {timeout_s:g} s; frames at '
                           f'{ready.frame_rate_hz:.1f} Hz, newest stamped {ready.last_frame_stamp_s:.6f} s)')
@@ -188,6 +207,14 @@ class CameraCore:
                     f'ARRIVED stamp {arrival_s:.3f} s is {arrival_s - last:+.1f} s from the latest frame stamp '
                     f'{last:.3f} s: are the driver and the camera on the same clock (use_sim_time, camera '
                     'driver time stamps)?')
+            if self.sources is not None:
+                self.sources.open(trial_id, f'trial {trial_id} arrived')
+                why = self.sources.intruder()
+                if why:
+                    self._publish_settled(SettleResult(
+                        trial_id, None, None, self.detector.energy_threshold, False, 0, why, arrival_s,
+                        arrival_s, outcome=INVALID))
+                    return
             before = self.detector.armed_trial
             self._armed_wall = time.monotonic()
             self.log.info(f'measuring trial {trial_id} ({decision.why}), arrival at {arrival_s:.6f} s'
@@ -200,6 +227,23 @@ class CameraCore:
             self.trials.on_aborted(trial_id, stamp_s)
             if self.detector.abort(trial_id):
                 self.log.info(f'trial {trial_id} aborted ({reason or "no reason given"}): disarmed without a Settled')
+
+    # -- the graph: who publishes the inputs ---------------------------------------------------
+    def refresh_sources(self):
+        """Read the graph (call on a timer and when a publisher matches): an intruder seen during
+        a trial ends it as INVALID at once; a held settle is published once its sources are known."""
+        if self.sources is None:
+            return
+        with self.lock:
+            self.sources.read()
+            if self.sources.held is not None:
+                self.sources.settle_held()
+            elif self.detector.armed_trial is not None:
+                why = self.sources.intruder()
+                result = self.detector.invalidate(why) if why else None
+                if result is not None:
+                    self._publish_settled(result)
+
 
     def watchdog(self):
         """Call periodically: times the armed trial out when its frames stopped coming (wall clock)."""
@@ -240,6 +284,15 @@ class CameraCore:
             return
         except ValueError as exc:  # a stamp that does not increase
             self.throttled.warn('frame skipped', exc)
+            last = self.detector.last_stamp_s
+            if arrival_s is not None and last >= arrival_s:
+                # One camera's stamps only increase: during a trial this is a second source.
+                result = self.detector.invalidate(
+                    f'a frame stamped {stamp_s:.6f} s came after one stamped {last:.6f} s, during the '
+                    f'trial (t = {stamp_s - arrival_s:.3f} s after the arrival): a second image source '
+                    'is publishing, or the camera driver reorders frames')
+                if result is not None:
+                    self._publish_settled(result)
             return
         if self.detector.meter.last_reset_reason:
             self.throttled.warn('reference reset', self.detector.meter.last_reset_reason)
@@ -300,6 +353,14 @@ class CameraCore:
         self._publish_energy(s.trial_id, s.stamp_s, s.energy, s.time_since_arrival_s, index, self._sample_frame_id)
 
     def _publish_settled(self, r: SettleResult):
+        # A settle is a number the driver will count: its inputs must have come from the trusted
+        # nodes only (source_gate.py), checked on the graph as it is now and during the trial.
+        if self.sources is not None:
+            self.sources.submit(r)
+        else:
+            self._emit(r)
+
+    def _emit(self, r: SettleResult):
         self._publish_settled_cb(r)
         self.trials.on_finished(r.trial_id, r.arrival_s)
         if r.outcome == SETTLED:
