@@ -91,6 +91,29 @@ class CampaignBag:
         return through if cid == self.campaign_id else 0
 
     @property
+    def listed_trials(self) -> Optional[int]:
+        """How many trial records metadata.yaml lists (None: no metadata.yaml, or no trials
+        topic in it). It is rewritten after every flushed trial, so it never lists more than
+        the files held: more than they hold now means a cut removed some."""
+        info = self.reader.metadata_file
+        entries = info.get('topics_with_message_count') if isinstance(info, dict) else None
+        for entry in entries if isinstance(entries, list) else []:
+            try:
+                name = entry['topic_metadata']['name']
+                count = int(entry['message_count'])
+            except (KeyError, TypeError, ValueError):
+                continue
+            if _topic_key(name) == _topic_key(TRIALS_TOPIC) or name.endswith('/' + TRIALS_TOPIC):
+                return count
+        return None
+
+    @property
+    def lost_trials(self) -> List[int]:
+        """The n of every trial record metadata.yaml lists that no file holds any more."""
+        held = {int(t['n']) for t in self.trials}
+        return [n for n in range(1, (self.listed_trials or 0) + 1) if n not in held]
+
+    @property
     def trial_ids(self) -> List[int]:
         return [int(t['trial_id']) for t in self.trials]
 
@@ -150,6 +173,15 @@ def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str):
             f'cannot resume {path}: its domain {_domain_text(bag.domain)} differs from the '
             f'configured domain {_domain_text(domain)} (resume with the recorded domain, or '
             'start a new bag)')
+    lost = bag.lost_trials
+    if lost:
+        cut = ', '.join(os.path.basename(p) for p in bag.reader.truncated) or 'none'
+        raise CampaignBagError(
+            f'cannot resume {path}: a cut removed {len(lost)} recorded trial(s), '
+            f'n = {_ranges(lost)}: its metadata.yaml lists {bag.listed_trials} trial records, '
+            f'its files hold {len(bag.trials)} (cut short: {cut}). Restore the cut file from a '
+            'copy and resume again; resuming now would run those trials again and lose their '
+            'record (to do so anyway, start a new bag)')
     ns = [t['n'] for t in bag.trials]
     if ns != list(range(1, len(ns) + 1)):
         raise CampaignBagError(f'cannot resume {path}: its trial records are not numbered '
@@ -158,6 +190,18 @@ def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str):
         raise CampaignBagError(
             f'cannot resume {path}: the campaign already finished (its stopping rule fired '
             f'after trial {bag.trials[-1]["n"]})')
+
+
+def _ranges(ns: List[int]) -> str:
+    """'4..12' or '2, 5..7' for sorted trial numbers."""
+    parts, start = [], None
+    for i, n in enumerate(ns):
+        if start is None:
+            start = n
+        if i + 1 == len(ns) or ns[i + 1] != n + 1:
+            parts.append(str(n) if n == start else f'{start}..{n}')
+            start = None
+    return ', '.join(parts)
 
 
 def _same_domain(a: dict, b: dict) -> bool:

@@ -77,7 +77,8 @@ class Recorder:
             reader = previous.reader
             self.writer = BagWriter(reader.bag_dir, custom_data=reader.custom_data(),
                                     previous_files=reader.file_stats(),
-                                    previous_topics=list(reader.topics().values()))
+                                    previous_topics=list(reader.topics().values()),
+                                    continuing=True)
         else:
             self.writer = BagWriter(bag_dir, custom_data=custom_data)
         return self.writer.bag_dir

@@ -94,8 +94,9 @@ class FileContent:
     empty: bool = False                  # nothing after the magic (killed while opening)
 
 
-def _complete_prefix_length(f, size: int) -> int:
-    """Bytes from the start of the file that hold only whole records (magic included)."""
+def _complete_prefix_length(f, size: int):
+    """(bytes from the start of the file that hold only whole records, magic included;
+    whether the file is closed: its footer and the whole closing magic are there)."""
     pos = MAGIC_SIZE
     while pos + 9 <= size:
         f.seek(pos)
@@ -106,8 +107,13 @@ def _complete_prefix_length(f, size: int) -> int:
             break
         pos = end
         if opcode == 0x02:  # footer; the closing magic follows
-            return min(size, pos + MAGIC_SIZE)
-    return pos
+            f.seek(pos)
+            if f.read(MAGIC_SIZE) == MCAP_MAGIC:
+                return pos + MAGIC_SIZE, True
+            # A cut inside the closing magic: the records are whole, but readers that seek
+            # from the end (mcap's SeekingReader, rosbags) cannot open the file.
+            return pos, False
+    return pos, False
 
 
 class _Limited(io.RawIOBase):
@@ -144,8 +150,8 @@ def read_mcap_file(path: str) -> FileContent:
             return content
         if magic != MCAP_MAGIC:
             raise BagReadError(f'{path} is not an MCAP file (bad magic bytes)')
-        limit = _complete_prefix_length(f, size)
-        if limit < size:
+        limit, closed = _complete_prefix_length(f, size)
+        if limit < size or not closed:
             content.truncated_at = limit
         f.seek(0)
         reader = StreamReader(io.BufferedReader(_Limited(f, limit)), validate_crcs=True)
@@ -182,6 +188,7 @@ def read_mcap_file(path: str) -> FileContent:
             if not content.profile and limit > MAGIC_SIZE:
                 raise BagReadError(f'{path}: unreadable MCAP data ({error})') from error
             content.empty = not content.profile
+    content.complete = content.complete and closed
     return content
 
 

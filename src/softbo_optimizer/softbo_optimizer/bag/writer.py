@@ -52,17 +52,20 @@ class BagWriter:
     """One MCAP file of a rosbag2 bag directory, plus that directory's metadata.yaml.
 
     `previous` lists the FileStats and TopicStats of files already in the directory (when a
-    campaign is continued); they stay in metadata.yaml beside the new file.
+    campaign is continued); they stay in metadata.yaml beside the new file. `continuing`
+    (default: whether previous files are given) continues the bag in its directory even when
+    none of its files holds anything (a campaign killed, or its file cut, before the file's
+    first record), instead of asking for an empty directory.
     """
 
     def __init__(self, bag_dir: str, *, custom_data: Optional[Dict[str, str]] = None,
                  previous_files: Iterable[FileStats] = (),
-                 previous_topics: Iterable[TopicStats] = ()):
+                 previous_topics: Iterable[TopicStats] = (), continuing: Optional[bool] = None):
         self.bag_dir = os.path.abspath(bag_dir)
         self._previous_files = list(previous_files)
         self._previous_topics = {t.name: t for t in previous_topics}
         made_dir = False
-        if self._previous_files:
+        if self._previous_files if continuing is None else continuing:
             if not os.path.isdir(self.bag_dir):
                 raise BagWriteError(f'cannot continue bag {self.bag_dir}: not a directory')
         else:
