@@ -17,6 +17,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 from softbo_common import interfaces as ifc
+from softbo_common import node_uniqueness
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
@@ -37,6 +38,7 @@ class CameraNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(ifc.CAMERA_NODE, **kwargs)
+        node_uniqueness.watch(self, 'camera')  # a second camera: the driver arms neither
         self.params = NodeParameters(self, guard=self._guard, apply=self._apply)
         v = apply_calibration(self.params.values, self.get_name(), self.get_logger())
         calibrated = [Parameter(k, value=v[k]) for k in ('energy_threshold', 'repeated_frames')

@@ -16,12 +16,14 @@ from . import campaign_bag
 from .bag import BagWriteError
 from .bag.repair import RepairError, complete_file
 from .campaign import Campaign, campaign_result
+from .console import NOT_SENT
 from .node_parameters import ConfigError
 from .recorder import RecordingFailed, new_bag_dir
 from .recording_gate import RecordingGate, StoppedWaiting
 from .result_file import check_writable, result_path, save_atomically
 from .trial_client import Aborted, DriverUnavailable
 from .trial_ids import TrialIds, new_campaign_id
+from .trial_outcome import RT_NOT_READY, TrialResult
 
 EXIT_OK, EXIT_FAILURE, EXIT_CONFIG, EXIT_NO_DRIVER = 0, 1, 2, 3
 LATE_MESSAGES_S = 0.2    # the camera's energy trace of the last trial may still be arriving
@@ -140,13 +142,15 @@ def run_campaign(node) -> int:
         sleep=lambda s: node.flags.abort_requested.wait(s) or node.flags.stop_requested.is_set(),
         warn=node.get_logger().warning)
     campaign = Campaign(
-        optimizer, _recorded(gate, node.trials.run), _announcing(recorder.record, reporter),
+        optimizer, _recorded(gate, _one_of_each(node, node.trials.run)),
+        _announcing(recorder.record, reporter),
         method=cfg['method'], campaign_id=campaign_id, trial_ids=recorder.issued(ids),
         first_n=first_n, max_trials=live['max_trials'], max_time_s=live['max_time_s'],
         retries=live['retries'], retry_delay_s=live['retry_delay_s'],
         pause_poll_s=live['pause_poll_s'], max_pause_s=live['max_pause_s'],
         sleep=node.flags.abort_requested.wait, should_stop=node.flags.stop_requested.is_set,
-        on_pause=lambda n, r: reporter.paused(n, r, campaign.pause_poll_s, campaign.max_pause_s),
+        on_pause=lambda n, r: reporter.paused(n, r, campaign.pause_poll_s, campaign.max_pause_s,
+                                              node.count_services(node.trials.client.srv_name)),
         on_resume=reporter.resumed,
         on_motion_time_mismatch=reporter.motion_time_mismatch,
         on_failed_attempt=lambda n, k, i, r: reporter.failed_attempt(
@@ -199,6 +203,20 @@ def _recorded(gate, run_trial):
             raise Aborted(str(stopped)) from None
         return run_trial(trial_id, setting)
     return run_when_recorded
+
+
+def _one_of_each(node, run_trial):
+    """run_trial, while this is the only optimize node and one node serves RunTrial (a
+    request two drivers get may move two robots); else a pause that sent nothing."""
+    def run_if_alone(trial_id, setting):
+        servers = node.count_services(node.trials.client.srv_name)
+        why = node.uniqueness.after_discovery(node.flags.abort_requested.wait) or (
+            f'{servers} nodes serve {node.trials.client.srv_name} (two drivers in one graph?)'
+            if servers > 1 else '')
+        if why:
+            return TrialResult(RT_NOT_READY, f'{NOT_SENT}{why}', moved=False)
+        return run_trial(trial_id, setting)
+    return run_if_alone
 
 
 def _announcing(record, reporter):

@@ -12,6 +12,8 @@ import sys
 from .trial_outcome import TrialOutcome, TrialResult, progress_line, run_trial_status_name
 from .trial_outcome import RT_BUSY, RT_PROTECTIVE_STOP
 
+NOT_SENT = 'not sent: '   # a pause this node decided on, before asking the driver
+
 
 class Reporter:
     def __init__(self, out=None, err=None):
@@ -50,15 +52,25 @@ class Reporter:
                  'them to the driver\'s d1_mm and d2_mm, or options.known_motion_time:=false; '
                  'until then its model starts from a wrong motion time (it still learns).')
 
-    def paused(self, n, result: TrialResult, pause_poll_s, max_pause_s):
+    def paused(self, n, result: TrialResult, pause_poll_s, max_pause_s, servers=1):
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
         # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,
         # an untrusted publisher, a clock offset), so its hint cannot send people to the robot.
         todo = {RT_BUSY: 'Waiting for it to finish that trial',
                 RT_PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)'}.get(
             result.status, 'Fix what it names (the robot, the camera or the graph)')
-        self.say(f'campaign paused before trial n={n}: the driver says "{result.message}". '
-                 f'Nothing moved. {todo}; asking again every {pause_poll_s:g} s'
+        # "Nothing moved" only where it is known: a request two servers got may have moved
+        # the robot of the one whose answer was not the first.
+        if result.message.startswith(NOT_SENT):
+            said, moved = result.message, 'Nothing was sent, so nothing moved.'
+        elif servers > 1:
+            said = f'the driver says "{result.message}"'
+            moved = (f'The driver that answered moved nothing, but {servers} nodes serve '
+                     'softbo/run_trial, so whether the robot moved is not known here.')
+        else:
+            said, moved = f'the driver says "{result.message}"', 'Nothing moved.'
+        self.say(f'campaign paused before trial n={n}: {said}. '
+                 f'{moved} {todo}; asking again every {pause_poll_s:g} s'
                  + (f' for up to {max_pause_s:g} s' if max_pause_s else '')
                  + f' (status {run_trial_status_name(result.status)}).')
 

@@ -20,6 +20,7 @@ import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from softbo_common import node_uniqueness
 from softbo_common.interfaces import OPTIMIZE_NODE
 from softbo_common.teardown import end_process
 
@@ -45,6 +46,7 @@ class OptimizeNode(Node):
         self.recorder = Recorder(self, group)
         self.trials = TrialClient(self, group, self.parameters.live, self.flags.stop_requested,
                                   self.flags.abort_requested)
+        self.uniqueness = node_uniqueness.watch(self, 'optimize')
 
 
 def main(args=None):

@@ -8,6 +8,15 @@ publishes on softbo/settled makes the armed trial an invalid measurement naming 
 and no trial is armed while one is there. DDS discovers a writer before its first sample
 reaches a reader, so a forger cannot publish without being in the graph. A forger that names
 its own node `camera` is not caught by this (only DDS Security could: docs/security.md).
+
+A writer whose node rmw cannot name (_NODE_NAME_UNKNOWN_) is not called a forger (issue 21):
+after the camera was paused past its lease (SIGSTOP 20 s, then SIGCONT) the driver's
+node-name cache never names its writers again, though they are the same writers. So the
+link remembers the gid of every writer it saw under the trusted name, and an unnamed writer
+with a remembered gid is the camera's. An unnamed writer it never saw is "not known yet":
+no trial is armed, and a Settled is not taken, while it is there (the graph is read again
+at every arm), and the reason says so instead of naming a forger. Two nodes named
+`trusted_camera_node` (a second camera) arm nothing either.
 """
 from __future__ import annotations
 
@@ -17,13 +26,12 @@ import time
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from softbo_common import interfaces
+from softbo_common.graph_sources import FOREIGN, TRUSTED, UNKNOWN_YET, classify, full_name
 from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
 from .trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
 from .trial.outcome import SettledResult
-
-UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
 def stamp_s(t) -> float:
@@ -37,6 +45,7 @@ class CameraLink:
         self.trusted = trusted_node
         self.arm_timeout_s = arm_timeout_s
         self.gate = gate
+        self._trusted_gids = set()   # every writer ever seen under the trusted camera's name
         group = ReentrantCallbackGroup()
         self.client = node.create_client(ArmCamera, interfaces.ARM_CAMERA_SERVICE, callback_group=group)
         node.create_subscription(Settled, interfaces.SETTLED_TOPIC, self._on_settled,
@@ -47,34 +56,60 @@ class CameraLink:
                                      callback_group=group)
 
     # ---- trust ------------------------------------------------------------------------------
-    def untrusted_publishers(self, resolve_s: float = 1.0) -> list:
-        """Publishers of softbo/settled that are not the trusted camera node.
+    def settled_sources(self, resolve_s: float = 1.0) -> tuple:
+        """(foreign node names, unnamed writers not known as the camera's) on softbo/settled.
 
-        A writer can be discovered a moment before the node that owns it (rmw then names it
-        _NODE_NAME_UNKNOWN_): such a name is waited for up to resolve_s before it counts.
+        A writer can be discovered a moment before the node that owns it: an unnamed writer
+        is waited for up to resolve_s before it counts as not known yet.
         """
-        ns = self.node.get_namespace()
+        trusted = full_name(self.node.get_namespace(), self.trusted)
         topic = self.node.resolve_topic_name(interfaces.SETTLED_TOPIC)
         deadline = time.monotonic() + resolve_s
         while True:
-            infos = self.node.get_publishers_info_by_topic(topic)
-            unknown = any(i.node_name == UNKNOWN_NODE for i in infos)
+            foreign, unknown = [], []
+            for info in self.node.get_publishers_info_by_topic(topic):
+                gid = bytes(info.endpoint_gid)
+                kind = classify((info.node_namespace, info.node_name), trusted)
+                if kind == TRUSTED:
+                    self._trusted_gids.add(gid)
+                elif kind == UNKNOWN_YET and gid not in self._trusted_gids:
+                    unknown.append(gid[:16].hex())
+                elif kind == FOREIGN:
+                    foreign.append(full_name(info.node_namespace, info.node_name))
             if not unknown or time.monotonic() >= deadline:
-                break
+                return foreign, unknown
             time.sleep(0.02)
-        return [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos
-                if not (i.node_name == self.trusted and i.node_namespace == ns)]
+
+    def untrusted_sources(self) -> str:
+        """'' while only the trusted camera publishes on softbo/settled, else why not."""
+        foreign, unknown = self.settled_sources()
+        if foreign:
+            return (f"untrusted node(s) {foreign} publish on {interfaces.SETTLED_TOPIC} "
+                    f"(only {self.trusted!r} may); stop them")
+        if unknown:
+            return (f"{len(unknown)} publisher(s) on {interfaces.SETTLED_TOPIC} whose node the "
+                    f"graph does not name (yet), writer gid {', '.join(unknown)}; waiting for "
+                    "the graph to name it (a node starting) or for it to go")
+        return self._second_camera()
+
+    def _second_camera(self) -> str:
+        ns = self.node.get_namespace()
+        count = sum(1 for n, s in self.node.get_node_names_and_namespaces()
+                    if (n, s) == (self.trusted, ns))
+        if count > 1:
+            return (f"{count} nodes named {full_name(ns, self.trusted)} are in the graph: which "
+                    "one measures cannot be told; stop one of them")
+        return ""
 
     def _on_settled(self, msg: Settled) -> None:
         armed = self.sequencer.armed_trial
         if msg.trial_id != armed or armed == 0:
             self.node.get_logger().info(f"ignoring Settled for trial {msg.trial_id} (waiting for {armed or 'none'})")
             return
-        intruders = self.untrusted_publishers()
-        if intruders:
+        why = self.untrusted_sources()
+        if why:
             report = SettledReport(msg.trial_id, SettledResult.INVALID, math.nan,
-                                   f"Settled received while untrusted node(s) {intruders} publish on "
-                                   f"{interfaces.SETTLED_TOPIC} (trusted_camera_node={self.trusted!r})")
+                                   f"Settled received while {why} (trusted_camera_node={self.trusted!r})")
         else:
             result = SettledResult(msg.result) if msg.result in SettledResult._value2member_map_ else SettledResult.INVALID
             if msg.timed_out and result == SettledResult.SETTLED:
@@ -90,10 +125,9 @@ class CameraLink:
     # ---- arming -----------------------------------------------------------------------------
     def arm(self, trial_id: int, settle_timeout_s: float) -> ArmAnswer:
         """ArmAnswer of the camera; CameraNotArmed when nobody answers within arm_timeout_s."""
-        intruders = self.untrusted_publishers()
-        if intruders:
-            raise CameraNotArmed(f"untrusted node(s) {intruders} publish on {interfaces.SETTLED_TOPIC} "
-                                 f"(only {self.trusted!r} may); stop them")
+        why = self.untrusted_sources()
+        if why:
+            raise CameraNotArmed(why)
         if not self.client.service_is_ready():
             if not self.client.wait_for_service(timeout_sec=self.arm_timeout_s):
                 raise CameraNotArmed(f"no {interfaces.ARM_CAMERA_SERVICE} service within {self.arm_timeout_s:g} s "

@@ -28,7 +28,7 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
-from softbo_common import interfaces
+from softbo_common import interfaces, node_uniqueness
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
@@ -39,7 +39,7 @@ from .camera_link import CameraLink
 from .geometry import UPath
 from .parameters import SPECS, ParameterError, Spec, backend_relations, backend_spec
 from .sim.frame_gate import FrameGate
-from .trial.outcome import Phase
+from .trial.outcome import Phase, Status
 from .trial.sequencer import Sequencer, SequencerConfig
 from .validation import Limits
 
@@ -103,6 +103,7 @@ class DriverNode(Node):
         self.camera = CameraLink(self, self.sequencer, p["trusted_camera_node"], p["arm_timeout_s"], self.gate)
         self.sequencer.arm_camera = self.camera.arm
         node_parameters.watch(self, SPECS, self._validate_live, self._apply_live)
+        self.uniqueness = node_uniqueness.watch(self, "driver")
         self.create_service(RunTrial, interfaces.RUN_TRIAL_SERVICE, self._on_run_trial,
                             callback_group=ReentrantCallbackGroup())
         pts = self.path.points_mm()
@@ -164,6 +165,14 @@ class DriverNode(Node):
 
     # ---- the service ---------------------------------------------------------------------------
     def _on_run_trial(self, request: RunTrial.Request, response: RunTrial.Response):
+        twin = self.uniqueness.after_discovery()
+        if twin:  # the request reached both drivers: neither may move
+            response.status, response.moved, response.success = int(Status.NOT_READY), False, False
+            response.message = f"not run: {twin}; stop one of them"
+            response.t_op_s = response.t_op_measured_s = math.nan
+            response.t_vib_s = response.t_cy_s = math.nan
+            self.get_logger().warning(f"trial {request.trial_id} refused: {response.message}")
+            return response
         out = self.sequencer.run(request.trial_id, request.velocity_mm_s, request.acceleration_mm_s2)
         if self.gate is not None:
             self.gate.close()
