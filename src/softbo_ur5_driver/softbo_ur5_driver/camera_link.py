@@ -46,6 +46,7 @@ class CameraLink:
         self.arm_timeout_s = arm_timeout_s
         self.gate = gate
         self._trusted_gids = set()   # every writer ever seen under the trusted camera's name
+        self._unnamed_seen = set()
         group = ReentrantCallbackGroup()
         self.client = node.create_client(ArmCamera, interfaces.ARM_CAMERA_SERVICE, callback_group=group)
         node.create_subscription(Settled, interfaces.SETTLED_TOPIC, self._on_settled,
@@ -72,13 +73,23 @@ class CameraLink:
                 kind = classify((info.node_namespace, info.node_name), trusted)
                 if kind == TRUSTED:
                     self._trusted_gids.add(gid)
-                elif kind == UNKNOWN_YET and gid not in self._trusted_gids:
+                elif kind == UNKNOWN_YET and gid in self._trusted_gids:
+                    self._note_unnamed(gid)
+                elif kind == UNKNOWN_YET:
                     unknown.append(gid[:16].hex())
                 elif kind == FOREIGN:
                     foreign.append(full_name(info.node_namespace, info.node_name))
             if not unknown or time.monotonic() >= deadline:
                 return foreign, unknown
             time.sleep(0.02)
+
+    def _note_unnamed(self, gid: bytes) -> None:
+        if gid not in self._unnamed_seen:
+            self._unnamed_seen.add(gid)
+            self.node.get_logger().info(
+                f"the graph no longer names the node of {interfaces.SETTLED_TOPIC} writer "
+                f"{gid[:16].hex()} (its lease ran out, and rmw's node-name cache stays stale); "
+                f"it is the {self.trusted!r} writer seen before, known by its gid")
 
     def untrusted_sources(self) -> str:
         """'' while only the trusted camera publishes on softbo/settled, else why not."""
