@@ -27,6 +27,15 @@ from .outcome import Phase, SettledResult, Status, TrialOutcome, cycle_time_s
 # pose noise of a UR (~0.05 mm), well below any start tolerance.
 RETRACE_ABOVE_MM = 0.5
 
+# The camera measures t_vib from the ARRIVED stamp, so an arrival report that comes late (the
+# robot's line delayed on its way, inside the t_op tolerance) would shorten t_vib by its delay.
+# A report later than this after the computed arrival (start + t_op, s) is not taken as the
+# arrival: ARRIVED carries the computed one, and its reason says how late the report was.
+# Above the report's own latency: a few controller steps (8 ms each on a CB3) and the network
+# (the fake controller's on-time line comes 12 ms after the computed arrival); the simulated
+# lab reports the computed arrival exactly, so its trials are unchanged.
+ARRIVAL_REPORT_SLACK_S = 0.025
+
 # publish_event(trial_id, phase, stamp_s, reason)
 EventPublisher = Callable[[int, Phase, float, str], None]
 
@@ -162,8 +171,11 @@ class Sequencer:
             self._publish(trial_id, Phase.STARTED, stamp_s, "")
 
         def on_arrived(stamp_s):
+            stamp_s, reason = arrival_stamp(stamps.get("started"), traj.t_op_s, stamp_s)
+            if reason:
+                self._log(f"trial {trial_id}: {reason}")
             stamps["arrived"] = stamp_s
-            self._publish(trial_id, Phase.ARRIVED, stamp_s, "")
+            self._publish(trial_id, Phase.ARRIVED, stamp_s, reason)
 
         self._held_since_home = False
         try:
@@ -335,6 +347,19 @@ class Sequencer:
         if self.stopping.is_set():
             status = Status.ABORTED
         out.fail(status, message)
+
+
+def arrival_stamp(started_s, t_op_s: float, reported_s: float):
+    """(the ARRIVED stamp, '' or why it is not the report's): never later than the computed
+    arrival by more than ARRIVAL_REPORT_SLACK_S, so a late report cannot shorten t_vib."""
+    if started_s is None:
+        return reported_s, ""
+    computed_s = started_s + t_op_s
+    late_s = reported_s - computed_s
+    if late_s <= ARRIVAL_REPORT_SLACK_S:
+        return reported_s, ""
+    return computed_s, (f"arrival report {late_s:.3f} s after the computed arrival (start + t_op "
+                        f"{t_op_s:.3f} s): t_vib is measured from the computed arrival")
 
 
 def _abort_status(exc: BaseException, stopping: bool) -> Status:
