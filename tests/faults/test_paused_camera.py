@@ -64,6 +64,7 @@ def test_a_camera_paused_20_s_mid_trial_lets_the_campaign_go_on(tmp_path, spawn,
         time.sleep(0.1)
     assert next_motion(), (f'no motion within {BACK_WITHIN_S:g} s of SIGCONT\n' + opt.output()
                            + driver.output()[-3000:])
+    print(f'the next motion started {time.monotonic() - resumed_at:.1f} s after SIGCONT')
     assert opt.wait(240) == 0, opt.output() + driver.output()[-3000:]
     recs = records(bag)
     assert_records_are_the_printed_lines(recs, progress(opt.output()))
