@@ -119,3 +119,38 @@ def test_a_second_optimiser_sends_nothing_and_leaves(tmp_path, spawn, python_exe
     assert first.wait_for_output('campaign resumed', 30), first.output()
     first.signal_group(signal.SIGINT)
     assert first.wait(60) == 0, first.output()
+
+
+def test_the_driver_arms_neither_of_two_cameras_and_a_second_camera_leaves(
+        tmp_path, spawn, ros_context, python_exe):
+    from fault_graph import Caller, node_args, sim_params
+    fake = start_fake(spawn)
+    driver = spawn(driver_args(fake, allocate_port()), name='driver')
+    assert driver.wait_for_output('driver ready', 60), driver.output()
+    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.4'], name='peer1')
+    assert peer.wait_for_output('peer ready', 30), peer.output()
+    caller = Caller(ros_context)
+    try:
+        assert caller.wait_for_service(), driver.output()
+        twin = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.4'], name='peer2')
+        assert twin.wait_for_output('peer ready', 30), twin.output()
+        deadline = time.monotonic() + 30
+        for trial_id in range(11, 1000):   # discovery takes its time; until then one answers
+            r = caller.call(trial_id, 900.0, 3700.0)
+            if '2 nodes named /settled_peer are in the graph' in r.message or \
+                    time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
+        assert r.status == r.STATUS_NOT_READY and not r.moved, r
+        assert '2 nodes named /settled_peer are in the graph' in r.message, r.message
+    finally:
+        caller.close()
+    # two camera nodes: the second leaves with one line and exit 2
+    params = sim_params(tmp_path / 'params.yaml')
+    first = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera1')
+    assert first.wait_for_output('camera ready', 30), first.output()
+    time.sleep(node_uniqueness.DISCOVERY_S + 1.0)
+    second = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera2')
+    assert second.wait(LEAVES_WITHIN_S) == 2, second.output()
+    assert 'camera: 2 nodes named /camera are in this graph' in second.output()
+    assert first.proc.poll() is None
