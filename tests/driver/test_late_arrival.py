@@ -11,7 +11,8 @@ from softbo_msgs.srv import RunTrial
 from softbo_ur5_driver.geometry import Trajectory, UPath
 from softbo_ur5_driver.trial.sequencer import ARRIVAL_REPORT_SLACK_S
 
-from driver_helpers import D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, driver_args, free_port, stamp_s
+from driver_helpers import (D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, driver_args, free_port,
+                            stamp_s)
 
 PATH = UPath(P_S_MM, D1_MM, D2_MM)
 S = RunTrial.Response

@@ -23,7 +23,8 @@ def _cut_copy(tmp_path, keep_bytes):
     bag = tmp_path / f'cut{keep_bytes}' / 'campaign'
     shutil.copytree(FIXTURE, bag)
     data = (bag / FILE).read_bytes()
-    (bag / FILE).write_bytes(data[:keep_bytes] if keep_bytes >= 0 else data[:len(data) + keep_bytes])
+    end = keep_bytes if keep_bytes >= 0 else len(data) + keep_bytes
+    (bag / FILE).write_bytes(data[:end])
     return str(bag)
 
 

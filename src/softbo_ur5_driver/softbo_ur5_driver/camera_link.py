@@ -120,7 +120,8 @@ class CameraLink:
         why = self.untrusted_sources()
         if why:
             report = SettledReport(msg.trial_id, SettledResult.INVALID, math.nan,
-                                   f"Settled received while {why} (trusted_camera_node={self.trusted!r})")
+                                   f"Settled received while {why} "
+                                   f"(trusted_camera_node={self.trusted!r})")
         else:
             result = SettledResult(msg.result) if msg.result in SettledResult._value2member_map_ else SettledResult.INVALID
             if msg.timed_out and result == SettledResult.SETTLED:
