@@ -6,14 +6,15 @@ import numpy as np
 import pytest
 
 from softbo_ur5_driver.geometry import Trajectory, UPath
-from softbo_ur5_driver.motion import (MotionError, MotionLimits, MotionSpec, ShapedTrajectory, loads,
-                                      make_shaper, motion_t_op_s, validate_motion)
+from softbo_ur5_driver.motion import (MotionError, MotionLimits, MotionSpec, ShapedTrajectory, convolve,
+                                      loads, make_shaper, motion_t_op_s, validate_motion)
 from softbo_ur5_driver.motion import dumps, from_dict
 from softbo_ur5_driver.validation import Limits, RequestRejected, validate_request
 
 PATH = UPath()
 LIMITS = Limits()
-ZVD = MotionSpec("zvd", 900, 3700, 2.85, 0.011)
+ZVD = MotionSpec.with_shapers(900, 3700, ("zvd", 2.85, 0.011))
+TWO = MotionSpec.with_shapers(1000, 4000, ("zvd", 2.85, 0.011), ("zvd", 15.2, 0.07))
 
 
 @pytest.mark.parametrize("name", ["zv", "zvd", "zvdd", "ei"])
@@ -33,8 +34,18 @@ def test_zvd_is_robust_to_a_ten_percent_frequency_error_and_zv_is_not():
         assert zv.residual(f, 0.011) > 0.14
 
 
+def test_the_convolution_of_two_shapers_cancels_both_modes_and_adds_their_lengths():
+    a, b = make_shaper("zvd", 2.85, 0.011), make_shaper("zv", 15.2, 0.07)
+    c = convolve(a, b)
+    assert len(c.amplitudes) == 6 and sum(c.amplitudes) == pytest.approx(1.0)
+    assert c.duration_s == pytest.approx(a.duration_s + b.duration_s)
+    assert c.residual(2.85, 0.011) < 1e-9 and c.residual(15.2, 0.07) < 1e-9
+    assert a.residual(15.2, 0.07) > 0.1  # the swing's shaper alone leaves the second mode
+
+
 def test_a_motion_file_round_trips_and_the_plain_family_has_no_shaper_fields():
     assert loads(dumps(ZVD)) == ZVD
+    assert loads(dumps(TWO)) == TWO
     plain = MotionSpec.plain(700, 2100)
     d = json.loads(dumps(plain))
     assert d == {"schema": "softbo.motion", "version": 1, "family": "trapezoid",
@@ -49,7 +60,11 @@ def test_a_motion_file_round_trips_and_the_plain_family_has_no_shaper_fields():
     ({"family": "bang"}, "unknown motion family 'bang'"),
     ({"extra": 1}, "unknown key(s) ['extra']"),
     ({"velocity_mm_s": "fast"}, "velocity_mm_s must be a number"),
-    ({"shaper_frequency_hz": float("nan")}, "must be finite"),
+    ({"shapers": [{"type": "zvd", "frequency_hz": float("nan"), "damping_ratio": 0.0}]}, "must be finite"),
+    ({"shapers": [{"type": "zx", "frequency_hz": 2.0, "damping_ratio": 0.0}]}, "unknown shaper type 'zx'"),
+    ({"shapers": [{"type": "zv", "frequency_hz": 2.0}]}, "exactly the keys"),
+    ({"shapers": []}, "needs 1 to 3 shapers"),
+    ({"shapers": {"type": "zv"}}, "must be a list"),
 ])
 def test_bad_motion_files_are_refused_with_what_is_allowed(change, fragment):
     d = ZVD.to_dict()
@@ -61,15 +76,15 @@ def test_bad_motion_files_are_refused_with_what_is_allowed(change, fragment):
 
 def test_missing_fields_and_a_shaper_on_the_plain_family_are_refused():
     d = ZVD.to_dict()
-    del d["shaper_damping_ratio"]
+    del d["shapers"]
     with pytest.raises(MotionError, match="lacks"):
         from_dict(d)
     plain = MotionSpec.plain(700, 2100).to_dict()
-    plain["shaper_frequency_hz"] = 2.85
+    plain["shapers"] = ZVD.to_dict()["shapers"]
     with pytest.raises(MotionError, match="unknown key"):
         from_dict(plain)
-    with pytest.raises(MotionError, match="has no shaper"):
-        MotionSpec("trapezoid", 700, 2100, 2.85, 0.0)
+    with pytest.raises(MotionError, match="has no shapers"):
+        MotionSpec("trapezoid", 700, 2100, ZVD.shapers)
 
 
 def test_the_plain_family_validates_to_exactly_the_papers_trajectory():
@@ -92,7 +107,7 @@ def test_shaped_duration_is_the_plain_one_plus_the_shapers_length():
 
 
 def test_shaped_path_is_the_weighted_sum_of_delayed_plain_moves():
-    traj = ShapedTrajectory(Trajectory.u_path(PATH, 900, 3700), make_shaper("zvd", 2.85, 0.011))
+    traj = ShapedTrajectory(Trajectory.u_path(PATH, 1000, 4000), TWO.shaper())
     s = traj.shaper
     for t in np.linspace(0.0, traj.t_op_s, 37):
         want = sum(a * traj.plain.position_mm(t - d) for a, d in zip(s.amplitudes, s.times_s))
@@ -121,10 +136,12 @@ def test_corner_cut_is_bounded_and_checked():
 
 
 @pytest.mark.parametrize("spec,fragment", [
-    (MotionSpec("zvd", 900, 3700, 0.1, 0.01), "shaper_frequency_hz=0.1 is outside [0.5, 20]"),
-    (MotionSpec("zvd", 900, 3700, 2.85, 0.5), "shaper_damping_ratio=0.5 is outside [0, 0.3]"),
-    (MotionSpec("zv", 1200, 3700, 2.85, 0.01), "max_velocity_mm_s"),
-    (MotionSpec("zv", 900, -1, 2.85, 0.01), "acceleration_mm_s2=-1 is outside"),
+    (MotionSpec.with_shapers(900, 3700, ("zvd", 0.1, 0.01)), "shapers[0].frequency_hz=0.1 is outside [0.5, 40]"),
+    (MotionSpec.with_shapers(900, 3700, ("zv", 2.85, 0.0), ("zvd", 15, 0.5)),
+     "shapers[1].damping_ratio=0.5 is outside [0, 0.3]"),
+    (MotionSpec.with_shapers(900, 3700, ("zvdd", 0.9, 0.0)), "max_shaper_duration_s=1.5"),
+    (MotionSpec.with_shapers(1200, 3700, ("zv", 2.85, 0.01)), "max_velocity_mm_s"),
+    (MotionSpec.with_shapers(900, -1, ("zv", 2.85, 0.01)), "acceleration_mm_s2=-1 is outside"),
 ])
 def test_bad_shaped_motions_are_rejected_with_the_limit(spec, fragment):
     with pytest.raises(RequestRejected) as err:

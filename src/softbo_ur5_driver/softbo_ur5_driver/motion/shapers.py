@@ -10,7 +10,8 @@ K = exp(-zeta pi / sqrt(1 - zeta^2)) and the half period T/2 = 1 / (2 f_d):
 - EI   (extra insensitive, Singer and Seering) [(1+V)/4, (1-V)/2, (1+V)/4] at [0, T/2, T] for
   zeta = 0, tolerating the residual V (default 5 %) over a wider band than ZVD.
 
-Amplitudes sum to 1 and are positive, so a shaped move keeps its end points, never exceeds
+Shapers of several modes combine by convolution (`convolve`): the product cancels each mode
+and lasts the sum of their lengths. Amplitudes sum to 1 and are positive, so a shaped move keeps its end points, never exceeds
 the speed or acceleration of the move it shapes, and lasts the move's time plus t_n (the last
 impulse's time). Frequencies in Hz, times in s.
 """
@@ -68,3 +69,19 @@ def make_shaper(name: str, frequency_hz: float, damping_ratio: float) -> Shaper:
         amps = [(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0]
     total = sum(amps)
     return Shaper(name, tuple(a / total for a in amps), tuple(half * i for i in range(len(amps))))
+
+
+def convolve(*shapers: Shaper) -> Shaper:
+    """One shaper cancelling every mode of `shapers` (their convolution; impulses merged)."""
+    if not shapers:
+        raise ValueError("convolve needs at least one shaper")
+    impulses = {0.0: 1.0}
+    for s in shapers:
+        out = {}
+        for t0, a0 in impulses.items():
+            for a1, t1 in zip(s.amplitudes, s.times_s):
+                key = round(t0 + t1, 12)
+                out[key] = out.get(key, 0.0) + a0 * a1
+        impulses = out
+    times = sorted(impulses)
+    return Shaper("*".join(s.name for s in shapers), tuple(impulses[t] for t in times), tuple(times))

@@ -3,37 +3,66 @@
 Families (docs/motion.md):
 - `trapezoid`: the paper's move, three stop-at-corner linear legs at (v, a); the default, and
   the (v, a) grid is exactly this family;
-- `zv`, `zvd`, `zvdd`, `ei`: the same (v, a) move convolved with an input shaper tuned to the
-  hand's ringing mode (`shaper_frequency_hz`, the damped frequency, and `shaper_damping_ratio`).
+- `shaped`: the same (v, a) move convolved with one input shaper per vibration mode of the
+  hand (`shapers`: each a type, zv/zvd/zvdd/ei, a damped frequency in Hz and a damping ratio).
 
 A motion file:
 
-    {"schema": "softbo.motion", "version": 1, "family": "zvd",
-     "velocity_mm_s": 900, "acceleration_mm_s2": 3700,
-     "shaper_frequency_hz": 2.85, "shaper_damping_ratio": 0.011}
+    {"schema": "softbo.motion", "version": 1, "family": "shaped",
+     "velocity_mm_s": 1000, "acceleration_mm_s2": 4000,
+     "shapers": [{"type": "zvd", "frequency_hz": 2.85, "damping_ratio": 0.011},
+                 {"type": "zvd", "frequency_hz": 15.2, "damping_ratio": 0.07}]}
 
-`trapezoid` takes no shaper fields. Unknown keys, a newer version and missing fields are
-refused with what is allowed, never guessed.
+`trapezoid` takes no `shapers`. Unknown keys, a newer version and missing fields are refused
+with what is allowed, never guessed.
 """
 from __future__ import annotations
 
 import json
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping
+from typing import Any, Dict, Mapping, Tuple
 
-from .shapers import SHAPERS, Shaper, make_shaper
+from .shapers import SHAPERS, Shaper, convolve, make_shaper
 
 SCHEMA = "softbo.motion"
 SCHEMA_VERSION = 1
 TRAPEZOID = "trapezoid"
-FAMILIES = (TRAPEZOID,) + SHAPERS
-_COMMON = ("velocity_mm_s", "acceleration_mm_s2")
-_SHAPER_FIELDS = ("shaper_frequency_hz", "shaper_damping_ratio")
+SHAPED = "shaped"
+FAMILIES = (TRAPEZOID, SHAPED)
+MAX_MODES = 3
+_TOP = ("schema", "version", "family", "velocity_mm_s", "acceleration_mm_s2")
+_MODE_KEYS = ("type", "frequency_hz", "damping_ratio")
 
 
 class MotionError(ValueError):
     """A motion (or motion file) is malformed; the message says what is allowed."""
+
+
+def _number(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MotionError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(float(value)):
+        raise MotionError(f"{name} must be finite, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class ModeShaper:
+    """The shaper of one vibration mode: its type, damped frequency (Hz), damping ratio."""
+
+    type: str
+    frequency_hz: float
+    damping_ratio: float
+
+    def __post_init__(self):
+        if self.type not in SHAPERS:
+            raise MotionError(f"unknown shaper type {self.type!r}; allowed: {', '.join(SHAPERS)}")
+        object.__setattr__(self, "frequency_hz", _number("frequency_hz", self.frequency_hz))
+        object.__setattr__(self, "damping_ratio", _number("damping_ratio", self.damping_ratio))
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {"type": self.type, "frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio}
 
 
 @dataclass(frozen=True)
@@ -41,23 +70,21 @@ class MotionSpec:
     family: str = TRAPEZOID
     velocity_mm_s: float = 0.0
     acceleration_mm_s2: float = 0.0
-    shaper_frequency_hz: float = 0.0      # damped frequency of the mode to cancel (shaped only)
-    shaper_damping_ratio: float = 0.0     # its viscous damping ratio (shaped only)
+    shapers: Tuple[ModeShaper, ...] = ()
 
     def __post_init__(self):
         if self.family not in FAMILIES:
             raise MotionError(f"unknown motion family {self.family!r}; allowed: {', '.join(FAMILIES)}")
-        for name in _COMMON + _SHAPER_FIELDS:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise MotionError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(float(value)):
-                raise MotionError(f"{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.family == TRAPEZOID:
-            if self.shaper_frequency_hz != 0.0 or self.shaper_damping_ratio != 0.0:
-                raise MotionError("a trapezoid motion has no shaper: shaper_frequency_hz and "
-                                  "shaper_damping_ratio must be 0 (or absent)")
+        object.__setattr__(self, "velocity_mm_s", _number("velocity_mm_s", self.velocity_mm_s))
+        object.__setattr__(self, "acceleration_mm_s2", _number("acceleration_mm_s2", self.acceleration_mm_s2))
+        modes = tuple(self.shapers)
+        if not all(isinstance(m, ModeShaper) for m in modes):
+            raise MotionError("shapers must be ModeShaper values")
+        object.__setattr__(self, "shapers", modes)
+        if self.family == TRAPEZOID and modes:
+            raise MotionError("a trapezoid motion has no shapers (use family 'shaped')")
+        if self.family == SHAPED and not 1 <= len(modes) <= MAX_MODES:
+            raise MotionError(f"a shaped motion needs 1 to {MAX_MODES} shapers, got {len(modes)}")
 
     @property
     def shaped(self) -> bool:
@@ -67,26 +94,30 @@ class MotionSpec:
     def plain(cls, velocity_mm_s: float, acceleration_mm_s2: float) -> "MotionSpec":
         return cls(TRAPEZOID, velocity_mm_s, acceleration_mm_s2)
 
+    @classmethod
+    def with_shapers(cls, velocity_mm_s: float, acceleration_mm_s2: float, *modes) -> "MotionSpec":
+        """A shaped motion from (type, frequency_hz, damping_ratio) triples."""
+        return cls(SHAPED, velocity_mm_s, acceleration_mm_s2, tuple(ModeShaper(*m) for m in modes))
+
     def shaper(self) -> Shaper:
-        """The input shaper of a shaped family (ValueError, with the reason, if its tuning is bad)."""
+        """The combined input shaper (ValueError, with the reason, if a tuning is impossible)."""
         if not self.shaped:
             raise MotionError("a trapezoid motion has no shaper")
-        return make_shaper(self.family, self.shaper_frequency_hz, self.shaper_damping_ratio)
+        return convolve(*(make_shaper(m.type, m.frequency_hz, m.damping_ratio) for m in self.shapers))
 
     def to_dict(self) -> Dict[str, Any]:
         d: Dict[str, Any] = {"schema": SCHEMA, "version": SCHEMA_VERSION, "family": self.family,
                              "velocity_mm_s": self.velocity_mm_s,
                              "acceleration_mm_s2": self.acceleration_mm_s2}
         if self.shaped:
-            d["shaper_frequency_hz"] = self.shaper_frequency_hz
-            d["shaper_damping_ratio"] = self.shaper_damping_ratio
+            d["shapers"] = [m.to_dict() for m in self.shapers]
         return d
 
     def label(self) -> str:
-        """Short text for logs: 'trapezoid v=700 a=2100' or 'zvd v=900 a=3700 f=2.85Hz z=0.011'."""
+        """Short text for logs: 'trapezoid v=700 a=2100' or 'shaped v=1000 a=4000 zvd@2.85Hz/0.011 ...'."""
         text = f"{self.family} v={self.velocity_mm_s:g} a={self.acceleration_mm_s2:g}"
-        if self.shaped:
-            text += f" f={self.shaper_frequency_hz:.3f}Hz z={self.shaper_damping_ratio:.3f}"
+        for m in self.shapers:
+            text += f" {m.type}@{m.frequency_hz:.3g}Hz/{m.damping_ratio:.3g}"
         return text
 
 
@@ -103,21 +134,27 @@ def from_dict(d: Mapping[str, Any]) -> MotionSpec:
     family = d.get("family")
     if family not in FAMILIES:
         raise MotionError(f"unknown motion family {family!r}; allowed: {', '.join(FAMILIES)}")
-    allowed = {"schema", "version", "family", *_COMMON}
-    if family != TRAPEZOID:
-        allowed |= set(_SHAPER_FIELDS)
+    allowed = set(_TOP) | ({"shapers"} if family == SHAPED else set())
     unknown = sorted(set(d) - allowed)
     if unknown:
         raise MotionError(f"unknown key(s) {unknown} for family {family!r}; allowed: {sorted(allowed)}")
-    missing = sorted(k for k in allowed - {"schema", "version", "family"} if k not in d)
+    missing = sorted(k for k in allowed if k not in d)
     if missing:
         raise MotionError(f"motion file lacks {missing} (family {family!r})")
-    return MotionSpec(family, *(d[k] for k in _COMMON),
-                      *((d[k] for k in _SHAPER_FIELDS) if family != TRAPEZOID else ()))
+    modes = []
+    if family == SHAPED:
+        if not isinstance(d["shapers"], list):
+            raise MotionError(f"shapers must be a list of objects with keys {list(_MODE_KEYS)}")
+        for i, m in enumerate(d["shapers"]):
+            if not isinstance(m, Mapping) or set(m) != set(_MODE_KEYS):
+                raise MotionError(f"shapers[{i}] must be an object with exactly the keys {list(_MODE_KEYS)}, "
+                                  f"got {m!r}")
+            modes.append(ModeShaper(m["type"], m["frequency_hz"], m["damping_ratio"]))
+    return MotionSpec(family, d["velocity_mm_s"], d["acceleration_mm_s2"], tuple(modes))
 
 
 def dumps(spec: MotionSpec) -> str:
-    return json.dumps(spec.to_dict(), indent=2, sort_keys=False) + "\n"
+    return json.dumps(spec.to_dict(), indent=2) + "\n"
 
 
 def loads(text: str) -> MotionSpec:

@@ -28,11 +28,12 @@ class MotionLimits:
     """What the driver accepts of a shaped motion beyond Limits."""
 
     min_shaper_frequency_hz: float = 0.5
-    max_shaper_frequency_hz: float = 20.0
+    max_shaper_frequency_hz: float = 40.0
     max_shaper_damping_ratio: float = 0.3
     # The shaped path blends the legs near the corners (inside the U); the U must clear what it
     # lifts over by this much more than the plain path does.
     max_corner_cut_mm: float = 40.0
+    max_shaper_duration_s: float = 1.5     # what shaping may add to the move's time, s
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
@@ -51,16 +52,21 @@ def validate_motion(trial_id, spec: MotionSpec, path: UPath, limits: Limits,
     if not spec.shaped:
         return plain
     m = motion_limits
-    f, zeta = spec.shaper_frequency_hz, spec.shaper_damping_ratio
-    if not m.min_shaper_frequency_hz <= f <= m.max_shaper_frequency_hz:
-        raise RequestRejected(f"shaper_frequency_hz={f:g} is outside [{m.min_shaper_frequency_hz:g}, "
-                              f"{m.max_shaper_frequency_hz:g}] Hz")
-    if not 0.0 <= zeta <= m.max_shaper_damping_ratio:
-        raise RequestRejected(f"shaper_damping_ratio={zeta:g} is outside [0, {m.max_shaper_damping_ratio:g}]")
+    for i, mode in enumerate(spec.shapers):
+        f, zeta = mode.frequency_hz, mode.damping_ratio
+        if not m.min_shaper_frequency_hz <= f <= m.max_shaper_frequency_hz:
+            raise RequestRejected(f"shapers[{i}].frequency_hz={f:g} is outside "
+                                  f"[{m.min_shaper_frequency_hz:g}, {m.max_shaper_frequency_hz:g}] Hz")
+        if not 0.0 <= zeta <= m.max_shaper_damping_ratio:
+            raise RequestRejected(f"shapers[{i}].damping_ratio={zeta:g} is outside "
+                                  f"[0, {m.max_shaper_damping_ratio:g}]")
     try:
         shaped = ShapedTrajectory(plain, spec.shaper())
     except (MotionError, ValueError) as exc:
         raise RequestRejected(str(exc)) from None
+    if shaped.shaper.duration_s > m.max_shaper_duration_s:
+        raise RequestRejected(f"the shapers add {shaped.shaper.duration_s:.3f} s to the move, more than "
+                              f"max_shaper_duration_s={m.max_shaper_duration_s:g} s")
     check_sampled(shaped, limits, m)
     return shaped
 

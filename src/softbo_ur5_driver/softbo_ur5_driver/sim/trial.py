@@ -114,6 +114,7 @@ class TrialResult:
     timed_out: bool
     reason: str
     frames_used: int
+    family: str = "trapezoid"  # the motion family (motion.FAMILIES)
 
 
 def measure_trial(world: World, clock: FrameClock, trajectory: Trajectory, variation: TrialVariation,
@@ -161,6 +162,19 @@ def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, accelerat
     Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
     t_op, t_vib and t_cy are the sequencer's, as in a campaign.
     """
+    return _run_trials(world, clock, velocity_mm_s, acceleration_mm_s2, None, seed, trial_indices,
+                       variations, threshold, timeout_s, **camera_options)
+
+
+def run_motion(world: World, clock: FrameClock, motion, seed: int, trial_indices, variations: Variations,
+               threshold: float, timeout_s: float = 30.0, **camera_options):
+    """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
+    return _run_trials(world, clock, motion.velocity_mm_s, motion.acceleration_mm_s2, motion, seed,
+                       trial_indices, variations, threshold, timeout_s, **camera_options)
+
+
+def _run_trials(world, clock, velocity_mm_s, acceleration_mm_s2, motion, seed, trial_indices, variations,
+                threshold, timeout_s, **camera_options):
     from ..trial.outcome import Status
     from .offline_lab import offline_lab
     if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
@@ -168,10 +182,11 @@ def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, accelerat
     sequencer, camera = offline_lab(world, clock, seed, threshold, timeout_s, variations, **camera_options)
     out = []
     for index in trial_indices:
-        o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2)
+        o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2, motion)
         if o.status not in (Status.OK, Status.SETTLE_TIMEOUT):
             raise RuntimeError(f"simulated trial {index} failed: {o.message}")
         r = camera.last_result
         out.append(TrialResult(velocity_mm_s, acceleration_mm_s2, seed, index, o.t_op_s, o.t_vib_s, o.t_cy_s,
-                               o.status == Status.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0))
+                               o.status == Status.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0,
+                               motion.family if motion is not None else "trapezoid"))
     return out

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from ..geometry import UPath
+from ..motion.sampling import sample_plain
 
 MODEL_FILE = "softbo_lab.xml"
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
@@ -69,12 +70,17 @@ class HandParams:
     # The fingertip pad holding the cylinder: a stiff, well damped contact patch.
     grip_timeconst_s: float = 0.004
     grip_dampratio: float = 1.0
+    # MuJoCo's dry friction is a soft constraint: below the friction limit a joint still creeps,
+    # as if through a damper this stiff (time constant, s; MuJoCo's default 0.02). The creep
+    # is the ~0.7 s floor of t_vib after shaped moves (docs/sim.md); 0.004 nearly sticks.
+    friction_timeconst_s: float = 0.02
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"HandParams.{name} must be finite and >= 0, got {value!r}")
-        for name in ("bend_stiffness_nm_rad", "axial_stiffness_n_m", "grip_timeconst_s"):
+        for name in ("bend_stiffness_nm_rad", "axial_stiffness_n_m", "grip_timeconst_s",
+                     "friction_timeconst_s"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"HandParams.{name} must be > 0")
 
@@ -165,29 +171,14 @@ def _look_at_quat(cam_pos: np.ndarray, target: np.ndarray) -> np.ndarray:
 def sample_trajectory(trajectory, t_s: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Positions (mm) and velocities (mm/s) of `trajectory` at the times t_s (s), vectorised.
 
-    The same piecewise formulas as profile.SegmentProfile.distance/speed, evaluated for many
-    times at once (the per-call core is too slow for a 960 Hz loop); tests/sim checks that the
-    two agree to rounding.
+    motion.sampling evaluates profile.SegmentProfile's piecewise formulas for many times at once
+    (the per-call core is too slow for a 960 Hz loop); tests/sim checks that the two agree to
+    rounding. A shaped move (motion.ShapedTrajectory) samples itself.
     """
-    t = np.asarray(t_s, dtype=float)
-    pos = np.repeat(trajectory.points_mm[:1], len(t), axis=0).astype(float)
-    vel = np.zeros((len(t), 3))
-    for seg, t0 in zip(trajectory.segments, trajectory.start_times_s):
-        p = seg.profile
-        v, a, d = p.v_peak, p.accel, p.decel
-        t1, t2, T = p.t_accel, p.t_accel + p.t_cruise, p.duration
-        tau = t - t0
-        dist = np.where(tau < t1, 0.5 * a * tau ** 2,
-                        np.where(tau < t2, 0.5 * a * t1 ** 2 + v * (tau - t1),
-                                 p.length - 0.5 * d * (T - tau) ** 2))
-        speed = np.where(tau < t1, a * tau, np.where(tau < t2, v, d * (T - tau)))
-        inside = (tau > 0.0) & (tau < T)
-        after = tau >= T
-        pos[inside] = seg.start_mm + np.outer(dist[inside], seg.direction)
-        vel[inside] = np.outer(speed[inside], seg.direction)
-        pos[after] = seg.end_mm
-    pos[t <= 0.0] = trajectory.points_mm[0]
-    vel[(t <= 0.0) | (t >= trajectory.t_op_s)] = 0.0
+    if hasattr(trajectory, "sample"):
+        pos, vel, _ = trajectory.sample(t_s)
+    else:
+        pos, vel, _ = sample_plain(trajectory, t_s)
     return pos, vel
 
 
@@ -305,6 +296,7 @@ class World:
             m.jnt_stiffness[self._axial_jnts[side]] = h.axial_stiffness_n_m * v.stiffness_scale[side]
             m.dof_damping[self._axial_dofs[side]] = h.axial_damping_ns_m * v.damping_scale[side]
             m.dof_frictionloss[self._axial_dofs[side]] = h.axial_frictionloss_n * v.friction_scale
+            m.dof_solref[dofs, 0] = h.friction_timeconst_s
         dx, dz = (c / 1000.0 for c in v.grip_offset_mm)
         m.body_pos[self._object_body] = self._object_pos0 + [dx, 0.0, dz]
         quat = np.zeros(4)

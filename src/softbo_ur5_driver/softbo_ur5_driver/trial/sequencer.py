@@ -18,6 +18,7 @@ import numpy as np
 
 from ..backend import BackendError, MeasurementInvalid, NotReady
 from ..geometry import UPath
+from ..motion.validate import validate_motion
 from ..validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
 from .checks import check_camera_clock, check_settled, check_t_op
@@ -120,10 +121,18 @@ class Sequencer:
                 stop(reason)
 
     # ---- one trial -------------------------------------------------------------------------
-    def run(self, trial_id, velocity_mm_s, acceleration_mm_s2) -> TrialOutcome:
+    def run(self, trial_id, velocity_mm_s, acceleration_mm_s2, motion=None) -> TrialOutcome:
+        """One trial of the plain (v, a) move, or of `motion` (a motion.MotionSpec) when given."""
         out = TrialOutcome(Status.INTERNAL)
         try:
-            traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
+            if motion is None:
+                traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
+            else:
+                if (velocity_mm_s, acceleration_mm_s2) != (motion.velocity_mm_s, motion.acceleration_mm_s2):
+                    raise RequestRejected(f"the motion's (v, a) = ({motion.velocity_mm_s:g}, "
+                                          f"{motion.acceleration_mm_s2:g}) differ from the request's "
+                                          f"({velocity_mm_s}, {acceleration_mm_s2})")
+                traj = validate_motion(trial_id, motion, self.path, self._limits)
         except RequestRejected as exc:
             return out.fail(Status.REJECTED, f"rejected: {exc.reason}")
         if not self._busy.acquire(blocking=False):
