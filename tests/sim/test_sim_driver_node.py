@@ -142,3 +142,40 @@ def test_sigint_during_a_simulated_trial_answers_aborted_and_exits_cleanly(spawn
     assert not any(e.trial_id == 7 and e.phase == MotionEvent.PHASE_ARRIVED for e in caller.events)
     assert driver.wait(15) == 0
     assert "Traceback" not in driver.output() and "ERROR" not in driver.output(), driver.output()[-3000:]
+
+
+def test_run_trial_with_a_shaped_motion_runs_it_and_rejects_a_bad_one(spawn, caller):
+    """RunTrial.motion (a motion file's JSON) reaches the mujoco backend; '' stays the plain move."""
+    from softbo_msgs.srv import RunTrial
+    from softbo_ur5_driver.motion import MotionSpec, dumps
+    camera = spawn([CAMERA] + ros_args({
+        "image_qos": "reliable", "energy_threshold": repr(scaled_threshold(WIDTH, HEIGHT)),
+        "debounce_frames": 2, "settle_timeout_s": 25.0, "frame_watchdog_s": 10.0}), name="camera")
+    driver = spawn([DRIVER] + ros_args({
+        "backend": "mujoco", "image_qos": "reliable", "home_velocity_mm_s": 500.0,
+        "home_acceleration_mm_s2": 2000.0, "home_settle_s": 0.5, "settle_wait_timeout_s": 60.0,
+        "mujoco.camera_width_px": WIDTH, "mujoco.camera_height_px": HEIGHT,
+        "mujoco.real_time_factor": 0.0, "mujoco.seed": 3}), name="driver")
+    assert camera.wait_for_output("camera ready", 30), camera.output()
+    assert driver.wait_for_output("driver ready", 60), driver.output()
+    assert caller.client.wait_for_service(timeout_sec=30.0)
+    motion = MotionSpec.with_shapers(900, 3700, ("zvd", 2.85, 0.011), ("zvd", 15.2, 0.07))
+
+    def call(trial_id, text, v=900.0, a=3700.0):
+        future = caller.client.call_async(RunTrial.Request(trial_id=trial_id, velocity_mm_s=v,
+                                                           acceleration_mm_s2=a, motion=text))
+        assert caller.spin_until(future.done, 90.0), f"no answer to trial {trial_id}"
+        return future.result()
+
+    r = call(1, dumps(motion))
+    assert r.success, (r.message, driver.output()[-3000:])
+    want = Trajectory.u_path(UPath(), 900.0, 3700.0).t_op_s + 1 / 2.85 + 1 / 15.2
+    assert r.t_op_s == pytest.approx(want, abs=1e-9)
+    assert r.t_op_measured_s == pytest.approx(want, abs=1e-6)
+    assert r.t_vib_s < 2.0  # the plain (900, 3700) rings about 10 s here
+    bad = call(2, dumps(motion).replace('"zvd"', '"zvx"', 1))
+    assert bad.status == RunTrial.Response.STATUS_REJECTED and not bad.moved
+    assert "unknown shaper type 'zvx'" in bad.message
+    other = call(3, dumps(motion), v=800.0)
+    assert other.status == RunTrial.Response.STATUS_REJECTED and "differ from the request" in other.message
+    assert "Traceback" not in driver.output()

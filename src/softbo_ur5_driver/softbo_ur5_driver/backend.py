@@ -166,6 +166,9 @@ class Backend(abc.ABC):
     # True for a backend that renders the webcam itself (mujoco): the sequencer then lets it
     # render a few frames at P_S before it arms the camera, so the camera has fresh frames.
     PUBLISHES_FRAMES = False
+    # Runs motion.ShapedTrajectory (shaped families, docs/motion.md): the sequencer rejects a
+    # shaped motion, before anything moves, on a backend that would run it as something else.
+    RUNS_SHAPED_MOTIONS = False
 
     @abc.abstractmethod
     def status(self) -> BackendStatus:

@@ -164,7 +164,8 @@ class DriverNode(Node):
 
     # ---- the service ---------------------------------------------------------------------------
     def _on_run_trial(self, request: RunTrial.Request, response: RunTrial.Response):
-        out = self.sequencer.run(request.trial_id, request.velocity_mm_s, request.acceleration_mm_s2)
+        motion = request.motion or None  # '': the plain trapezoid (every client before the field)
+        out = self.sequencer.run(request.trial_id, request.velocity_mm_s, request.acceleration_mm_s2, motion)
         if self.gate is not None:
             self.gate.close()
         response.status, response.moved, response.success = int(out.status), bool(out.moved), out.success
@@ -172,7 +173,8 @@ class DriverNode(Node):
         response.t_op_s, response.t_op_measured_s = out.t_op_s, out.t_op_measured_s
         response.t_vib_s, response.t_cy_s = out.t_vib_s, out.t_cy_s
         summary = (f"trial {request.trial_id} (v={request.velocity_mm_s:g} mm/s, "
-                   f"a={request.acceleration_mm_s2:g} mm/s^2): {'ok' if out.success else out.message} "
+                   f"a={request.acceleration_mm_s2:g} mm/s^2{', shaped' if motion else ''}): "
+                   f"{'ok' if out.success else out.message} "
                    f"[{out.status.name}, moved {str(out.moved).lower()}]; t_op {out.t_op_s:.3f} s, "
                    f"measured {out.t_op_measured_s:.3f} s, t_vib {out.t_vib_s:.3f} s")
         # rclpy allows one severity per call site, hence two calls.

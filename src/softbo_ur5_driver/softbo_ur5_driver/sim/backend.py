@@ -46,6 +46,7 @@ def scaled_variations(scale: float) -> Variations:
 
 class MujocoBackend(Backend):
     PUBLISHES_FRAMES = True
+    RUNS_SHAPED_MOTIONS = True
     PARAMETERS = {
         "camera_width_px": (640, "width of the rendered webcam images, px"),
         "camera_height_px": (360, "height of the rendered webcam images, px"),

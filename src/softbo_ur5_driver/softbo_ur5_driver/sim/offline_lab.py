@@ -80,6 +80,8 @@ class OfflineCamera:
 class OfflineArm(Backend):
     """The simulated arm in the calling thread (see the module docstring for its shortcuts)."""
 
+    RUNS_SHAPED_MOTIONS = True
+
     def __init__(self, world: World, clock: FrameClock, camera: OfflineCamera, seed: int,
                  variations: Optional[Variations] = None):
         self.world, self.clock, self.camera = world, clock, camera

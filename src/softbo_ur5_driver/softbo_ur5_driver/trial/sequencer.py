@@ -18,7 +18,7 @@ import numpy as np
 
 from ..backend import BackendError, MeasurementInvalid, NotReady
 from ..geometry import UPath
-from ..motion.validate import validate_motion
+from ..motion.validate import parse_motion_text, validate_motion
 from ..validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
 from .checks import check_camera_clock, check_settled, check_t_op
@@ -122,17 +122,23 @@ class Sequencer:
 
     # ---- one trial -------------------------------------------------------------------------
     def run(self, trial_id, velocity_mm_s, acceleration_mm_s2, motion=None) -> TrialOutcome:
-        """One trial of the plain (v, a) move, or of `motion` (a motion.MotionSpec) when given."""
+        """One trial of the plain (v, a) move, or of `motion` (a motion.MotionSpec, or a motion
+        file's JSON text as RunTrial carries it) when given."""
         out = TrialOutcome(Status.INTERNAL)
         try:
             if motion is None:
                 traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
             else:
+                if isinstance(motion, str):
+                    motion = parse_motion_text(motion)
                 if (velocity_mm_s, acceleration_mm_s2) != (motion.velocity_mm_s, motion.acceleration_mm_s2):
                     raise RequestRejected(f"the motion's (v, a) = ({motion.velocity_mm_s:g}, "
                                           f"{motion.acceleration_mm_s2:g}) differ from the request's "
                                           f"({velocity_mm_s}, {acceleration_mm_s2})")
                 traj = validate_motion(trial_id, motion, self.path, self._limits)
+                if motion.shaped and not getattr(self.backend, "RUNS_SHAPED_MOTIONS", False):
+                    raise RequestRejected(f"this backend ({type(self.backend).__name__}) does not run "
+                                          f"shaped motions; allowed here: family 'trapezoid'")
         except RequestRejected as exc:
             return out.fail(Status.REJECTED, f"rejected: {exc.reason}")
         if not self._busy.acquire(blocking=False):
