@@ -42,6 +42,7 @@ class OfflineCamera:
         self.last_result = None
         self.last_stamp_s = math.nan
         self._index = 0
+        self.energies = []          # (stamp_s, E_t or None) of the armed trial, for the ringing
 
     def arm(self, trial_id: int, settle_timeout_s: float) -> ArmAnswer:
         # Frames are stamped with the world's time, the arm's clock: the newest stamp is "now".
@@ -53,13 +54,15 @@ class OfflineCamera:
             self.detector.arm(trial_id, stamp_s)
             self._index = 0
             self.last_result = None
+            self.energies = []
 
     def push(self, stamp_s: float, rgb: np.ndarray) -> bool:
         """One frame; True once the armed trial has its result (reported to the sequencer)."""
         self.last_stamp_s = float(stamp_s)
         if self.detector is None or self.last_result is not None:
             return self.last_result is not None
-        _, result = self.detector.push_frame(float(stamp_s), rgb, index=self._index)
+        energy, result = self.detector.push_frame(float(stamp_s), rgb, index=self._index)
+        self.energies.append((float(stamp_s), energy))
         self._index += 1
         if result is None:
             return False
