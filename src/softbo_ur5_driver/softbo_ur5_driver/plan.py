@@ -14,7 +14,10 @@ import sys
 
 from .urscript import program as urscript
 from .geometry import UPath
-from .validation import Limits, RequestRejected, check_points, home_trajectory, validate_request
+from .motion import spec as motion_spec
+from .motion.validate import validate_motion
+from .urscript.shaped import shaped_program
+from .validation import Limits, RequestRejected, check_points, home_trajectory
 
 DEFAULT_PATH = UPath()
 DEFAULT_LIMITS = Limits()
@@ -34,8 +37,9 @@ def _floats(n):
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="plan", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--velocity", type=float, required=True, help="maximum TCP velocity, mm/s")
-    ap.add_argument("--acceleration", type=float, required=True, help="TCP acceleration = deceleration, mm/s^2")
+    ap.add_argument("--velocity", type=float, help="maximum TCP velocity, mm/s (or --motion)")
+    ap.add_argument("--acceleration", type=float, help="TCP acceleration = deceleration, mm/s^2 (or --motion)")
+    ap.add_argument("--motion", help="a motion file (docs/motion.md) instead of --velocity/--acceleration")
     ap.add_argument("--trial-id", type=int, default=1, help="trial id written into the program (> 0)")
     g = ap.add_argument_group("geometry (the driver's p_s_mm, d1_mm, d2_mm, tool_rotvec_rad)")
     g.add_argument("--p-s-mm", type=_floats(3), default=list(DEFAULT_PATH.p_s_mm), help="P_S x,y,z, mm")
@@ -64,7 +68,11 @@ def plan(args) -> dict:
     path = UPath(tuple(args.p_s_mm), args.d1_mm, args.d2_mm, tuple(args.tool_rotvec_rad))
     limits = Limits(args.max_velocity_mm_s, args.max_acceleration_mm_s2, tuple(args.workspace_min_mm),
                     tuple(args.workspace_max_mm), args.max_reach_mm)
-    traj = validate_request(args.trial_id, args.velocity, args.acceleration, path, limits)
+    if (args.motion is None) == (args.velocity is None or args.acceleration is None):
+        raise ValueError("give --velocity and --acceleration, or --motion FILE")
+    spec = motion_spec.load(args.motion) if args.motion else motion_spec.MotionSpec.plain(args.velocity,
+                                                                                          args.acceleration)
+    traj = validate_motion(args.trial_id, spec, path, limits)
     home = home_trajectory(path, args.home_velocity_mm_s, args.home_acceleration_mm_s2, limits)
     callback = urscript.Callback(args.pc_host, args.callback_port)
     check_points(traj.points_mm, limits)
@@ -75,8 +83,11 @@ def plan(args) -> dict:
         "points_mm": traj.points_mm.tolist(),
         "segments": traj.describe(),
         "t_op_s": traj.t_op_s,
-        "urscript": urscript.program(urscript.TRIAL, args.trial_id, traj, path.rotvec_rad, callback,
-                                     args.start_tolerance_mm),
+        "motion": spec.to_dict(),
+        "urscript": (shaped_program(args.trial_id, traj, path.rotvec_rad, callback, args.start_tolerance_mm)
+                     if spec.shaped else
+                     urscript.program(urscript.TRIAL, args.trial_id, traj, path.rotvec_rad, callback,
+                                      args.start_tolerance_mm)),
         "home_t_op_s": home.t_op_s,
         "home_urscript": urscript.program(urscript.HOME, args.trial_id, home, path.rotvec_rad, callback,
                                           args.start_tolerance_mm),
