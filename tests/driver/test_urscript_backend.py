@@ -81,3 +81,20 @@ def test_late_answer_times_out_and_not_at_start_is_refused(fake, backend):
     outcomes = [(p["kind"], p.get("outcome")) for p in fake.programs()]
     assert outcomes[0] == ("trial", "stopped: replaced while late") and ("stop", "done") in outcomes
     assert outcomes[2][0] == "trial" and outcomes[2][1].startswith("halted: softbo: TCP not at the start point")
+
+
+def test_a_shaped_motion_runs_on_the_fake_controller_as_a_servoj_loop(fake, backend):
+    """The shaped program (urscript/shaped.py), interpreted by the fake controller on its own
+    (fake_ur/script_ext.py, servo_runner.py): P_S -> P_E in the shaped t_op, reports and all."""
+    from softbo_ur5_driver.motion import MotionSpec, validate_motion
+    traj = validate_motion(11, MotionSpec.with_shapers(900, 3700, ("zvd", 2.85, 0.014), ("zvd", 15.0, 0.07)),
+                           PATH, Limits())
+    stamps = backend.run_motion(traj, 11, None, None, timeout_s=10.0)
+    # one setpoint per controller step (CB3: 8 ms), the last one on or after t_op
+    assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.3)
+    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-3, 2, "TCP not at P_E")
+    (entry,) = fake.programs()
+    assert entry["kind"] == "trial" and entry["outcome"] == "done"
+    assert "servoj(" in entry["text"] and "movel(" not in entry["text"]
+    true_t_op = entry["arrived_true_s"] - entry["started_true_s"]
+    assert true_t_op == pytest.approx(traj.t_op_s, abs=0.02)

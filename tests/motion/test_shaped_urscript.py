@@ -39,7 +39,7 @@ def run_urscript(text, tcp_pose):
         "get_actual_tcp_pose": lambda: tcp_pose,
         "socket_open": lambda *a: True, "socket_close": lambda *a: None,
         "socket_send_line": lambda s, name: sent.append(s), "textmsg": lambda s: sent.append(s),
-        "get_actual_joint_positions": lambda: None,
+        "get_actual_joint_positions": lambda: None, "get_steptime": lambda: 0.002,
         "get_inverse_kin": lambda pose, qnear=None: (poses.append(pose), pose)[1],
         "servoj": lambda q, t, lookahead_time, gain: None, "stopj": lambda a: None,
     }

@@ -18,7 +18,9 @@ from typing import List, Optional
 from . import wire
 from .robot import Robot
 from .runner import Runner, program_id
-from .script_parser import ScriptError, parse
+from .script_ext import parse_any
+from .script_parser import ScriptError, parse  # noqa: F401 (parse: the movel subset's parser)
+from .servo_runner import ServoRunner
 
 MAX_PROGRAM_BYTES = 64 * 1024
 COMMANDS = ("status | programs | protective_stop | emergency_stop | clear | drop [seconds] | "
@@ -183,7 +185,7 @@ class FakeController:
 
     def _on_program(self, text: str):
         try:
-            prog = parse(text)
+            prog, flavour = parse_any(text)
         except ScriptError as exc:
             self._record(text, False, str(exc))
             return
@@ -206,8 +208,9 @@ class FakeController:
             forge, self.forge = self.forge, False
             self._forge_count += 1
             self.robot.program_running = True
-            run = Runner(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
-                         forge=forge, forge_seed=self._forge_count)
+            runner_class = ServoRunner if flavour == "servo" else Runner
+            run = runner_class(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
+                               forge=forge, forge_seed=self._forge_count)
             self._runner = threading.Thread(target=self._play, args=(run, cancel), daemon=True)
             self._runner.start()
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import params as urscript_params
 from . import program as urscript
+from .shaped import shaped_program
 from ..backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
                       MotionStamps, NotReady)
 from ..geometry import Trajectory
@@ -235,8 +236,12 @@ class URScriptBackend(Backend):
     def _run(self, kind: str, trajectory: Trajectory, trial_id: int, on_started, on_arrived,
              timeout_s: float) -> MotionStamps:
         nonce = secrets.token_hex(16)
-        text = urscript.program(kind, trial_id, trajectory, self._rotvec, self._callback,
-                                self._start_tol_mm, nonce=nonce)
+        if hasattr(trajectory, "shaper"):  # a motion.ShapedTrajectory: the servoj program
+            text = shaped_program(trial_id, trajectory, self._rotvec, self._callback, self._start_tol_mm,
+                                  nonce=nonce)
+        else:
+            text = urscript.program(kind, trial_id, trajectory, self._rotvec, self._callback,
+                                    self._start_tol_mm, nonce=nonce)
         end_word = urscript.ARRIVAL_WORD[kind]
         with self._cond:
             status = self._status_locked()

@@ -1,5 +1,5 @@
 """The URScript program of a shaped move: a `servoj` loop computing the shaped profile on the
-controller, one setpoint per controller tick.
+controller, one setpoint per controller step (`get_steptime()`).
 
 The plain U-path at time tau is P_S + sum_j u_j dist_j(tau - t0_j), each leg j a
 trapezoid/triangle (start t0_j, phases t1/t2/T, peak speed, a, d, length L, unit vector u_j),
@@ -20,21 +20,18 @@ from typing import Sequence
 
 from .program import ARRIVAL_WORD, NONCE_RE, SOCKET_NAME, TRIAL, Callback, _host, _num, _pose
 
-# e-Series: 500 Hz; a CB3 runs 125 Hz (tick_s 0.008).
-DEFAULT_TICK_S = 0.002
 SERVO_LOOKAHEAD_S = 0.03     # URScript manual: 0.03-0.2 s; the shortest filters least
 SERVO_GAIN = 1000            # URScript manual: 100-2000
 
 
 def shaped_program(trial_id: int, trajectory, rotvec_rad: Sequence[float], callback: Callback,
-                   start_tolerance_mm: float, nonce=None, tick_s: float = DEFAULT_TICK_S) -> str:
-    """The trial program that runs the ShapedTrajectory `trajectory` by servoj at tick_s."""
+                   start_tolerance_mm: float, nonce=None) -> str:
+    """The trial program that runs the ShapedTrajectory `trajectory` by servoj, one setpoint per
+    controller step (get_steptime(): 0.002 s on an e-Series, 0.008 s on a CB3)."""
     if nonce is not None and not (isinstance(nonce, str) and NONCE_RE.fullmatch(nonce)):
         raise ValueError("nonce must be 16 to 64 lowercase hex digits")
     if isinstance(trial_id, bool) or int(trial_id) != trial_id or trial_id <= 0:
         raise ValueError(f"trial_id must be an integer > 0, got {trial_id!r}")
-    if not (math.isfinite(tick_s) and 0.001 <= tick_s <= 0.01):
-        raise ValueError(f"tick_s must be in [0.001, 0.01] s, got {tick_s!r}")
     if not (math.isfinite(start_tolerance_mm) and start_tolerance_mm > 0):
         raise ValueError(f"start_tolerance_mm must be finite and > 0, got {start_tolerance_mm!r}")
     trial_id = int(trial_id)
@@ -69,7 +66,7 @@ def shaped_program(trial_id: int, trajectory, rotvec_rad: Sequence[float], callb
         "  end",
         f'  socket_send_line("softbo started {trial_id}{tail}", "{SOCKET_NAME}")',
         "  q = get_actual_joint_positions()",
-        f"  dt = {_num(tick_s)}",
+        "  dt = get_steptime()",
         f"  t_end = {_num(trajectory.t_op_s)}",
         "  t = 0.0",
         "  while t < t_end:",
