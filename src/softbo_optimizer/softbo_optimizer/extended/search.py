@@ -10,7 +10,8 @@ The family's own parameters are not searched blindly:
    `second_mode_hz` (the camera cannot see a mode above fps/4; the settle time does, so a few
    trials choose it). The probe's plain trials are the plain family's screen.
 3. search: the chosen family over the (v, a) grid with one of the core optimisers (default the
-   paper's method, its stopping rule |J(s)| = m_th), capped so the whole search fits `budget`.
+   paper's method, its stopping rule |J(s)| = m_th); it also stops as soon as the trials left
+   are just enough to bring its current best to `min_repeats` trials.
 4. recommend: the optimiser's best setting; if it has fewer than `min_repeats` trials, it is
    tried again up to that (within the budget), and its mean over them is the answer.
 
@@ -153,11 +154,14 @@ class ExtendedSearch:
             if self.family_name.startswith("swing+"):
                 second = float(self.family_name[len("swing+"):-2])
             self.family = [] if self.family_name == "trapezoid" else _shapers(self.swing, second)
-            cap = c.budget - self.used - c.min_repeats // 2
-            self.optimizer = make_optimizer(c.method, self.domain, seed=c.seed, max_trials=max(1, cap))
+            self.optimizer = make_optimizer(c.method, self.domain, seed=c.seed,
+                                            max_trials=max(1, c.budget - self.used - 1))
             self.stage = SEARCH
         elif self.stage == SEARCH:
-            if self.optimizer.done or self.used >= c.budget:
+            best = self.optimizer.best()
+            # stop while the budget still holds the replication of the current best
+            left = c.budget - self.used
+            if self.optimizer.done or left <= c.min_repeats - (best.count if best else 0):
                 self._recommend()
                 return
             s = self.optimizer.ask()
