@@ -183,7 +183,8 @@ class ExtendedSearch:
                and (t["velocity_mm_s"], t["acceleration_mm_s2"]) == setting]
         self.best = {"velocity_mm_s": setting[0], "acceleration_mm_s2": setting[1], "family": self.family_name,
                      "shapers": list(self.family), "t_cy_s": own}
-        self.stop_reason = f"optimiser stopped ({self.optimizer.stop_reason})"
+        self.stop_reason = (f"optimiser stopped ({self.optimizer.stop_reason})" if self.optimizer.done else
+                            f"budget: the {c.budget - self.used} trials left replicate the best")
         more = max(0, min(c.min_repeats - len(own), c.budget - self.used))
         self._queue = [self._request(REPEAT, self.family_name, self.family, setting)] * more
         self.stage = REPEAT

@@ -11,9 +11,9 @@ K = exp(-zeta pi / sqrt(1 - zeta^2)) and the half period T/2 = 1 / (2 f_d):
   zeta = 0, tolerating the residual V (default 5 %) over a wider band than ZVD.
 
 Shapers of several modes combine by convolution (`convolve`): the product cancels each mode
-and lasts the sum of their lengths. Amplitudes sum to 1 and are positive, so a shaped move keeps its end points, never exceeds
-the speed or acceleration of the move it shapes, and lasts the move's time plus t_n (the last
-impulse's time). Frequencies in Hz, times in s.
+and lasts the sum of their lengths. Amplitudes sum to 1 and are positive, so a shaped move
+keeps its end points, never exceeds the speed or acceleration of the move it shapes, and lasts
+the move's time plus t_n (the last impulse's time). Frequencies in Hz, times in s.
 """
 from __future__ import annotations
 
