@@ -67,3 +67,19 @@ def test_a_budget_too_small_for_probe_screen_and_repeats_is_refused():
         ExtendedConfig(budget=15)
     with pytest.raises(RuntimeError, match="without a pending ask"):
         ExtendedSearch().tell(3.0)
+
+
+def test_when_shaping_loses_at_the_screen_the_plain_family_is_searched():
+    base = synthetic_lab()
+
+    def lab(req):
+        t_cy, ringing = base(req)
+        if req["shapers"]:
+            t_cy += 20.0  # a hand the shapers make worse (mistuned, another mode)
+        return t_cy, ringing
+
+    search = ExtendedSearch(ExtendedConfig(seed=2))
+    drive(search, lab)
+    assert search.swing is not None and search.family_name == "trapezoid"
+    assert all(t["shapers"] == [] for t in search.trials if t["stage"] in ("search", "repeat"))
+    assert search.result()["best_family"] == "trapezoid" and search.result()["trials"] <= 60
