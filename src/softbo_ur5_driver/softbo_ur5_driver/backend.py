@@ -196,6 +196,10 @@ class Backend(abc.ABC):
     #: How the node paces the frames this backend renders itself (the simulated webcam's
     #: backpressure, sim/frame_gate.py); the default, stateless, paces nothing.
     frame_gate: FramePacing = FramePacing()
+    # Runs motion.ShapedTrajectory (shaped families, docs/motion.md): the sequencer rejects a
+    # shaped motion, before anything moves, on a backend that would run it as something else.
+    RUNS_SHAPED_MOTIONS = False
+
 
     @abc.abstractmethod
     def status(self) -> BackendStatus:

@@ -30,7 +30,9 @@ from .commands import COMMANDS, command
 from .dashboard import Dashboard
 from .robot import Robot
 from .runner import Runner, program_id
-from .script_parser import ScriptError, parse
+from .script_ext import parse_any
+from .script_parser import ScriptError, parse  # noqa: F401 (parse: the movel subset's parser)
+from .servo_runner import ServoRunner
 
 MAX_PROGRAM_BYTES = 64 * 1024
 LEVEL_VIOLATION = 3
@@ -257,7 +259,7 @@ class FakeController:
                 only=client)
             return
         try:
-            prog = parse(text)
+            prog, flavour = parse_any(text)
         except ScriptError as exc:
             self._record(text, False, str(exc))
             if client.primary:
@@ -286,9 +288,10 @@ class FakeController:
             forge, self.forge = self.forge, False
             self._forge_count += 1
             self.robot.program_running = True
-            run = Runner(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
-                         forge=forge, forge_seed=self._forge_count, emit=self.emit,
-                         stop_request=self._stop_request)
+            runner_class = ServoRunner if flavour == "servo" else Runner
+            run = runner_class(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
+                               forge=forge, forge_seed=self._forge_count, emit=self.emit,
+                               stop_request=self._stop_request)
             self._runner = threading.Thread(target=self._play, args=(run, cancel), daemon=True)
             self._runner.start()
         self.emit("key", "PROGRAM_XXX_STARTED", prog.name)
