@@ -36,6 +36,12 @@ SMOKE = {
                          ["file:land.csv"], 300),
     "ur5_fake_timing.py": (["--trials", "2", "--rates", "125"], ["125"], 300),
     "fix_venv_paths.py": (["{tmp}"], [], 60),
+    "sim_repeat.py": (["--velocity", "700", "--acceleration", "2100", "--repeats", "2", "--quiet"],
+                      ['"mean_t_cy_s"', '"repeats": 2'], 300),
+    "bench_motion.py": (["--velocities", "1000", "--accelerations", "3900", "--trials", "1",
+                         "--repeats", "2"], [], 300),
+    "extended_campaign.py": (["--budget", "14", "--min-repeats", "2", "--out", "{tmp}/ext"],
+                             ["file:ext/result.json"], 300),
 }
 # Shell entry points that CI and the README's two commands run on every submission.
 BY_CI = {
