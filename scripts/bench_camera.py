@@ -15,6 +15,7 @@ Prints:
      transports (the baseline: 512 KB shared-memory segment), best effort with softbo's
      fastdds_large_frames.xml profile, and reliable (with the profile).
 """
+
 import argparse
 import os
 import subprocess
@@ -25,7 +26,9 @@ import cv2
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-LARGE_FRAMES_PROFILE = os.path.join(ROOT, 'src', 'softbo_camera', 'config', 'fastdds_large_frames.xml')
+LARGE_FRAMES_PROFILE = os.path.join(
+    ROOT, 'src', 'softbo_camera', 'config', 'fastdds_large_frames.xml'
+)
 
 
 def frames(rng, n, h, w):
@@ -33,7 +36,7 @@ def frames(rng, n, h, w):
     out = []
     for _ in range(n):  # distinct frames (a moving patch + noise), so no cache makes them free
         f = base.copy()
-        f[rng.integers(0, h // 2):, rng.integers(0, w // 2):] //= 2
+        f[rng.integers(0, h // 2) :, rng.integers(0, w // 2) :] //= 2
         out.append(f)
     return out
 
@@ -70,9 +73,12 @@ def bench_core():
     def naive(f):
         naive_eq10(prev[0], f)
         prev[0] = f
+
     slow = per_frame_s(naive, small, 3)
-    print(f'[1] E_t of one 640x360 rgb8 frame, grey conversion included: {fast * 1e3:.3f} ms '
-          f'(target < 1 ms); naive numpy float64 eq. 10: {slow * 1e3:.3f} ms; speed-up x{slow / fast:.1f}')
+    print(
+        f'[1] E_t of one 640x360 rgb8 frame, grey conversion included: {fast * 1e3:.3f} ms '
+        f'(target < 1 ms); naive numpy float64 eq. 10: {slow * 1e3:.3f} ms; speed-up x{slow / fast:.1f}'
+    )
 
     big = frames(rng, 16, 1080, 1920)
     msgs = [array_to_image(f, 'rgb8', i / 120) for i, f in enumerate(big)]
@@ -81,8 +87,10 @@ def bench_core():
     for _ in range(3):  # interleaved, best of each: other processes share the CPUs
         t_core = min(t_core, per_frame_s(m_np.push, big, 1))
         t_msg = min(t_msg, per_frame_s(lambda m: m_msg.push(*image_to_array(m)), msgs, 1))
-    print(f'[2] 1920x1080 rgb8, one OpenCV thread: {1 / t_core:.0f} frames/s from numpy frames, '
-          f'{1 / t_msg:.0f} frames/s from sensor_msgs/Image (target >= 120)')
+    print(
+        f'[2] 1920x1080 rgb8, one OpenCV thread: {1 / t_core:.0f} frames/s from numpy frames, '
+        f'{1 / t_msg:.0f} frames/s from sensor_msgs/Image (target >= 120)'
+    )
 
 
 def publisher(n_frames, fps, qos):
@@ -120,9 +128,9 @@ def bench_latency(n_frames, fps, qos, profile):
     import rclpy
     from ament_index_python.packages import get_package_prefix
     from rclpy.node import Node
-    from softbo_msgs.msg import VibrationEnergy
 
     from softbo_common.interfaces import ENERGY_QOS
+    from softbo_msgs.msg import VibrationEnergy
 
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', str(201 + os.getpid() % 30))  # away from test sessions (1..200)
@@ -136,22 +144,55 @@ def bench_latency(n_frames, fps, qos, profile):
     camera = os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera', 'camera')
     procs = []
     try:
-        procs.append(subprocess.Popen([camera, '--ros-args', '-p', 'publish_always:=true', '-p', f'image_qos:={qos}',
-                                       '--log-level', 'warn'], env=env, start_new_session=True))
+        procs.append(
+            subprocess.Popen(
+                [
+                    camera,
+                    '--ros-args',
+                    '-p',
+                    'publish_always:=true',
+                    '-p',
+                    f'image_qos:={qos}',
+                    '--log-level',
+                    'warn',
+                ],
+                env=env,
+                start_new_session=True,
+            )
+        )
         rclpy.init()
         node = Node('bench_energy_listener')
         latencies = []
 
         def on_energy(msg):
-            latencies.append(time.time_ns() * 1e-9 - (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
-        sub = node.create_subscription(VibrationEnergy, 'softbo/energy', on_energy,
-                                       ENERGY_QOS.to_rclpy())
+            latencies.append(
+                time.time_ns() * 1e-9 - (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            )
+
+        sub = node.create_subscription(
+            VibrationEnergy, 'softbo/energy', on_energy, ENERGY_QOS.to_rclpy()
+        )
         deadline = time.monotonic() + 30
         while sub.get_publisher_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        procs.append(subprocess.Popen([sys.executable, os.path.abspath(__file__), '--role', 'publisher',
-                                       '--latency-frames', str(n_frames), '--fps', str(fps), '--qos', qos],
-                                      env=env, start_new_session=True))
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    os.path.abspath(__file__),
+                    '--role',
+                    'publisher',
+                    '--latency-frames',
+                    str(n_frames),
+                    '--fps',
+                    str(fps),
+                    '--qos',
+                    qos,
+                ],
+                env=env,
+                start_new_session=True,
+            )
+        )
         deadline = time.monotonic() + 30 + n_frames / fps
         while procs[1].poll() is None and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -172,26 +213,36 @@ def bench_latency(n_frames, fps, qos, profile):
         print('[3] node latency: no VibrationEnergy received (is the workspace built?)')
         return
     lat = np.array(latencies) * 1e3
-    print(f'[3] frame-to-published-E_t latency through the camera node (640x360 rgb8 at {fps:g} fps, '
-          f'publisher and node in their own processes, {qos} QoS, {transport}): median {np.median(lat):.2f} ms, '
-          f'p99 {np.quantile(lat, 0.99):.2f} ms, max {lat.max():.2f} ms over {lat.size} of {n_frames} frames '
-          f'(E_t needs two frames: first one has none)')
+    print(
+        f'[3] frame-to-published-E_t latency through the camera node (640x360 rgb8 at {fps:g} fps, '
+        f'publisher and node in their own processes, {qos} QoS, {transport}): median {np.median(lat):.2f} ms, '
+        f'p99 {np.quantile(lat, 0.99):.2f} ms, max {lat.max():.2f} ms over {lat.size} of {n_frames} frames '
+        f'(E_t needs two frames: first one has none)'
+    )
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--latency-frames', type=int, default=300)
     ap.add_argument('--fps', type=float, default=30.0)
-    ap.add_argument('--qos', choices=('sensor_data', 'reliable', 'both'), default='both',
-                    help='image QoS for the latency measurement')
+    ap.add_argument(
+        '--qos',
+        choices=('sensor_data', 'reliable', 'both'),
+        default='both',
+        help='image QoS for the latency measurement',
+    )
     ap.add_argument('--no-latency', action='store_true', help='skip the node latency measurement')
-    ap.add_argument('--role', choices=('bench', 'publisher'), default='bench', help=argparse.SUPPRESS)
+    ap.add_argument(
+        '--role', choices=('bench', 'publisher'), default='bench', help=argparse.SUPPRESS
+    )
     args = ap.parse_args()
     if args.role == 'publisher':
         publisher(args.latency_frames, args.fps, args.qos)
         return 0
-    print(f'softbo_camera benchmark (OpenCV {cv2.__version__}, numpy {np.__version__}, '
-          f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f})')
+    print(
+        f'softbo_camera benchmark (OpenCV {cv2.__version__}, numpy {np.__version__}, '
+        f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f})'
+    )
     bench_core()
     if not args.no_latency:
         if args.qos in ('sensor_data', 'both'):

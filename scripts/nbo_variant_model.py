@@ -7,18 +7,27 @@ Thompson sampling, augmented EI and an OCBA selection phase. Each piece reuses t
 model (softbo_optimizer.core.nbo.model) and, with its option at the shipped value, computes
 exactly what the shipped code does.
 """
+
 from __future__ import annotations
 
 from typing import Optional
 
 import numpy as np
 
-from softbo_optimizer.core.nbo.model import (LOG_VAR_BOUNDS, PRIOR_LENGTH, PRIOR_SETTING_SD, Data,
-                                             Hyper, Posterior, fit_from, map_objective,
-                                             matern_terms)
+from softbo_optimizer.core.nbo.model import (
+    LOG_VAR_BOUNDS,
+    PRIOR_LENGTH,
+    PRIOR_SETTING_SD,
+    Data,
+    Hyper,
+    Posterior,
+    fit_from,
+    map_objective,
+    matern_terms,
+)
 
 #: Linear-trend variance (option linear_trend): slope S.D. per unit input, relative scale.
-PRIOR_LOG_TREND_VAR = (np.log(0.2 ** 2), 1.5)
+PRIOR_LOG_TREND_VAR = (np.log(0.2**2), 1.5)
 
 
 def linear_kernel(xa: np.ndarray, xb: np.ndarray, trend_var: float) -> np.ndarray:
@@ -33,13 +42,14 @@ def has_trend(theta: np.ndarray, dim: int) -> bool:
 
 def log_data(index, t_cy_s) -> Data:
     """Trials as log t_cy (option transform="log"); scale_s stays the median, as it was."""
-    t = np.maximum(np.asarray(t_cy_s, dtype=float), 1e-3)            # 0 s cannot be a log
+    t = np.maximum(np.asarray(t_cy_s, dtype=float), 1e-3)  # 0 s cannot be a log
     scale = float(np.median(t)) if t.size else 1.0
     return Data.grouped(index, np.log(t), scale)
 
 
-def neg_log_posterior(theta, x, data, prior_length=PRIOR_LENGTH,
-                      prior_setting_sd=PRIOR_SETTING_SD, offset=None):
+def neg_log_posterior(
+    theta, x, data, prior_length=PRIOR_LENGTH, prior_setting_sd=PRIOR_SETTING_SD, offset=None
+):
     """The shipped MAP objective, with the other priors and (theta of dim + 5) the trend."""
     dim = x.shape[1]
     xo = x[data.index]
@@ -52,12 +62,23 @@ def neg_log_posterior(theta, x, data, prior_length=PRIOR_LENGTH,
     def kernel_grad(w, grad):
         matern_grad(w, grad)
         grad[dim + 4] = 0.5 * np.sum(w * k_lin)
-    return map_objective(theta, dim, data, k + k_lin, kernel_grad,
-                         priors + [(dim + 4, PRIOR_LOG_TREND_VAR)], offset)
+
+    return map_objective(
+        theta, dim, data, k + k_lin, kernel_grad, priors + [(dim + 4, PRIOR_LOG_TREND_VAR)], offset
+    )
 
 
-def fit(x, data, start=None, maxiter=60, restart=True, prior_length=PRIOR_LENGTH,
-        prior_setting_sd=PRIOR_SETTING_SD, trend=False, offset=None) -> np.ndarray:
+def fit(
+    x,
+    data,
+    start=None,
+    maxiter=60,
+    restart=True,
+    prior_length=PRIOR_LENGTH,
+    prior_setting_sd=PRIOR_SETTING_SD,
+    trend=False,
+    offset=None,
+) -> np.ndarray:
     """model.fit with other priors and optionally the trend's variance."""
     dim = x.shape[1]
     bounds = Hyper.bounds(dim) + ([LOG_VAR_BOUNDS] if trend else [])
@@ -67,10 +88,18 @@ def fit(x, data, start=None, maxiter=60, restart=True, prior_length=PRIOR_LENGTH
         if trend:
             s0 = np.append(s0, PRIOR_LOG_TREND_VAR[0])
         s0[:dim] = np.log(prior_length)
-        s0[dim + 3] = np.log(prior_setting_sd ** 2)
+        s0[dim + 3] = np.log(prior_setting_sd**2)
         return s0
-    return fit_from(neg_log_posterior, (x, data, prior_length, prior_setting_sd, offset),
-                    bounds, start, centre, restart, maxiter)
+
+    return fit_from(
+        neg_log_posterior,
+        (x, data, prior_length, prior_setting_sd, offset),
+        bounds,
+        start,
+        centre,
+        restart,
+        maxiter,
+    )
 
 
 def shrunk_noise_var(data: Data, pooled_var: float, dof: float) -> np.ndarray:
@@ -87,8 +116,15 @@ def shrunk_noise_var(data: Data, pooled_var: float, dof: float) -> np.ndarray:
 class VariantPosterior(Posterior):
     """The shipped Posterior plus the trend (from theta), per-setting noise and log outputs."""
 
-    def __init__(self, x, data, theta, offset: Optional[np.ndarray] = None,
-                 shrink_dof: float = 0.0, log: bool = False):
+    def __init__(
+        self,
+        x,
+        data,
+        theta,
+        offset: Optional[np.ndarray] = None,
+        shrink_dof: float = 0.0,
+        log: bool = False,
+    ):
         dim = x.shape[1]
         theta = np.asarray(theta, dtype=float)
         self.trend_var = float(np.exp(theta[dim + 4])) if has_trend(theta, dim) else 0.0
@@ -127,8 +163,9 @@ class VariantPosterior(Posterior):
         return super().std_s()
 
 
-def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float,
-                 tried: np.ndarray) -> np.ndarray:
+def augmented_ei(
+    mean: np.ndarray, var: np.ndarray, noise_var: float, tried: np.ndarray
+) -> np.ndarray:
     """Augmented expected improvement (Huang et al. 2006) for minimisation under noise.
 
     Target: the tried setting with the lowest mean + 1 S.D. (the 'effective best'); the factor
@@ -136,6 +173,7 @@ def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float,
     known well, while a good setting whose mean is still uncertain keeps being repeated.
     """
     from scipy.stats import norm
+
     sd = np.sqrt(np.clip(var, 1e-12, None))
     target = float(np.min((mean + sd)[tried])) if tried.any() else float(mean.min())
     target = float(mean[tried][np.argmin((mean + sd)[tried])]) if tried.any() else target
@@ -144,16 +182,18 @@ def augmented_ei(mean: np.ndarray, var: np.ndarray, noise_var: float,
     return ei * (1.0 - np.sqrt(noise_var) / np.sqrt(var + noise_var))
 
 
-def thompson(mean: np.ndarray, cov: np.ndarray, allowed: np.ndarray,
-             rng: np.random.Generator) -> int:
+def thompson(
+    mean: np.ndarray, cov: np.ndarray, allowed: np.ndarray, rng: np.random.Generator
+) -> int:
     """One joint posterior draw of f over the grid; its lowest allowed setting."""
     w, u = np.linalg.eigh(0.5 * (cov + cov.T))
     f = mean + u @ (np.sqrt(np.clip(w, 0.0, None)) * rng.standard_normal(mean.size))
     return int(np.flatnonzero(allowed)[np.argmin(f[allowed])])
 
 
-def ocba_next(mean: np.ndarray, noise_var: np.ndarray, counts: np.ndarray,
-              candidates: np.ndarray) -> int:
+def ocba_next(
+    mean: np.ndarray, noise_var: np.ndarray, counts: np.ndarray, candidates: np.ndarray
+) -> int:
     """The candidate furthest below its OCBA share of the trials (Chen et al. 2000), for a minimum.
 
     Shares: N_i ~ (sigma_i / delta_i)^2 for every candidate i but the leader b (delta_i = its mean
@@ -166,7 +206,7 @@ def ocba_next(mean: np.ndarray, noise_var: np.ndarray, counts: np.ndarray,
     mu, var = np.asarray(mean, dtype=float)[cand], np.asarray(noise_var, dtype=float)[cand]
     b = int(np.argmin(mu))
     gap = np.maximum(mu - mu[b], 1e-3 * np.sqrt(var.mean()))
-    share = var / gap ** 2
+    share = var / gap**2
     others = np.arange(cand.size) != b
     share[b] = np.sqrt(var[b] * np.sum(share[others] ** 2 / var[others]))
     total = float(np.sum(counts[cand])) + 1.0

@@ -7,6 +7,7 @@ means faster than real time; the aim is >= 1 at 640x360 with rendering.
 
     . scripts/env.sh && python scripts/sim_benchmark.py
 """
+
 from __future__ import annotations
 
 import argparse
@@ -16,11 +17,13 @@ import time
 
 def parse_resolution(text: str):
     try:
-        w, h = (int(x) for x in text.lower().split("x"))
+        w, h = (int(x) for x in text.lower().split('x'))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"resolution must look like 640x360, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f'resolution must look like 640x360, got {text!r}'
+        ) from None
     if w < 16 or h < 16:
-        raise argparse.ArgumentTypeError(f"resolution must be at least 16x16, got {text!r}")
+        raise argparse.ArgumentTypeError(f'resolution must be at least 16x16, got {text!r}')
     return w, h
 
 
@@ -53,35 +56,53 @@ def one_trial(width, height, velocity, acceleration, ring_s, render, repeats):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--resolutions", type=lambda s: [parse_resolution(x) for x in s.split(",")],
-                   default=[(640, 360), (160, 90)], help="comma-separated WxH (default 640x360,160x90)")
-    p.add_argument("--velocity", type=float, default=900.0, help="mm/s")
-    p.add_argument("--acceleration", type=float, default=2700.0, help="mm/s^2")
-    p.add_argument("--ring-s", type=float, default=5.0, help="simulated time after the arrival, s")
-    p.add_argument("--repeats", type=int, default=2, help="best of this many runs")
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument(
+        '--resolutions',
+        type=lambda s: [parse_resolution(x) for x in s.split(',')],
+        default=[(640, 360), (160, 90)],
+        help='comma-separated WxH (default 640x360,160x90)',
+    )
+    p.add_argument('--velocity', type=float, default=900.0, help='mm/s')
+    p.add_argument('--acceleration', type=float, default=2700.0, help='mm/s^2')
+    p.add_argument('--ring-s', type=float, default=5.0, help='simulated time after the arrival, s')
+    p.add_argument('--repeats', type=int, default=2, help='best of this many runs')
     args = p.parse_args(argv)
     if args.repeats < 1 or args.ring_s <= 0:
-        print("sim_benchmark: --repeats must be >= 1 and --ring-s > 0", file=sys.stderr)
+        print('sim_benchmark: --repeats must be >= 1 and --ring-s > 0', file=sys.stderr)
         return 2
 
-    print(f"one trial at ({args.velocity:g} mm/s, {args.acceleration:g} mm/s^2) plus {args.ring_s:g} s of "
-          f"ringing, 30 fps, best of {args.repeats}")
-    print(f"{'what':<28}{'sim s':>8}{'wall s':>9}{'frames':>8}{'ms/frame':>10}{'sim s / wall s':>16}")
-    physics = one_trial(*args.resolutions[0], args.velocity, args.acceleration, args.ring_s, False, args.repeats)
-    rows = [("physics alone", physics)]
+    print(
+        f'one trial at ({args.velocity:g} mm/s, {args.acceleration:g} mm/s^2) plus {args.ring_s:g} s of '
+        f'ringing, 30 fps, best of {args.repeats}'
+    )
+    print(
+        f'{"what":<28}{"sim s":>8}{"wall s":>9}{"frames":>8}{"ms/frame":>10}{"sim s / wall s":>16}'
+    )
+    physics = one_trial(
+        *args.resolutions[0], args.velocity, args.acceleration, args.ring_s, False, args.repeats
+    )
+    rows = [('physics alone', physics)]
     for w, h in args.resolutions:
-        rows.append((f"physics + render {w}x{h}",
-                     one_trial(w, h, args.velocity, args.acceleration, args.ring_s, True, args.repeats)))
+        rows.append(
+            (
+                f'physics + render {w}x{h}',
+                one_trial(w, h, args.velocity, args.acceleration, args.ring_s, True, args.repeats),
+            )
+        )
     for name, (sim, wall, frames) in rows:
-        print(f"{name:<28}{sim:8.2f}{wall:9.2f}{frames:8d}{wall / frames * 1e3:10.2f}{sim / wall:16.2f}")
+        print(
+            f'{name:<28}{sim:8.2f}{wall:9.2f}{frames:8d}{wall / frames * 1e3:10.2f}{sim / wall:16.2f}'
+        )
     (sim, wall, _), target = rows[1][1], 1.0
-    verdict = "meets" if sim / wall >= target else "misses"
-    print(f"real-time factor at {args.resolutions[0][0]}x{args.resolutions[0][1]} with rendering: "
-          f"{sim / wall:.2f} ({verdict} the >= {target:g} target); rendering costs "
-          f"{(wall - physics[1] * sim / physics[0]) / rows[1][1][2] * 1e3:.1f} ms a frame over physics")
+    verdict = 'meets' if sim / wall >= target else 'misses'
+    print(
+        f'real-time factor at {args.resolutions[0][0]}x{args.resolutions[0][1]} with rendering: '
+        f'{sim / wall:.2f} ({verdict} the >= {target:g} target); rendering costs '
+        f'{(wall - physics[1] * sim / physics[0]) / rows[1][1][2] * 1e3:.1f} ms a frame over physics'
+    )
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

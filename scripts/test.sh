@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Set softbo up if needed, then run every test. Extra arguments go to pytest
+# Set softbo up if needed, check the code with ruff, then run every test. Extra arguments go to pytest
 # (for example: scripts/test.sh tests/optimizer -x).
 #   --fast   only the in-process tests (deselects those marked slow): the edit-test loop.
 # Tests run in parallel worker processes (pytest-xdist): SOFTBO_TEST_WORKERS of them (default
@@ -31,6 +31,12 @@ if ! command -v ros2 >/dev/null 2>&1 || [ "$(command -v ros2)" = "$ROOT/scripts/
   else
     echo "[test] no real ROS 2 command line (no /opt/ros/jazzy, no wheels in $cli_dir): tests/cli are skipped" >&2
   fi
+fi
+# The lint gate (ruff.toml): one style, checked before any test runs.
+if ! "$ROOT/.venv/bin/ruff" check --no-cache --quiet "$ROOT" \
+    || ! "$ROOT/.venv/bin/ruff" format --check --no-cache --quiet "$ROOT"; then
+  echo "[test] ruff found the problems above (ruff format \"$ROOT\" fixes the layout ones)" >&2
+  exit 1
 fi
 WORKERS_FULL=3
 WORKERS_FAST=2

@@ -16,6 +16,7 @@ the spread of d is noise on J. The fake's tick (--tick-s, default 0.008 s = CB3 
 the true end of a move inside a tick, as a real controller does. Writes a histogram with
 --plot FILE. Usage: . scripts/env.sh && python scripts/ur5_fake_timing.py [--trials 30]
 """
+
 import argparse
 import json
 import logging
@@ -29,16 +30,16 @@ import time
 
 import numpy as np
 
-from softbo_ur5_driver.urscript import robot_state as ur_state
 from softbo_ur5_driver.fake_controller import control
 from softbo_ur5_driver.geometry import UPath
+from softbo_ur5_driver.urscript import robot_state as ur_state
 from softbo_ur5_driver.urscript.backend import URScriptBackend
 from softbo_ur5_driver.validation import Limits, home_trajectory, validate_request
 
 
 def _free_port():
     with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
+        s.bind(('127.0.0.1', 0))
         return s.getsockname()[1]
 
 
@@ -47,7 +48,7 @@ class StateWatcher:
 
     def __init__(self, port):
         self.packets = []
-        self._sock = socket.create_connection(("127.0.0.1", port))
+        self._sock = socket.create_connection(('127.0.0.1', port))
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
@@ -83,26 +84,48 @@ class StateWatcher:
 
 def start_fake(path, state_hz, tick_s):
     """The fake controller in its own process (as the robot is its own machine): (proc, ports)."""
-    proc = subprocess.Popen([sys.executable, "-m", "softbo_ur5_driver.fake_controller", "--secondary-port", "0",
-                             "--control-port", "0", "--tcp-mm", ",".join(str(c) for c in path.p_s_mm),
-                             "--state-hz", str(state_hz), "--tick-s", str(tick_s)],
-                            stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            '-m',
+            'softbo_ur5_driver.fake_controller',
+            '--secondary-port',
+            '0',
+            '--control-port',
+            '0',
+            '--tcp-mm',
+            ','.join(str(c) for c in path.p_s_mm),
+            '--state-hz',
+            str(state_hz),
+            '--tick-s',
+            str(tick_s),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     while True:
         line = proc.stdout.readline()
         if not line:
-            raise RuntimeError("the fake controller did not start")
-        if line.startswith("{"):
+            raise RuntimeError('the fake controller did not start')
+        if line.startswith('{'):
             ports = json.loads(line)
-            threading.Thread(target=proc.stdout.read, daemon=True).start()   # drain its log
+            threading.Thread(target=proc.stdout.read, daemon=True).start()  # drain its log
             return proc, ports
 
 
 def one_pass(path, state_hz, tick_s, trials, seed):
     proc, ports = start_fake(path, state_hz, tick_s)
-    fake = argparse.Namespace(secondary_port=ports["secondary_port"], control_port=ports["control_port"])
-    params = {"robot_host": "127.0.0.1", "primary_port": ports["primary_port"], "pc_host": "127.0.0.1",
-              "callback_port": _free_port(), "tool_rotvec_rad": list(path.rotvec_rad)}
-    backend = URScriptBackend(params, None, logging.getLogger("timing"))
+    fake = argparse.Namespace(
+        secondary_port=ports['secondary_port'], control_port=ports['control_port']
+    )
+    params = {
+        'robot_host': '127.0.0.1',
+        'primary_port': ports['primary_port'],
+        'pc_host': '127.0.0.1',
+        'callback_port': _free_port(),
+        'tool_rotvec_rad': list(path.rotvec_rad),
+    }
+    backend = URScriptBackend(params, None, logging.getLogger('timing'))
     watcher = StateWatcher(fake.secondary_port)
     rng = np.random.default_rng(seed)
     rows = []
@@ -110,7 +133,7 @@ def one_pass(path, state_hz, tick_s, trials, seed):
         deadline = time.monotonic() + 10
         while not backend.status().ready:
             if time.monotonic() > deadline:
-                raise RuntimeError(f"backend not ready: {backend.status().reason}")
+                raise RuntimeError(f'backend not ready: {backend.status().reason}')
             time.sleep(0.05)
         limits = Limits()
         home = home_trajectory(path, 900.0, 3700.0, limits)
@@ -118,14 +141,18 @@ def one_pass(path, state_hz, tick_s, trials, seed):
             v, a = float(rng.uniform(100.0, 900.0)), float(rng.uniform(1500.0, 3700.0))
             traj = validate_request(i, v, a, path, limits)
             st = backend.run_motion(traj, i, None, None, traj.t_op_s + 5.0)
-            programs = control(fake.control_port, "programs")["programs"]
-            entry = [p for p in programs if p.get("kind") == "trial"][-1]
-            time.sleep(1.5 / state_hz + 0.01)           # let the state stream show P_E
-            t_state = watcher.first_at(traj.points_mm[-1], entry["started_true_s"])
-            rows.append({"arrived": st.arrived_s - entry["arrived_true_s"],
-                         "started": st.started_s - entry["started_true_s"],
-                         "state": t_state - entry["arrived_true_s"],
-                         "t_op": (st.arrived_s - st.started_s) - traj.t_op_s})
+            programs = control(fake.control_port, 'programs')['programs']
+            entry = [p for p in programs if p.get('kind') == 'trial'][-1]
+            time.sleep(1.5 / state_hz + 0.01)  # let the state stream show P_E
+            t_state = watcher.first_at(traj.points_mm[-1], entry['started_true_s'])
+            rows.append(
+                {
+                    'arrived': st.arrived_s - entry['arrived_true_s'],
+                    'started': st.started_s - entry['started_true_s'],
+                    'state': t_state - entry['arrived_true_s'],
+                    't_op': (st.arrived_s - st.started_s) - traj.t_op_s,
+                }
+            )
             backend.go_home(home, home.t_op_s + 5.0)
     finally:
         watcher.close()
@@ -138,50 +165,64 @@ def one_pass(path, state_hz, tick_s, trials, seed):
 def _summary(values_s):
     ms = sorted(1e3 * v for v in values_s if math.isfinite(v))
     if not ms:
-        return "no data"
+        return 'no data'
     p95 = ms[min(len(ms) - 1, int(round(0.95 * (len(ms) - 1))))]
-    return (f"mean {statistics.mean(ms):6.2f}  sd {statistics.pstdev(ms):5.2f}  median {statistics.median(ms):6.2f}"
-            f"  p95 {p95:6.2f}  max {ms[-1]:6.2f} ms  (n={len(ms)})")
+    return (
+        f'mean {statistics.mean(ms):6.2f}  sd {statistics.pstdev(ms):5.2f}  median {statistics.median(ms):6.2f}'
+        f'  p95 {p95:6.2f}  max {ms[-1]:6.2f} ms  (n={len(ms)})'
+    )
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=30, help="trials per pass")
-    ap.add_argument("--tick-s", type=float, default=0.008, help="the fake controller's tick, s")
-    ap.add_argument("--rates", default="10,125,500", help="robot-state rates to try, Hz")
-    ap.add_argument("--seed", type=int, default=1, help="seed of the (v, a) draws")
-    ap.add_argument("--plot", help="write a histogram of the arrival-stamp delays to this PNG")
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--trials', type=int, default=30, help='trials per pass')
+    ap.add_argument('--tick-s', type=float, default=0.008, help="the fake controller's tick, s")
+    ap.add_argument('--rates', default='10,125,500', help='robot-state rates to try, Hz')
+    ap.add_argument('--seed', type=int, default=1, help='seed of the (v, a) draws')
+    ap.add_argument('--plot', help='write a histogram of the arrival-stamp delays to this PNG')
     args = ap.parse_args()
     path = UPath(d1_mm=20.0, d2_mm=50.0)
-    print(f"fake controller tick {1e3 * args.tick_s:g} ms, {args.trials} trials per pass, short U-path")
+    print(
+        f'fake controller tick {1e3 * args.tick_s:g} ms, {args.trials} trials per pass, short U-path'
+    )
     results = {}
-    for hz in (float(r) for r in args.rates.split(",")):
+    for hz in (float(r) for r in args.rates.split(',')):
         rows = one_pass(path, hz, args.tick_s, args.trials, args.seed)
         results[hz] = rows
-        print(f"robot state at {hz:g} Hz")
-        print(f"  callback 'arrived' stamp - true arrival: {_summary([r['arrived'] for r in rows])}")
-        print(f"  callback 'started' stamp - true start:   {_summary([r['started'] for r in rows])}")
-        print(f"  first state packet at P_E - true arrival: {_summary([r['state'] for r in rows])}")
-        print(f"  t_op measured - computed:                {_summary([r['t_op'] for r in rows])}")
+        print(f'robot state at {hz:g} Hz')
+        print(
+            f"  callback 'arrived' stamp - true arrival: {_summary([r['arrived'] for r in rows])}"
+        )
+        print(
+            f"  callback 'started' stamp - true start:   {_summary([r['started'] for r in rows])}"
+        )
+        print(f'  first state packet at P_E - true arrival: {_summary([r["state"] for r in rows])}')
+        print(f'  t_op measured - computed:                {_summary([r["t_op"] for r in rows])}')
     if args.plot:
         import matplotlib
-        matplotlib.use("Agg")
+
+        matplotlib.use('Agg')
         import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        all_cb = [1e3 * r["arrived"] for rows in results.values() for r in rows]
+        all_cb = [1e3 * r['arrived'] for rows in results.values() for r in rows]
         bins = np.linspace(0, 110, 56)
-        ax.hist(all_cb, bins=bins, alpha=0.8, label="callback line (what the backend uses)")
+        ax.hist(all_cb, bins=bins, alpha=0.8, label='callback line (what the backend uses)')
         for hz, rows in results.items():
-            ax.hist([1e3 * r["state"] for r in rows if math.isfinite(r["state"])], bins=bins, alpha=0.5,
-                    label=f"first state packet at {hz:g} Hz")
-        ax.set_xlabel("arrival stamp - true arrival (ms)  =  t_vib underestimate")
-        ax.set_ylabel("trials")
+            ax.hist(
+                [1e3 * r['state'] for r in rows if math.isfinite(r['state'])],
+                bins=bins,
+                alpha=0.5,
+                label=f'first state packet at {hz:g} Hz',
+            )
+        ax.set_xlabel('arrival stamp - true arrival (ms)  =  t_vib underestimate')
+        ax.set_ylabel('trials')
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(args.plot, dpi=110)
-        print(f"wrote {args.plot}")
+        print(f'wrote {args.plot}')
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -6,25 +6,26 @@ an externally set ROS_DOMAIN_ID is kept) and limits discovery to this machine.
 scripts/test.sh runs the tests in parallel workers (pytest-xdist); a test marked `alone` runs
 while no other test of the run does.
 """
+
 import os
 import signal
 import subprocess
 import sys
 
 import pytest
-
 from testing_support import Discovery, RunAlone, Spawned, allocate_port, real_ros2  # noqa: F401
 
 
 def pytest_configure(config):
     # SIGTERM (a CI time-out, `timeout`) ends the session like Ctrl-C: teardown runs.
     def _interrupt(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
+        raise KeyboardInterrupt(f'signal {signum}')
+
     signal.signal(signal.SIGTERM, _interrupt)
 
 
 # Fixtures that start other processes (ROS nodes, a launch): a test using one is `slow`.
-MULTI_PROCESS_FIXTURES = {"spawn", "ros2_cli", "driver_graph", "trial_server"}
+MULTI_PROCESS_FIXTURES = {'spawn', 'ros2_cli', 'driver_graph', 'trial_server'}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -32,15 +33,17 @@ def pytest_collection_modifyitems(config, items):
     `scripts/test.sh --fast` keeps only the in-process ones, and the fault tests (each runs
     a whole graph). Multi-second in-process tests carry the mark in their own files."""
     for item in items:
-        path = str(getattr(item, "path", item.fspath))
-        if MULTI_PROCESS_FIXTURES & set(getattr(item, "fixturenames", ())) or \
-                os.sep + os.path.join("tests", "faults") + os.sep in path:
+        path = str(getattr(item, 'path', item.fspath))
+        if (
+            MULTI_PROCESS_FIXTURES & set(getattr(item, 'fixturenames', ()))
+            or os.sep + os.path.join('tests', 'faults') + os.sep in path
+        ):
             item.add_marker(pytest.mark.slow)
-    if os.environ.get("PYTEST_XDIST_WORKER"):
+    if os.environ.get('PYTEST_XDIST_WORKER'):
         # Parallel runs start the long tests first and leave the short ones to fill in at the
         # end, instead of one campaign test starting last while the other workers idle. (Every
         # worker sorts alike: xdist checks that they all collected the same order.)
-        items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+        items.sort(key=lambda item: item.get_closest_marker('slow') is None)
 
 
 _run_alone = None
@@ -51,13 +54,13 @@ def pytest_runtest_protocol(item, nextitem):
     """In a parallel run (pytest -n), a test marked `alone` waits until the other workers'
     tests are done, and they wait for it: set-up and teardown included."""
     global _run_alone
-    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
-    if not os.environ.get("PYTEST_XDIST_WORKER") or not run_id:
+    run_id = os.environ.get('PYTEST_XDIST_TESTRUNUID')
+    if not os.environ.get('PYTEST_XDIST_WORKER') or not run_id:
         yield
         return
     if _run_alone is None:
         _run_alone = RunAlone(run_id)
-    _run_alone.hold(item.get_closest_marker("alone") is not None)
+    _run_alone.hold(item.get_closest_marker('alone') is not None)
     try:
         yield
     finally:
@@ -71,7 +74,7 @@ def spawn(tmp_path):
 
     def _spawn(args, name=None, env=None, cwd=None):
         name = name or os.path.basename(str(args[0]))
-        child = Spawned(args, tmp_path / f"{name}-{len(children)}.log", env=env, cwd=cwd)
+        child = Spawned(args, tmp_path / f'{name}-{len(children)}.log', env=env, cwd=cwd)
         children.append(child)
         return child
 
@@ -99,6 +102,7 @@ def python_exe():
 def ros_context():
     """An initialised rclpy context for in-test nodes, shut down afterwards."""
     import rclpy
+
     context = rclpy.Context()
     rclpy.init(context=context)
     yield context
@@ -110,7 +114,8 @@ def discovery(ros_context):
     """A test node and a `Discovery` waiting on it: discovery.publishers('softbo/settled')."""
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    node = Node(f"softbo_test_{os.getpid()}", context=ros_context)
+
+    node = Node(f'softbo_test_{os.getpid()}', context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     yield Discovery(node, executor)
@@ -118,7 +123,7 @@ def discovery(ros_context):
     node.destroy_node()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope='session')
 def ros2_cli():
     """The real `ros2` executable; the test is skipped, saying why, where there is none.
 
@@ -126,8 +131,10 @@ def ros2_cli():
     at the end so that it does not outlive the tests."""
     path = real_ros2()
     if path is None:
-        pytest.skip("no real ROS 2 command line here (ros2cli and launch are not on PyPI): "
-                    "scripts/test.sh uses a system ROS 2 in /opt/ros/jazzy, or installs the "
-                    "upstream wheels from SOFTBO_ROS2_CLI_DIR (docs/launch.md)")
+        pytest.skip(
+            'no real ROS 2 command line here (ros2cli and launch are not on PyPI): '
+            'scripts/test.sh uses a system ROS 2 in /opt/ros/jazzy, or installs the '
+            'upstream wheels from SOFTBO_ROS2_CLI_DIR (docs/launch.md)'
+        )
     yield path
-    subprocess.run([path, "daemon", "stop"], capture_output=True, timeout=30)
+    subprocess.run([path, 'daemon', 'stop'], capture_output=True, timeout=30)

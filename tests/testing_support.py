@@ -11,6 +11,7 @@ you start is not always the pid that runs.
 
 `scripts/test.sh --fast` deselects tests marked `slow` (several processes or a campaign).
 """
+
 import atexit
 import errno
 import fcntl
@@ -19,12 +20,11 @@ import shutil
 import signal
 import socket
 import subprocess
-import sys
 import tempfile
 import time
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-_REGISTRY = os.path.join(tempfile.gettempdir(), "softbo-test-registry")
+_REGISTRY = os.path.join(tempfile.gettempdir(), 'softbo-test-registry')
 # Domain ids handed out to test sessions: clear of the small ids people pick by hand, and
 # inside the range Fast DDS's default port mapping allows (0..232).
 _DOMAIN_IDS = range(120, 230)
@@ -34,7 +34,7 @@ _held = []  # open, flock'd files: released only when this process exits
 def _claim(kind: str, key: int) -> bool:
     """Hold `kind/key` for this process's lifetime; False when another process holds it."""
     os.makedirs(os.path.join(_REGISTRY, kind), exist_ok=True)
-    f = open(os.path.join(_REGISTRY, kind, str(key)), "a")
+    f = open(os.path.join(_REGISTRY, kind, str(key)), 'a')
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as e:
@@ -48,10 +48,12 @@ def _claim(kind: str, key: int) -> bool:
 
 def allocate_domain_id() -> int:
     for domain_id in _DOMAIN_IDS:
-        if _claim("domain", domain_id):
+        if _claim('domain', domain_id):
             return domain_id
-    raise RuntimeError(f"every test domain id in {_DOMAIN_IDS} is held by a running test "
-                       f"session ({_REGISTRY}/domain)")
+    raise RuntimeError(
+        f'every test domain id in {_DOMAIN_IDS} is held by a running test '
+        f'session ({_REGISTRY}/domain)'
+    )
 
 
 def allocate_port() -> int:
@@ -63,31 +65,31 @@ def allocate_port() -> int:
     """
     for _ in range(200):
         with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-            s.bind(("127.0.0.1", 0))
+            s.bind(('127.0.0.1', 0))
             port = s.getsockname()[1]
-        if _claim("port", port):
+        if _claim('port', port):
             return port
-    raise RuntimeError("no free port could be claimed")
+    raise RuntimeError('no free port could be claimed')
 
 
 # Who chose this process's domain id. Parallel test workers (pytest-xdist) inherit the
 # controller's environment, and tests running side by side in one domain would see each
 # other's nodes: a worker that finds the controller's id takes its own. The processes a test
 # starts inherit the worker's id and keep it (they are the same session's).
-_HOLDER = "SOFTBO_TEST_DOMAIN_HOLDER"
-_worker = os.environ.get("PYTEST_XDIST_WORKER")
-if _worker and os.environ.get(_HOLDER) == "controller":
-    os.environ["ROS_DOMAIN_ID"] = str(allocate_domain_id())
-    os.environ[_HOLDER] = f"worker {_worker}"
-elif not os.environ.get("ROS_DOMAIN_ID"):
-    os.environ["ROS_DOMAIN_ID"] = str(allocate_domain_id())
-    os.environ[_HOLDER] = f"worker {_worker}" if _worker else "controller"
+_HOLDER = 'SOFTBO_TEST_DOMAIN_HOLDER'
+_worker = os.environ.get('PYTEST_XDIST_WORKER')
+if _worker and os.environ.get(_HOLDER) == 'controller':
+    os.environ['ROS_DOMAIN_ID'] = str(allocate_domain_id())
+    os.environ[_HOLDER] = f'worker {_worker}'
+elif not os.environ.get('ROS_DOMAIN_ID'):
+    os.environ['ROS_DOMAIN_ID'] = str(allocate_domain_id())
+    os.environ[_HOLDER] = f'worker {_worker}' if _worker else 'controller'
 elif not _worker:
-    os.environ.setdefault(_HOLDER, "controller")
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-os.environ.setdefault("PYTHONUNBUFFERED", "1")
+    os.environ.setdefault(_HOLDER, 'controller')
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('MUJOCO_GL', 'egl')
+os.environ.setdefault('PYOPENGL_PLATFORM', 'egl')
+os.environ.setdefault('PYTHONUNBUFFERED', '1')
 
 
 class RunAlone:
@@ -100,10 +102,10 @@ class RunAlone:
     """
 
     def __init__(self, run_id):
-        folder = os.path.join(_REGISTRY, "alone")
+        folder = os.path.join(_REGISTRY, 'alone')
         os.makedirs(folder, exist_ok=True)
-        self._gate = open(os.path.join(folder, f"{run_id}.gate"), "a")
-        self._main = open(os.path.join(folder, f"{run_id}.main"), "a")
+        self._gate = open(os.path.join(folder, f'{run_id}.gate'), 'a')
+        self._main = open(os.path.join(folder, f'{run_id}.main'), 'a')
 
     def hold(self, alone: bool):
         if alone:
@@ -137,7 +139,7 @@ class StillRunning(subprocess.TimeoutExpired):
     """A child that did not exit in time; the failure shows the end of what it printed."""
 
     def __str__(self):
-        return f"{super().__str__()}; it printed:\n{self.output}"
+        return f'{super().__str__()}; it printed:\n{self.output}'
 
 
 class Spawned:
@@ -146,10 +148,16 @@ class Spawned:
     def __init__(self, args, log_path, env=None, cwd=None):
         self.args = [str(a) for a in args]
         self.log_path = str(log_path)
-        self._log = open(self.log_path, "wb")
+        self._log = open(self.log_path, 'wb')
         self.proc = subprocess.Popen(
-            self.args, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            env=env or os.environ.copy(), cwd=cwd, start_new_session=True)
+            self.args,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env or os.environ.copy(),
+            cwd=cwd,
+            start_new_session=True,
+        )
         _live_groups.add(self.proc.pid)
 
     @property
@@ -158,8 +166,8 @@ class Spawned:
 
     def output(self) -> str:
         self._log.flush()
-        with open(self.log_path, "rb") as f:
-            return f.read().decode(errors="replace")
+        with open(self.log_path, 'rb') as f:
+            return f.read().decode(errors='replace')
 
     def wait_for_output(self, text, timeout_s=30.0) -> bool:
         deadline = time.monotonic() + timeout_s
@@ -240,11 +248,13 @@ class Discovery:
         return wait_until(lambda: self.node.count_publishers(topic) >= count, timeout_s, self._spin)
 
     def subscribers(self, topic, count=1, timeout_s=30.0) -> bool:
-        return wait_until(lambda: self.node.count_subscribers(topic) >= count, timeout_s, self._spin)
+        return wait_until(
+            lambda: self.node.count_subscribers(topic) >= count, timeout_s, self._spin
+        )
 
     def matched(self, entity, count=1, timeout_s=30.0) -> bool:
         """A publisher (or subscription) of the test matched by `count` peers."""
-        getter = getattr(entity, "get_subscription_count", None) or entity.get_publisher_count
+        getter = getattr(entity, 'get_subscription_count', None) or entity.get_publisher_count
         return wait_until(lambda: getter() >= count, timeout_s, self._spin)
 
     def service(self, client, timeout_s=30.0) -> bool:
@@ -253,8 +263,9 @@ class Discovery:
 
 def real_ros2():
     """Path of a real ROS 2 command line (ros2cli), or None: softbo's stand-in does not count."""
-    path = shutil.which("ros2")
+    path = shutil.which('ros2')
     if path is None or os.path.realpath(path).startswith(
-            os.path.realpath(os.path.join(REPO_ROOT, "scripts", "shims"))):
+        os.path.realpath(os.path.join(REPO_ROOT, 'scripts', 'shims'))
+    ):
         return None
     return path

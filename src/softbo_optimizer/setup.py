@@ -8,8 +8,13 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['benchmark/landscapes/*.csv', 'benchmark/landscapes/*.md',
-                                'benchmark/landscapes/*.py']},
+    package_data={
+        package_name: [
+            'benchmark/landscapes/*.csv',
+            'benchmark/landscapes/*.md',
+            'benchmark/landscapes/*.py',
+        ]
+    },
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

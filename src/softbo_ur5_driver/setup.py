@@ -14,8 +14,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*')),
         # MuJoCo models of the simulated backend (files only; sub-folders need their own entry).
-        ('share/' + package_name + '/models',
-         [f for f in glob('models/*') if os.path.isfile(f)]),
+        ('share/' + package_name + '/models', [f for f in glob('models/*') if os.path.isfile(f)]),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

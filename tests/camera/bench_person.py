@@ -12,6 +12,7 @@ Persons: a dark blob of 10/20/40 % of the frame standing over the hand (from 0.4
 arrival; a clip that settles before is not counted) and of 10/20 % crossing as the hand settles
 (centred on the true t_vib); detected = INVALID. Prints one line per clip and the totals.
 """
+
 import argparse
 import hashlib
 import os
@@ -28,21 +29,42 @@ from softbo_camera.settle import INVALID, SETTLED  # noqa: E402
 CHECKS = dict(quality=QualityLimits(), max_frame_gap_s=0.1, min_frame_interval_s=0.5 / 30)
 PERSONS = [('stand', 0.1), ('stand', 0.2), ('stand', 0.4), ('cross', 0.1), ('cross', 0.2)]
 SETTINGS = [(v, a) for v in (300, 500, 700, 900, 1100) for a in (900, 2100, 3700)]
-SYNTH_BASE = dict(n_frames=130, still_from=95, decay_s=0.5, arrival_frame=40, approach_px_per_frame=0.0)
+SYNTH_BASE = dict(
+    n_frames=130, still_from=95, decay_s=0.5, arrival_frame=40, approach_px_per_frame=0.0
+)
 
 
 def synth_clips():
     """(name, clip, options) of the shipped synthetic clips, each with the threshold it is tested at."""
-    variants = [('quality BASE', dict(SYNTH_BASE)), ('quality BASE approach', dict(SYNTH_BASE, approach_px_per_frame=6.0)),
-                ('default noise 1', dict(noise_sigma=1.0)), ('default still before', dict(noise_sigma=1.0, approach_px_per_frame=0.0)),
-                ('video seed 1', dict(noise_sigma=1.0, seed=1)), ('video noise 6', dict(noise_sigma=6.0, seed=2)),
-                ('video still seed 3', dict(noise_sigma=1.0, approach_px_per_frame=0.0, seed=3))]
+    variants = [
+        ('quality BASE', dict(SYNTH_BASE)),
+        ('quality BASE approach', dict(SYNTH_BASE, approach_px_per_frame=6.0)),
+        ('default noise 1', dict(noise_sigma=1.0)),
+        ('default still before', dict(noise_sigma=1.0, approach_px_per_frame=0.0)),
+        ('video seed 1', dict(noise_sigma=1.0, seed=1)),
+        ('video noise 6', dict(noise_sigma=6.0, seed=2)),
+        ('video still seed 3', dict(noise_sigma=1.0, approach_px_per_frame=0.0, seed=3)),
+    ]
     for name, kw in variants:
         clip = render_clip(**kw)
-        still = measure_frames(clip.stamps_s[clip.still_from:], clip.frames[clip.still_from:], 0.0, 1e12)
+        still = measure_frames(
+            clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
+        )
         th = noise_floor(still.energies).threshold
-        for roi_name, opts in (('whole', {}), ('tight roi', {'roi': (40, 20, 80, 50)}), ('K=2', {'debounce_frames': 2})):
-            yield f'{name}, {roi_name}', clip.frames, clip.stamps_s, clip.arrival_s, th, opts, (80.0, 45.0)
+        for roi_name, opts in (
+            ('whole', {}),
+            ('tight roi', {'roi': (40, 20, 80, 50)}),
+            ('K=2', {'debounce_frames': 2}),
+        ):
+            yield (
+                f'{name}, {roi_name}',
+                clip.frames,
+                clip.stamps_s,
+                clip.arrival_s,
+                th,
+                opts,
+                (80.0, 45.0),
+            )
 
 
 def rendered_clips(n_settings, seed, width, height, indices=None):
@@ -52,6 +74,7 @@ def rendered_clips(n_settings, seed, width, height, indices=None):
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
     from softbo_ur5_driver.sim.trial import FrameClock, reset_to, start_trial, trial_frames
     from softbo_ur5_driver.sim.world import Variations, World, trial_rng
+
     th = scaled_threshold(width, height)
     world = World(width_px=width, height_px=height)
     clock, var = FrameClock(world), Variations()
@@ -61,18 +84,29 @@ def rendered_clips(n_settings, seed, width, height, indices=None):
             if indices is not None and i not in indices:
                 continue
             reset_to(world, world.p_s_mm)
-            timing = start_trial(world, Trajectory(world.path.points_mm(), v, a), var.draw(trial_rng(seed, i)))
+            timing = start_trial(
+                world, Trajectory(world.path.points_mm(), v, a), var.draw(trial_rng(seed, i))
+            )
             frames, stamps = [], []
             for t, f in trial_frames(world, clock, timing):
                 frames.append(f)
                 stamps.append(t)
                 if t > timing.arrived_s + 1.0 and len(frames) % 15 == 0:
-                    r = measure_frames(stamps, frames, timing.arrived_s, th, debounce_frames=2).result
+                    r = measure_frames(
+                        stamps, frames, timing.arrived_s, th, debounce_frames=2
+                    ).result
                     if r.outcome == SETTLED and t > r.stamp_s + 1.0 or t > timing.arrived_s + 25.0:
                         break
             # the hand's place in the frame: where it rings in the first 0.3 s
-            yield (f'rendered v={v} a={a}', frames, stamps, timing.arrived_s, th, {'debounce_frames': 2},
-                   (0.47 * width, 0.62 * height))
+            yield (
+                f'rendered v={v} a={a}',
+                frames,
+                stamps,
+                timing.arrived_s,
+                th,
+                {'debounce_frames': 2},
+                (0.47 * width, 0.62 * height),
+            )
     finally:
         world.close()
 
@@ -89,7 +123,7 @@ def repeats(frames, stamps, arrival_s, settle_stamp_s):
         n += 1
         d = digests[k]
         adjacent += d == digests[k - 1]
-        earlier += d != digests[k - 1] and d in digests[:k - 1]
+        earlier += d != digests[k - 1] and d in digests[: k - 1]
         approach += d in digests[:first]
     return n, adjacent, earlier, approach
 
@@ -104,14 +138,19 @@ def main():
     clean = alarms = 0
     found = {p: [0, 0] for p in PERSONS}
     reps = [0, 0, 0, 0]
-    for source in (synth_clips(), rendered_clips(args.settings, args.seed, args.width, args.height)):
+    for source in (
+        synth_clips(),
+        rendered_clips(args.settings, args.seed, args.width, args.height),
+    ):
         for name, frames, stamps, arrival, th, opts, hand in source:
             bare = measure_frames(stamps, frames, arrival, th, **opts).result
             checked = measure_frames(stamps, frames, arrival, th, **opts, **CHECKS).result
             clean += 1
             ok = checked.outcome == SETTLED and checked.t_vib_s == bare.t_vib_s
             alarms += not ok
-            line = [f'{name:34s} t_vib {bare.t_vib_s:6.3f} s  clean: {"ok" if ok else "FALSE ALARM " + checked.reason[:60]}']
+            line = [
+                f'{name:34s} t_vib {bare.t_vib_s:6.3f} s  clean: {"ok" if ok else "FALSE ALARM " + checked.reason[:60]}'
+            ]
             if name.startswith('rendered'):
                 for i, x in enumerate(repeats(frames, stamps, arrival, bare.decided_stamp_s)):
                     reps[i] += x
@@ -124,7 +163,9 @@ def main():
                 off = measure_frames(stamps, seen, arrival, th, **opts).result
                 on = measure_frames(stamps, seen, arrival, th, **opts, **CHECKS).result
                 t_off = f'{off.t_vib_s:.3f}' if off.t_vib_s is not None else off.outcome
-                if mode == 'stand' and bare.t_vib_s < when:   # settled before it came: no wrong number
+                if (
+                    mode == 'stand' and bare.t_vib_s < when
+                ):  # settled before it came: no wrong number
                     line.append(f'| {mode} {frac:.0%}: after the settle')
                     continue
                 found[(mode, frac)][0] += 1
@@ -134,8 +175,10 @@ def main():
     print(f'\nclean clips: {clean}, false alarms: {alarms}')
     for (mode, frac), (n, hit) in found.items():
         print(f'person {mode:5s} {frac:4.0%} of the frame: flagged INVALID in {hit} of {n}')
-    print(f'rendered settle windows: {reps[0]} frames; equal to the previous frame {reps[1]}, to an earlier '
-          f'one with others between {reps[2]}, to a frame of the approach {reps[3]}')
+    print(
+        f'rendered settle windows: {reps[0]} frames; equal to the previous frame {reps[1]}, to an earlier '
+        f'one with others between {reps[2]}, to a frame of the approach {reps[3]}'
+    )
 
 
 if __name__ == '__main__':

@@ -3,6 +3,7 @@ rendered fault without the checks, the outcome with them, and the per-frame cost
 
     . scripts/env.sh && python tests/camera/bench_quality.py
 """
+
 import os
 import sys
 import time
@@ -11,7 +12,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from camera_synth import render_clip  # noqa: E402
-from test_camera_quality import A, BASE, measure, normal_t_vib  # noqa: E402
+from test_camera_quality import BASE, A, measure, normal_t_vib  # noqa: E402
 
 from softbo_camera.quality import QualityLimits  # noqa: E402
 from softbo_camera.settle import SettleDetector  # noqa: E402
@@ -19,12 +20,24 @@ from softbo_camera.settle import SettleDetector  # noqa: E402
 
 def faults():
     doubled = render_clip(**BASE)
-    doubled.frames = (doubled.frames[:A] + [f for f in doubled.frames[A:] for _ in (0, 1)])[:len(doubled.frames)]
+    doubled.frames = (doubled.frames[:A] + [f for f in doubled.frames[A:] for _ in (0, 1)])[
+        : len(doubled.frames)
+    ]
     return [
         ('normal ringing', render_clip(**BASE)),
-        ('exposure to 30 % after the arrival', render_clip(**BASE, gain=lambda k: 1.0 if k < A + 5 else 0.3)),
-        ('person steps in and stands', render_clip(**BASE, occluder=lambda k: None if k < A + 4 else
-                                                   (max(60, 160 - 20 * (k - A - 3)), 160, 115.0))),
+        (
+            'exposure to 30 % after the arrival',
+            render_clip(**BASE, gain=lambda k: 1.0 if k < A + 5 else 0.3),
+        ),
+        (
+            'person steps in and stands',
+            render_clip(
+                **BASE,
+                occluder=lambda k: None
+                if k < A + 4
+                else (max(60, 160 - 20 * (k - A - 3)), 160, 115.0),
+            ),
+        ),
         ('camera freezes', render_clip(**BASE, freeze_from=A + 6)),
         ('every frame twice', doubled),
     ]

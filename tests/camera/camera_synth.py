@@ -14,8 +14,9 @@ The oscillation is 5 Hz sampled at 30 fps with a phase of pi/12, so the displace
 frames is 0.71, 0.97 or 0.26 times the amplitude: every third frame pair straddles a turning
 point and moves little (the dip that fools K = 1 when the threshold is high because of noise).
 """
-from dataclasses import dataclass
+
 import math
+from dataclasses import dataclass
 from typing import List
 
 import cv2
@@ -24,13 +25,13 @@ import numpy as np
 
 @dataclass
 class Clip:
-    frames: List[np.ndarray]        # rgb8, H x W x 3
+    frames: List[np.ndarray]  # rgb8, H x W x 3
     stamps_s: List[float]
     fps: float
     arrival_s: float
-    arrival_frame: int              # first frame with stamp >= arrival_s
-    still_from: int                 # first frame at rest
-    settle_frame: int               # first frame without motion against its predecessor
+    arrival_frame: int  # first frame with stamp >= arrival_s
+    still_from: int  # first frame at rest
+    settle_frame: int  # first frame without motion against its predecessor
     positions_px: List[float]
 
     @property
@@ -38,10 +39,27 @@ class Clip:
         return self.stamps_s[self.settle_frame] - self.arrival_s
 
 
-def render_clip(width=160, height=90, fps=30.0, n_frames=75, arrival_frame=10, still_from=40,
-                amplitude_px=20.0, decay_s=1.5, freq_hz=5.0, phase=math.pi / 12, radius_px=14.0,
-                edge_px=2.0, noise_sigma=1.0, arrival_offset=0.3, approach_px_per_frame=6.0, seed=0,
-                gain=None, occluder=None, freeze_from=None) -> Clip:
+def render_clip(
+    width=160,
+    height=90,
+    fps=30.0,
+    n_frames=75,
+    arrival_frame=10,
+    still_from=40,
+    amplitude_px=20.0,
+    decay_s=1.5,
+    freq_hz=5.0,
+    phase=math.pi / 12,
+    radius_px=14.0,
+    edge_px=2.0,
+    noise_sigma=1.0,
+    arrival_offset=0.3,
+    approach_px_per_frame=6.0,
+    seed=0,
+    gain=None,
+    occluder=None,
+    freeze_from=None,
+) -> Clip:
     """gain(k) -> exposure factor of frame k (the scene's light reaching the sensor; sensor noise
     is added after it, as in a camera). occluder(k) -> None or (x0, x1, grey): a vertical band of
     the frame from x0 to x1 px covered by a person in clothes of that grey level, with its own
@@ -56,10 +74,14 @@ def render_clip(width=160, height=90, fps=30.0, n_frames=75, arrival_frame=10, s
     yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
     # The person's clothes: their own seeded texture (a separate generator keeps the other clips as they were).
     person_rng = np.random.default_rng([seed, 1])
-    person_tex = cv2.GaussianBlur(person_rng.normal(0.0, 1.0, (height, width, 3)).astype(np.float32), (0, 0), 2.0)
+    person_tex = cv2.GaussianBlur(
+        person_rng.normal(0.0, 1.0, (height, width, 3)).astype(np.float32), (0, 0), 2.0
+    )
     person_tex /= person_tex.std() + 1e-9
     rest_x, cy = width / 2.0, height / 2.0
-    arrival_s = (arrival_frame - 1 + arrival_offset) / fps  # between frames arrival_frame-1 and arrival_frame
+    arrival_s = (
+        arrival_frame - 1 + arrival_offset
+    ) / fps  # between frames arrival_frame-1 and arrival_frame
     frames, stamps, xs = [], [], []
     for k in range(n_frames):
         t = k / fps
@@ -67,7 +89,9 @@ def render_clip(width=160, height=90, fps=30.0, n_frames=75, arrival_frame=10, s
             x = rest_x - approach_px_per_frame * (arrival_frame - k)  # the arm approaching P_E
         elif k < still_from:
             tk = (k - arrival_frame) / fps
-            x = rest_x + amplitude_px * math.exp(-tk / decay_s) * math.cos(2 * math.pi * freq_hz * tk + phase)
+            x = rest_x + amplitude_px * math.exp(-tk / decay_s) * math.cos(
+                2 * math.pi * freq_hz * tk + phase
+            )
         else:
             x = rest_x
         r = np.sqrt((xx - x) ** 2 + (yy - cy) ** 2)
@@ -118,7 +142,7 @@ def with_person(frames, stamps_s, arrival_s, fraction, mode, center_xy, when_s, 
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
     cx0, cy = center_xy
     out = []
-    for f, t in zip(frames, stamps_s):
+    for f, t in zip(frames, stamps_s, strict=False):
         s = t - arrival_s
         if mode == 'stand':
             if s < when_s:

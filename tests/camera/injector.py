@@ -13,6 +13,7 @@ an attacker timing its entry would. Prints "injector ready" once the driver's Mo
 publisher is known (the simulated lab
 renders frames only while it simulates), and one JSON line per injection.
 """
+
 import argparse
 import json
 import time
@@ -20,6 +21,7 @@ import time
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent
 
@@ -37,11 +39,11 @@ def main():
     ap.add_argument('--hold-s', type=float, default=2.0)
     ap.add_argument('--trials', type=int, default=1, help='trials to inject into')
     args = ap.parse_args()
-    offsets_ns = [int(float(x) * 1e6) for x in args.offsets_ms.split(',')][:args.copies]
+    offsets_ns = [int(float(x) * 1e6) for x in args.offsets_ms.split(',')][: args.copies]
     rclpy.init()
     node = Node(args.name)
     qos = interfaces.IMAGE_QOS['reliable'].to_rclpy()
-    frames = []              # recent (stamp_ns, Image), oldest first
+    frames = []  # recent (stamp_ns, Image), oldest first
     events = []
 
     def on_frame(msg):
@@ -49,13 +51,22 @@ def main():
         del frames[:-60]
 
     node.create_subscription(Image, interfaces.IMAGE_TOPIC, on_frame, qos)
-    node.create_subscription(MotionEvent, interfaces.MOTION_EVENT_TOPIC, events.append,
-                             interfaces.MOTION_EVENT_QOS.to_rclpy())
-    pub = node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos) if args.join == 'early' else None
+    node.create_subscription(
+        MotionEvent,
+        interfaces.MOTION_EVENT_TOPIC,
+        events.append,
+        interfaces.MOTION_EVENT_QOS.to_rclpy(),
+    )
+    pub = (
+        node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos) if args.join == 'early' else None
+    )
     done, drop_at = 0, None
     try:
         deadline = time.monotonic() + 60.0
-        while node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0 and time.monotonic() < deadline:
+        while (
+            node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0
+            and time.monotonic() < deadline
+        ):
             rclpy.spin_once(node, timeout_sec=0.05)
         print('injector ready', flush=True)
         while rclpy.ok():
@@ -67,22 +78,40 @@ def main():
                 arrival = stamp_ns(e.stamp)
                 before = [m for s, m in frames if s < arrival]
                 if not before:
-                    print(json.dumps({'skipped': e.trial_id, 'why': 'no frame before the arrival'}),
-                          flush=True)
+                    print(
+                        json.dumps({'skipped': e.trial_id, 'why': 'no frame before the arrival'}),
+                        flush=True,
+                    )
                     continue
                 if pub is None:
                     pub = node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos)
                 source = before[-1]
                 for off in offsets_ns:
-                    msg = Image(height=source.height, width=source.width, encoding=source.encoding,
-                                is_bigendian=source.is_bigendian, step=source.step, data=source.data)
+                    msg = Image(
+                        height=source.height,
+                        width=source.width,
+                        encoding=source.encoding,
+                        is_bigendian=source.is_bigendian,
+                        step=source.step,
+                        data=source.data,
+                    )
                     msg.header.frame_id = source.header.frame_id
-                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(arrival + off, 1_000_000_000)
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                        arrival + off, 1_000_000_000
+                    )
                     pub.publish(msg)
                 done += 1
-                print(json.dumps({'injected': e.trial_id, 'arrival_ns': arrival,
-                                  'copy_of_ns': stamp_ns(source.header.stamp),
-                                  'offsets_ns': offsets_ns}), flush=True)
+                print(
+                    json.dumps(
+                        {
+                            'injected': e.trial_id,
+                            'arrival_ns': arrival,
+                            'copy_of_ns': stamp_ns(source.header.stamp),
+                            'offsets_ns': offsets_ns,
+                        }
+                    ),
+                    flush=True,
+                )
                 if args.join == 'late':
                     drop_at = time.monotonic() + args.hold_s
             if drop_at is not None and time.monotonic() >= drop_at:

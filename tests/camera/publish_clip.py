@@ -7,6 +7,7 @@ and publishes the driver's MotionEvent ARRIVED for it (what a camera driver and 
 Frames are stamped base_s + k / fps whatever the wall-clock pace, so the camera node's t_vib can
 only be right if it uses stamps. Prints "published N frames" at the end.
 """
+
 import argparse
 import os
 import sys
@@ -17,6 +18,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+
 from softbo_common import interfaces as ifc
 from softbo_msgs.msg import MotionEvent
 
@@ -26,7 +28,6 @@ from camera_synth import render_clip  # noqa: E402
 from softbo_camera.image_msg import array_to_image, s_to_stamp  # noqa: E402
 
 
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--trial', type=int, default=1)
@@ -34,22 +35,34 @@ def main():
     ap.add_argument('--noise', type=float, default=1.0)
     ap.add_argument('--still-before-arrival', action='store_true')
     ap.add_argument('--no-frames-after-arrival', action='store_true')
-    ap.add_argument('--arrived-after', type=int, default=0,
-                    help='publish ARRIVED only after this many frames stamped after the arrival')
+    ap.add_argument(
+        '--arrived-after',
+        type=int,
+        default=0,
+        help='publish ARRIVED only after this many frames stamped after the arrival',
+    )
     ap.add_argument('--encoding', default='rgb8', choices=('rgb8', 'bgr8', 'mono8'))
-    ap.add_argument('--inject-bad', action='store_true',
-                    help='first publish unusable frames: unsupported encoding, truncated data, another size')
+    ap.add_argument(
+        '--inject-bad',
+        action='store_true',
+        help='first publish unusable frames: unsupported encoding, truncated data, another size',
+    )
     ap.add_argument('--period-s', type=float, default=0.01, help='wall-clock pause between frames')
     args = ap.parse_args()
 
-    clip = render_clip(noise_sigma=args.noise, approach_px_per_frame=0.0 if args.still_before_arrival else 6.0)
+    clip = render_clip(
+        noise_sigma=args.noise, approach_px_per_frame=0.0 if args.still_before_arrival else 6.0
+    )
     rclpy.init()
     node = Node('clip_publisher')
     img_pub = node.create_publisher(Image, ifc.IMAGE_TOPIC, ifc.IMAGE_QOS['reliable'].to_rclpy())
-    ev_pub = node.create_publisher(MotionEvent, ifc.MOTION_EVENT_TOPIC, ifc.MOTION_EVENT_QOS.to_rclpy())
+    ev_pub = node.create_publisher(
+        MotionEvent, ifc.MOTION_EVENT_TOPIC, ifc.MOTION_EVENT_QOS.to_rclpy()
+    )
     deadline = time.monotonic() + 20.0
-    while (img_pub.get_subscription_count() == 0 or ev_pub.get_subscription_count() == 0) \
-            and time.monotonic() < deadline:
+    while (
+        img_pub.get_subscription_count() == 0 or ev_pub.get_subscription_count() == 0
+    ) and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     if img_pub.get_subscription_count() == 0:
         print('no subscriber on camera/image_raw', flush=True)
@@ -57,8 +70,14 @@ def main():
     time.sleep(0.3)  # let discovery settle in both directions
 
     def arrived():
-        ev_pub.publish(MotionEvent(trial_id=args.trial, phase=MotionEvent.PHASE_ARRIVED,
-                                   stamp=s_to_stamp(args.base_s + clip.arrival_s), reason=''))
+        ev_pub.publish(
+            MotionEvent(
+                trial_id=args.trial,
+                phase=MotionEvent.PHASE_ARRIVED,
+                stamp=s_to_stamp(args.base_s + clip.arrival_s),
+                reason='',
+            )
+        )
         print(f'ARRIVED trial {args.trial} at {args.base_s + clip.arrival_s:.6f}', flush=True)
 
     sent = 0
@@ -73,7 +92,7 @@ def main():
         for msg in (bad, truncated, small):
             img_pub.publish(msg)
             time.sleep(args.period_s)
-    for k, (stamp, frame) in enumerate(zip(clip.stamps_s, clip.frames)):
+    for k, (stamp, frame) in enumerate(zip(clip.stamps_s, clip.frames, strict=False)):
         if k >= clip.arrival_frame and args.no_frames_after_arrival:
             break
         if k == clip.arrival_frame and args.arrived_after == 0:

@@ -6,22 +6,33 @@ a camera driver does, stamped base + k / stamp_fps.
 
 Waits for a subscriber, then prints "published N frames" at the end.
 """
+
 import argparse
 import time
 
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
 from sensor_msgs.msg import Image
 
 from softbo_camera.image_msg import array_to_image
 
-QOS = {'sensor_data': qos_profile_sensor_data,
-       'reliable': QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                              reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.VOLATILE)}
+QOS = {
+    'sensor_data': qos_profile_sensor_data,
+    'reliable': QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    ),
+}
 
 
 def main():

@@ -1,21 +1,24 @@
 """The ArmCamera handshake and trial ids reused across campaigns, against the real camera node
 in its own process (real DDS; frames are rendered clips through the real energy/settle code)."""
+
 import math
 
 import pytest
-from softbo_msgs.msg import Settled
+from camera_peer import Peer, stamp_s, start_camera
+from camera_synth import render_clip
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
-
-from camera_peer import Peer, start_camera, stamp_s
-from camera_synth import render_clip
+from softbo_msgs.msg import Settled
 
 pytestmark = pytest.mark.slow  # camera and peer processes over DDS
 
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(measure_frames(CLIP.stamps_s[CLIP.still_from:], CLIP.frames[CLIP.still_from:],
-                                       0.0, 1e12).energies).threshold
+THRESHOLD = noise_floor(
+    measure_frames(
+        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
+    ).energies
+).threshold
 CLIP_S = len(CLIP.frames) / CLIP.fps
 
 
@@ -41,7 +44,8 @@ def run_trial(peer, trial_id, base_s, arm=True, settle_timeout_s=10.0):
 
 def wait_settled(peer, n, cam, timeout_s=20.0):
     assert peer.spin_until(lambda: len(peer.settled) >= n, timeout_s), (
-        f'{len(peer.settled)} Settled of {n}: ' + cam.output())
+        f'{len(peer.settled)} Settled of {n}: ' + cam.output()
+    )
 
 
 def test_arm_refuses_with_the_reason_until_events_and_frames_are_there(spawn, ros_context):
@@ -49,7 +53,9 @@ def test_arm_refuses_with_the_reason_until_events_and_frames_are_there(spawn, ro
     try:
         cam = start_camera(spawn, peer, threshold=THRESHOLD)
         r = peer.arm(1)
-        assert not r.accepted and 'no publisher of /softbo/motion_event is matched' in r.message, r.message
+        assert not r.accepted and 'no publisher of /softbo/motion_event is matched' in r.message, (
+            r.message
+        )
         peer.add_event_publisher()
         assert peer.wait_matched()
         r = peer.arm(1)
@@ -116,7 +122,10 @@ def test_require_arm_ignores_an_unarmed_arrived(spawn, peer):
     cam = start_camera(spawn, peer, '-p', 'require_arm:=true', threshold=THRESHOLD)
     run_trial(peer, 8, 100.0, arm=False)
     peer.spin_for(1.0)
-    assert peer.settled == [] and 'not armed through softbo/arm_camera (require_arm is true)' in cam.output()
+    assert (
+        peer.settled == []
+        and 'not armed through softbo/arm_camera (require_arm is true)' in cam.output()
+    )
     run_trial(peer, 8, 102.5, arm=True)
     wait_settled(peer, 1, cam)
     assert peer.settled[0].trial_id == 8 and peer.settled[0].result == Settled.RESULT_SETTLED
@@ -127,26 +136,32 @@ def test_the_node_flags_a_frame_gap_and_an_exposure_drop_as_invalid(spawn, peer)
     cam = start_camera(spawn, peer, threshold=THRESHOLD)
     stamps = [100.0 + t for t in CLIP.stamps_s]
     k = CLIP.arrival_frame + 5
-    peer.frames(CLIP.frames[:CLIP.arrival_frame], stamps[:CLIP.arrival_frame])
+    peer.frames(CLIP.frames[: CLIP.arrival_frame], stamps[: CLIP.arrival_frame])
     peer.spin_for(0.2)
     assert peer.arm(1).accepted
     peer.arrived(1, 100.0 + CLIP.arrival_s)
-    peer.frames(CLIP.frames[CLIP.arrival_frame:k], stamps[CLIP.arrival_frame:k])
+    peer.frames(CLIP.frames[CLIP.arrival_frame : k], stamps[CLIP.arrival_frame : k])
     peer.frames(CLIP.frames[k:], [t + 27.8 for t in stamps[k:]])  # 27.8 s of frames lost
     wait_settled(peer, 1, cam)
     s = peer.settled[0]
     assert s.result == Settled.RESULT_INVALID and not s.timed_out and math.isnan(s.t_vib_s)
-    assert s.reason.startswith('frame gap 27.833 s') and s.max_frame_gap_s == pytest.approx(27.8 + 1 / 30)
+    assert s.reason.startswith('frame gap 27.833 s') and s.max_frame_gap_s == pytest.approx(
+        27.8 + 1 / 30
+    )
     # Exposure down to 30 % five frames after the arrival, on a camera that keeps running.
     dark = render_clip(noise_sigma=1.0, gain=lambda j: 1.0 if j < CLIP.arrival_frame + 5 else 0.3)
     base = 127.8 + CLIP_S
     run_frames = dark.frames
     stamps = [base + t for t in CLIP.stamps_s]
-    peer.frames(run_frames[:CLIP.arrival_frame], stamps[:CLIP.arrival_frame])
+    peer.frames(run_frames[: CLIP.arrival_frame], stamps[: CLIP.arrival_frame])
     peer.spin_for(0.2)
     assert peer.arm(2).accepted
     peer.arrived(2, base + CLIP.arrival_s)
-    peer.frames(run_frames[CLIP.arrival_frame:], stamps[CLIP.arrival_frame:])
+    peer.frames(run_frames[CLIP.arrival_frame :], stamps[CLIP.arrival_frame :])
     wait_settled(peer, 2, cam)
     s = peer.settled[1]
-    assert s.trial_id == 2 and s.result == Settled.RESULT_INVALID and 'brightness of the ROI changed by -70 %' in s.reason
+    assert (
+        s.trial_id == 2
+        and s.result == Settled.RESULT_INVALID
+        and 'brightness of the ROI changed by -70 %' in s.reason
+    )

@@ -1,9 +1,11 @@
 """In-process tests of the camera's trial bookkeeping (trials.TrialBook), its parameters (params)
 and its plain core (camera_core.CameraCore) fed with rendered frames: no ROS, milliseconds."""
+
 import math
 import time
 
 import pytest
+from camera_synth import render_clip
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
@@ -12,11 +14,12 @@ from softbo_camera.params import BETWEEN, BY_NAME, LIVE, READ_ONLY, SPECS, defau
 from softbo_camera.settle import INVALID, REASON_OVERTAKEN, SETTLED, TIMED_OUT
 from softbo_camera.trials import TrialBook
 
-from camera_synth import render_clip
-
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(measure_frames(CLIP.stamps_s[CLIP.still_from:], CLIP.frames[CLIP.still_from:],
-                                       0.0, 1e12).energies).threshold
+THRESHOLD = noise_floor(
+    measure_frames(
+        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
+    ).energies
+).threshold
 CLIP_S = len(CLIP.frames) / CLIP.fps
 
 
@@ -26,26 +29,26 @@ def test_an_armed_trial_is_measured_once_per_arming_and_afresh_when_armed_again(
     book.arm(1, 7.0)
     d = book.on_arrived(1, 10.0)
     assert d.measure and d.armed and d.settle_timeout_s == 7.0
-    assert not book.on_arrived(1, 10.0).measure       # the same ARRIVED again
-    assert not book.on_arrived(1, 11.0).measure       # another stamp, same arming
+    assert not book.on_arrived(1, 10.0).measure  # the same ARRIVED again
+    assert not book.on_arrived(1, 11.0).measure  # another stamp, same arming
     book.on_finished(1, 10.0)
     assert 'already finished' in book.on_arrived(1, 12.0).why
-    book.arm(1, 7.0)                                   # a retry, or another campaign's trial 1
-    assert book.on_arrived(1, 5.0).measure             # ids and stamps need not increase
+    book.arm(1, 7.0)  # a retry, or another campaign's trial 1
+    assert book.on_arrived(1, 5.0).measure  # ids and stamps need not increase
 
 
 def test_unarmed_arrivals_are_keyed_on_id_and_stamp():
     book = TrialBook()
     assert book.on_arrived(3, 10.0).measure
-    assert not book.on_arrived(3, 10.0).measure        # a duplicate while measuring
+    assert not book.on_arrived(3, 10.0).measure  # a duplicate while measuring
     book.on_finished(3, 10.0)
     assert 'duplicate' in book.on_arrived(3, 10.0).why
-    assert book.on_arrived(3, 20.0).measure            # the same id reused later: measured
+    assert book.on_arrived(3, 20.0).measure  # the same id reused later: measured
     book.on_aborted(3, 21.0)
     assert 'aborted attempt' in book.on_arrived(3, 20.5).why
     assert book.on_arrived(3, 22.0).measure
     book.restart_clock()
-    assert book.on_arrived(3, 10.0).measure            # stamps of an old clock mean nothing now
+    assert book.on_arrived(3, 10.0).measure  # stamps of an old clock mean nothing now
 
 
 def test_arming_another_trial_supersedes_one_still_waiting_for_its_arrived():
@@ -70,7 +73,16 @@ def test_every_parameter_is_live_between_trials_or_read_only_and_described():
     assert {s.when for s in SPECS} == {LIVE, BETWEEN, READ_ONLY}
     for s in SPECS:
         assert len(s.description) > 20, s.name
-    for name in ('source', 'device', 'image_qos', 'roi', 'grayscale', 'blur', 'downscale', 'calibration_file'):
+    for name in (
+        'source',
+        'device',
+        'image_qos',
+        'roi',
+        'grayscale',
+        'blur',
+        'downscale',
+        'calibration_file',
+    ):
         assert BY_NAME[name].when == READ_ONLY
     values, errors = validate(defaults())
     assert errors == [] and values == defaults()
@@ -80,14 +92,24 @@ def test_validate_names_every_bad_value_and_accepts_integers_for_floats():
     values, errors = validate({'energy_threshold': 150, 'settle_timeout_s': 5})
     assert errors == [] and values == {'energy_threshold': 150.0, 'settle_timeout_s': 5.0}
     assert isinstance(values['energy_threshold'], float)
-    _, errors = validate({'energy_threshold': 0.0, 'max_frame_gap_s': math.nan, 'debounce_frames': 2.5,
-                          'repeated_frames': 'maybe', 'roi': [1, 2], 'require_arm': 'yes'})
-    assert errors == ['energy_threshold must be > 0 and <= 1e+12 grey levels, got 0.0',
-                      'max_frame_gap_s must be > 0 and <= 3600 s, got nan',
-                      'debounce_frames must be an integer, got 2.5',
-                      "repeated_frames must be one of 'auto', 'on', 'off', got 'maybe'",
-                      'roi must be 4 integers >= 0 [x, y, width, height] px, got [1, 2]',
-                      'require_arm must be true or false, got \'yes\'']
+    _, errors = validate(
+        {
+            'energy_threshold': 0.0,
+            'max_frame_gap_s': math.nan,
+            'debounce_frames': 2.5,
+            'repeated_frames': 'maybe',
+            'roi': [1, 2],
+            'require_arm': 'yes',
+        }
+    )
+    assert errors == [
+        'energy_threshold must be > 0 and <= 1e+12 grey levels, got 0.0',
+        'max_frame_gap_s must be > 0 and <= 3600 s, got nan',
+        'debounce_frames must be an integer, got 2.5',
+        "repeated_frames must be one of 'auto', 'on', 'off', got 'maybe'",
+        'roi must be 4 integers >= 0 [x, y, width, height] px, got [1, 2]',
+        "require_arm must be true or false, got 'yes'",
+    ]
     _, errors = validate({'min_wait_s': 3.0}, current=defaults() | {'settle_timeout_s': 2.0})
     assert errors == ['min_wait_s (3 s) must be below settle_timeout_s (2 s)']
 
@@ -136,14 +158,20 @@ def test_core_measures_two_campaigns_reusing_ids_armed_and_unarmed():
             answer = play(core, base, arrive=trial, arm=trial if campaign == 1 else None)
             assert answer is None or answer.accepted, answer
             base += CLIP_S
-    assert [(r.trial_id, r.outcome) for r in settled] == [(t, SETTLED) for t in (1, 2, 3)] * 2, log.text()
+    assert [(r.trial_id, r.outcome) for r in settled] == [(t, SETTLED) for t in (1, 2, 3)] * 2, (
+        log.text()
+    )
     assert all(r.t_vib_s == pytest.approx(CLIP.t_vib_s, abs=1e-9) for r in settled)
 
 
 def test_core_arm_answers_and_overtakes_a_stale_trial():
     core, log, settled, _ = make_core()
     a = core.arm(1, 10.0, events_matched=True)
-    assert not a.accepted and 'no camera frame received yet' in a.message and math.isnan(a.last_frame_stamp_s)
+    assert (
+        not a.accepted
+        and 'no camera frame received yet' in a.message
+        and math.isnan(a.last_frame_stamp_s)
+    )
     for k in range(CLIP.arrival_frame):
         core.frame(50.0 + CLIP.stamps_s[k], CLIP.frames[k], 'rgb8', 'camera')
     for bad in (math.nan, math.inf, 0.0, -1.0):
@@ -155,7 +183,9 @@ def test_core_arm_answers_and_overtakes_a_stale_trial():
     assert a.accepted and a.frame_rate_hz == pytest.approx(30.0)
     assert a.last_frame_stamp_s == pytest.approx(50.0 + CLIP.stamps_s[CLIP.arrival_frame - 1])
     assert core.trials.arming(1).settle_timeout_s == 10.0
-    assert core.arm(1, 120.0, events_matched=True).accepted  # the driver waits longer than the camera's bound
+    assert core.arm(
+        1, 120.0, events_matched=True
+    ).accepted  # the driver waits longer than the camera's bound
     assert core.trials.arming(1).settle_timeout_s == 10.0
     assert core.arm(1, 4.0, events_matched=True).accepted
     assert core.trials.arming(1).settle_timeout_s == 4.0
@@ -165,7 +195,9 @@ def test_core_arm_answers_and_overtakes_a_stale_trial():
     assert [(r.trial_id, r.outcome) for r in settled] == [(1, TIMED_OUT)]
     assert settled[0].reason.startswith(REASON_OVERTAKEN)
     assert core.arm(2, 10.0, events_matched=True).accepted  # armed again before its ARRIVED: fine
-    assert core.guard({'energy_threshold': 5.0}) is None and core.guard({'expected_fps': 5.0}) is None
+    assert (
+        core.guard({'energy_threshold': 5.0}) is None and core.guard({'expected_fps': 5.0}) is None
+    )
     core.apply({'max_frame_age_s': 1e-3})
     time.sleep(0.01)
     a = core.arm(3, 10.0, events_matched=True)
@@ -188,25 +220,37 @@ def test_core_a_frame_gap_after_the_arrival_is_invalid():
     for j in range(k, len(CLIP.frames)):  # 27.8 s of frames lost, then the rest of the clip
         core.frame(127.8 + CLIP.stamps_s[j], CLIP.frames[j], 'rgb8', 'camera')
     assert [(r.trial_id, r.outcome) for r in settled] == [(7, INVALID)]
-    assert 'frame gap 27.833 s' in settled[0].reason and 'about 834 frame(s) lost' in settled[0].reason
+    assert (
+        'frame gap 27.833 s' in settled[0].reason and 'about 834 frame(s) lost' in settled[0].reason
+    )
     assert 'frame gap: 27833.3 ms between frame stamps' in log.text()
 
 
 def test_core_unstamped_arrived_and_bad_frames():
     core, log, settled, _ = make_core()
     core.arrived(9, 0.0)
-    assert [(r.trial_id, r.outcome) for r in settled] == [(9, INVALID)] and 'no stamp' in settled[0].reason
+    assert [(r.trial_id, r.outcome) for r in settled] == [(9, INVALID)] and 'no stamp' in settled[
+        0
+    ].reason
     core.arrived(9, 0.0)
     assert len(settled) == 1  # answered once
     core.frame(1.0, b'not an image', 'rgb8', 'camera')
     core.frame(1.0, CLIP.frames[0], 'yuv422', 'camera')
-    assert 'frame rejected: rgb8 frame must be uint8' in log.text() and "unsupported encoding 'yuv422'" in log.text()
+    assert (
+        'frame rejected: rgb8 frame must be uint8' in log.text()
+        and "unsupported encoding 'yuv422'" in log.text()
+    )
 
 
 def test_the_core_modules_never_import_rclpy():
     import subprocess
     import sys
-    code = ('import sys; import softbo_camera.camera_core, softbo_camera.opencv_source, softbo_camera.params; '
-            'print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "rcl_interfaces")))')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True).stdout
+
+    code = (
+        'import sys; import softbo_camera.camera_core, softbo_camera.opencv_source, softbo_camera.params; '
+        'print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "rcl_interfaces")))'
+    )
+    out = subprocess.run(
+        [sys.executable, '-c', code], capture_output=True, text=True, check=True
+    ).stdout
     assert out.strip() == '[]', out

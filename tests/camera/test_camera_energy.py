@@ -1,9 +1,16 @@
 """E_t (eq. 10) against a direct float64 evaluation of the equation, for every supported encoding."""
+
 import numpy as np
 import pytest
 
-from softbo_camera.energy import (ENCODINGS, EnergyMeter, FrameError, PreprocessConfig, frame_energy,
-                                  preprocess)
+from softbo_camera.energy import (
+    ENCODINGS,
+    EnergyMeter,
+    FrameError,
+    PreprocessConfig,
+    frame_energy,
+    preprocess,
+)
 from softbo_camera.image_msg import array_to_image, image_to_array
 
 H, W = 90, 160
@@ -60,13 +67,15 @@ def test_energy_through_image_messages(encoding):
     a, b = random_frame(rng, encoding), random_frame(rng, encoding)
     msgs = [array_to_image(f, encoding, 1.0 + i / 30) for i, f in enumerate((a, b))]
     if encoding == 'mono16':
-        for m, f in zip(msgs, (a, b)):
+        for m, f in zip(msgs, (a, b), strict=False):
             m.is_bigendian = 1
             m.data = f.astype('>u2').tobytes()
     meter = EnergyMeter()
     energies = [meter.push(*image_to_array(m)) for m in msgs]
     assert energies[0] is None
-    assert energies[1] == pytest.approx(eq10(grey_reference(a, encoding), grey_reference(b, encoding)), rel=1e-12)
+    assert energies[1] == pytest.approx(
+        eq10(grey_reference(a, encoding), grey_reference(b, encoding)), rel=1e-12
+    )
 
 
 def test_padded_rows_are_cropped():
@@ -74,8 +83,8 @@ def test_padded_rows_are_cropped():
     a = random_frame(rng, 'rgb8')
     msg = array_to_image(a, 'rgb8', 0.0)
     padded = np.zeros((H, W * 3 + 16), np.uint8)
-    padded[:, :W * 3] = a.reshape(H, -1)
-    padded[:, W * 3:] = 255  # garbage in the padding must not count
+    padded[:, : W * 3] = a.reshape(H, -1)
+    padded[:, W * 3 :] = 255  # garbage in the padding must not count
     msg.step, msg.data = W * 3 + 16, padded.tobytes()
     frame, enc = image_to_array(msg)
     assert enc == 'rgb8' and np.array_equal(frame, a)

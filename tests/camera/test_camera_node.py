@@ -1,19 +1,19 @@
 """The camera node in its own process, fed by a publisher process (frames + MotionEvent) over DDS."""
+
 import math
 import os
 import time
 
-from ament_index_python.packages import get_package_prefix
 import pytest
+from ament_index_python.packages import get_package_prefix
+from camera_synth import render_clip
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from softbo_common import interfaces as ifc
-from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
-
-from camera_synth import render_clip
+from softbo_common import interfaces as ifc
+from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 
 pytestmark = pytest.mark.slow  # camera and peer processes over DDS
 
@@ -25,7 +25,9 @@ CAMERA = os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera
 
 def expected(still_before_arrival):
     clip = render_clip(noise_sigma=1.0, approach_px_per_frame=0.0 if still_before_arrival else 6.0)
-    still = measure_frames(clip.stamps_s[clip.still_from:], clip.frames[clip.still_from:], 0.0, 1e12)
+    still = measure_frames(
+        clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
+    )
     return clip, noise_floor(still.energies).threshold
 
 
@@ -36,23 +38,31 @@ class Listener:
         self.executor.add_node(self.node)
         self.settled, self.energy = [], []
         self.subs = [
-            self.node.create_subscription(Settled, ifc.SETTLED_TOPIC, self.settled.append, ifc.SETTLED_QOS.to_rclpy()),
-            self.node.create_subscription(VibrationEnergy, ifc.ENERGY_TOPIC, self.energy.append,
-                                          ifc.ENERGY_QOS.to_rclpy())]
+            self.node.create_subscription(
+                Settled, ifc.SETTLED_TOPIC, self.settled.append, ifc.SETTLED_QOS.to_rclpy()
+            ),
+            self.node.create_subscription(
+                VibrationEnergy, ifc.ENERGY_TOPIC, self.energy.append, ifc.ENERGY_QOS.to_rclpy()
+            ),
+        ]
         self._events = None
 
     @property
     def events(self):
         # Created when a test sends events itself: the camera takes them from one node only.
         if self._events is None:
-            self._events = self.node.create_publisher(MotionEvent, ifc.MOTION_EVENT_TOPIC,
-                                                      ifc.MOTION_EVENT_QOS.to_rclpy())
+            self._events = self.node.create_publisher(
+                MotionEvent, ifc.MOTION_EVENT_TOPIC, ifc.MOTION_EVENT_QOS.to_rclpy()
+            )
         return self._events
 
     def wait_matched(self, timeout_s=20.0):
         """Until the camera is matched both ways: volatile messages sent before that would be lost."""
-        ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in self.subs)
-                             and (self._events is None or self._events.get_subscription_count() > 0), timeout_s)
+        ok = self.spin_until(
+            lambda: all(s.get_publisher_count() > 0 for s in self.subs)
+            and (self._events is None or self._events.get_subscription_count() > 0),
+            timeout_s,
+        )
         self.spin_for(0.3)  # matching is per side: give the other side a moment too
         return ok
 
@@ -81,19 +91,44 @@ def start_camera(spawn, listener, threshold, *extra, events_from='clip_publisher
     # publish_clip.py's node is the camera's driver (frames and events) unless events_from says
     # the listener sends the events.
     if events_from == 'listener':
-        listener.events
+        listener.events  # noqa: B018 (the property subscribes to the events)
         events_from = listener.node.get_name()
-    cam = spawn([CAMERA, '--ros-args', '-p', 'image_qos:=reliable', '-p', f'energy_threshold:={threshold!r}',
-                 '-p', 'frame_watchdog_s:=1.0', '-p', 'trusted_image_node:=clip_publisher',
-                 '-p', f'trusted_event_node:={events_from}', *extra], name='camera')
+    cam = spawn(
+        [
+            CAMERA,
+            '--ros-args',
+            '-p',
+            'image_qos:=reliable',
+            '-p',
+            f'energy_threshold:={threshold!r}',
+            '-p',
+            'frame_watchdog_s:=1.0',
+            '-p',
+            'trusted_image_node:=clip_publisher',
+            '-p',
+            f'trusted_event_node:={events_from}',
+            *extra,
+        ],
+        name='camera',
+    )
     assert cam.wait_for_output('camera ready', 30), cam.output()
-    assert listener.wait_matched(), 'the camera node\'s publishers never matched the listener'
+    assert listener.wait_matched(), "the camera node's publishers never matched the listener"
     return cam
 
 
 def publish(spawn, python_exe, *args):
-    return spawn([python_exe, os.path.join(HERE, 'publish_clip.py'), '--trial', str(TRIAL),
-                  '--base-s', repr(BASE_S), *args], name='publisher')
+    return spawn(
+        [
+            python_exe,
+            os.path.join(HERE, 'publish_clip.py'),
+            '--trial',
+            str(TRIAL),
+            '--base-s',
+            repr(BASE_S),
+            *args,
+        ],
+        name='publisher',
+    )
 
 
 def stamp_s(t):
@@ -119,7 +154,9 @@ def test_node_publishes_one_settled_with_the_right_t_vib(spawn, python_exe, list
     arrival = BASE_S + clip.arrival_s
     trial_energy = [e for e in listener.energy if e.trial_id == TRIAL]
     assert trial_energy and all(stamp_s(e.header.stamp) >= arrival for e in trial_energy)
-    assert stamp_s(trial_energy[0].header.stamp) == pytest.approx(BASE_S + clip.stamps_s[clip.arrival_frame])
+    assert stamp_s(trial_energy[0].header.stamp) == pytest.approx(
+        BASE_S + clip.stamps_s[clip.arrival_frame]
+    )
     assert s.frames_used == clip.settle_frame - clip.arrival_frame + 1
     assert not [e for e in listener.energy if e.trial_id == 0]  # publish_always is off
 
@@ -153,9 +190,13 @@ def test_late_arrived_event_bad_frames_and_bgr_with_publish_always(spawn, python
     free = [e for e in listener.energy if e.trial_id == 0]
     assert free and all(math.isnan(e.time_since_arrival_s) for e in free)
     indices = [e.frame_index for e in listener.energy if e.trial_id == TRIAL]
-    assert indices == list(range(clip.arrival_frame + 1, clip.settle_frame + 2))  # +1: the small frame
+    assert indices == list(
+        range(clip.arrival_frame + 1, clip.settle_frame + 2)
+    )  # +1: the small frame
     log = cam.output()
-    assert "unsupported image encoding 'yuv422'" in log and 'needs' in log and 'frame changed' in log
+    assert (
+        "unsupported image encoding 'yuv422'" in log and 'needs' in log and 'frame changed' in log
+    )
     assert 'Traceback' not in log
 
 
@@ -163,25 +204,43 @@ def test_opencv_source_plays_a_video_file(spawn, listener, tmp_path):
     """source:=opencv on a video file: frames stamped at the node's clock + index / fps. ARRIVED
     comes when the trial's frames may already be past: the detector's history replays them."""
     from camera_synth import write_video
+
     from softbo_camera.image_msg import s_to_stamp
 
     clip, threshold = expected(still_before_arrival=False)
     path = write_video(clip, str(tmp_path / 'clip.avi'))
-    cam = start_camera(spawn, listener, threshold, '-p', 'source:=opencv', '-p', f'device:={path}',
-                       '-p', 'publish_always:=true', '-p', 'video_loop:=true', events_from='listener')
+    cam = start_camera(
+        spawn,
+        listener,
+        threshold,
+        '-p',
+        'source:=opencv',
+        '-p',
+        f'device:={path}',
+        '-p',
+        'publish_always:=true',
+        '-p',
+        'video_loop:=true',
+        events_from='listener',
+    )
     # Looping: frames published before the listener matched are lost (volatile); later ones are not.
     assert listener.spin_until(lambda: listener.energy, 20), 'no E_t received: ' + cam.output()
     first = listener.energy[0]
     base = stamp_s(first.header.stamp) - first.frame_index / clip.fps
-    listener.events.publish(MotionEvent(trial_id=TRIAL, phase=MotionEvent.PHASE_ARRIVED,
-                               stamp=s_to_stamp(base + clip.arrival_s)))
+    listener.events.publish(
+        MotionEvent(
+            trial_id=TRIAL, phase=MotionEvent.PHASE_ARRIVED, stamp=s_to_stamp(base + clip.arrival_s)
+        )
+    )
     assert listener.spin_until(lambda: listener.settled, 20), 'no Settled received: ' + cam.output()
     s = listener.settled[0]
     assert s.trial_id == TRIAL and not s.timed_out
     assert s.t_vib_s == pytest.approx(clip.t_vib_s, abs=1e-6)
 
 
-def test_calibration_file_sets_the_threshold_and_must_match_the_preprocessing(spawn, listener, tmp_path):
+def test_calibration_file_sets_the_threshold_and_must_match_the_preprocessing(
+    spawn, listener, tmp_path
+):
     from softbo_camera.calibration import NoiseFloor, params_yaml
     from softbo_camera.energy import PreprocessConfig
 
@@ -195,7 +254,11 @@ def test_calibration_file_sets_the_threshold_and_must_match_the_preprocessing(sp
     other.write_text(params_yaml(floor, PreprocessConfig(roi=(0, 0, 80, 45))))
     bad = spawn([CAMERA, '--ros-args', '-p', f'calibration_file:={other}'], name='camera-bad')
     assert bad.wait(30) == 2
-    assert 'other preprocessing' in bad.output() and 'roi' in bad.output() and 'Traceback' not in bad.output()
+    assert (
+        'other preprocessing' in bad.output()
+        and 'roi' in bad.output()
+        and 'Traceback' not in bad.output()
+    )
 
 
 def test_overtaken_aborted_and_unstamped_trials(spawn, listener):
@@ -214,11 +277,18 @@ def test_overtaken_aborted_and_unstamped_trials(spawn, listener):
     assert listener.spin_until(lambda: listener.settled, 10), cam.output()
     event(2, MotionEvent.PHASE_ABORTED, 61.0)
     listener.spin_for(2.5)  # > frame_watchdog_s: an armed trial 2 would time out now
-    assert [(s.trial_id, s.timed_out, s.reason) for s in listener.settled] == [(1, True, 'overtaken')]
+    assert [(s.trial_id, s.timed_out, s.reason) for s in listener.settled] == [
+        (1, True, 'overtaken')
+    ]
     event(3, MotionEvent.PHASE_ARRIVED, 0.0)
     assert listener.spin_until(lambda: len(listener.settled) == 2, 10), cam.output()
     s = listener.settled[1]
-    assert s.trial_id == 3 and s.result == Settled.RESULT_INVALID and not s.timed_out and 'no stamp' in s.reason
+    assert (
+        s.trial_id == 3
+        and s.result == Settled.RESULT_INVALID
+        and not s.timed_out
+        and 'no stamp' in s.reason
+    )
     assert math.isnan(s.t_vib_s)
     listener.spin_for(1.5)
     assert len(listener.settled) == 2 and 'Traceback' not in cam.output()

@@ -1,14 +1,15 @@
 """The camera node's parameters at run time, set through its real SetParameters service (what
 `ros2 param set` calls): read-only ones are refused, live ones change what the node does, the
 between-trial ones are refused while a trial is measured."""
+
 import pytest
+from camera_peer import Peer, start_camera
+from camera_synth import render_clip
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, SetParameters
-from softbo_msgs.msg import MotionEvent
 
-from camera_peer import Peer, start_camera
-from camera_synth import render_clip
+from softbo_msgs.msg import MotionEvent
 
 pytestmark = pytest.mark.slow  # a camera process
 
@@ -34,8 +35,12 @@ def call(peer, srv, name, request):
 
 
 def set_param(peer, name, v):
-    r = call(peer, SetParameters, 'set_parameters',
-             SetParameters.Request(parameters=[ParameterMsg(name=name, value=value(v))]))
+    r = call(
+        peer,
+        SetParameters,
+        'set_parameters',
+        SetParameters.Request(parameters=[ParameterMsg(name=name, value=value(v))]),
+    )
     return r.results[0]
 
 
@@ -48,7 +53,12 @@ def peer(ros_context):
 
 def test_read_only_refused_live_applied_between_trials_guarded(spawn, peer):
     cam = start_camera(spawn, peer, threshold=150.0)
-    for name, v in (('source', 'opencv'), ('image_qos', 'sensor_data'), ('roi', 'x'), ('device', '1')):
+    for name, v in (
+        ('source', 'opencv'),
+        ('image_qos', 'sensor_data'),
+        ('roi', 'x'),
+        ('device', '1'),
+    ):
         r = set_param(peer, name, v)
         assert not r.successful and 'read-only' in r.reason, (name, r.reason)
     r = set_param(peer, 'max_frame_gap_s', -1.0)
@@ -72,7 +82,12 @@ def test_read_only_refused_live_applied_between_trials_guarded(spawn, peer):
     peer.spin_for(0.3)
     assert set_param(peer, 'energy_threshold', 5.0).successful
     assert 'parameters changed: energy_threshold = 5.0' in cam.output()
-    d = call(peer, DescribeParameters, 'describe_parameters', DescribeParameters.Request(names=['max_frame_gap_s']))
+    d = call(
+        peer,
+        DescribeParameters,
+        'describe_parameters',
+        DescribeParameters.Request(names=['max_frame_gap_s']),
+    )
     desc = d.descriptors[0]
     assert desc.floating_point_range[0].to_value == 3600.0 and 'INVALID' in desc.description
     assert 'Traceback' not in cam.output()
@@ -84,9 +99,16 @@ def test_a_calibration_file_shows_in_the_parameters(spawn, peer, tmp_path):
     from softbo_camera.calibration import NoiseFloor, params_yaml
     from softbo_camera.energy import PreprocessConfig
 
-    floor = NoiseFloor(50, 1.0, 2.0, 2.0, 0.99, 3.0, 4.0, 1.5, 4.5)  # min E_t 1.0 > 0: a noisy sensor
+    floor = NoiseFloor(
+        50, 1.0, 2.0, 2.0, 0.99, 3.0, 4.0, 1.5, 4.5
+    )  # min E_t 1.0 > 0: a noisy sensor
     path = tmp_path / 'calibration.yaml'
     path.write_text(params_yaml(floor, PreprocessConfig()))
     cam = start_camera(spawn, peer, '-p', f'calibration_file:={path}', threshold=150.0)
-    r = call(peer, GetParameters, 'get_parameters', GetParameters.Request(names=['energy_threshold', 'repeated_frames']))
+    r = call(
+        peer,
+        GetParameters,
+        'get_parameters',
+        GetParameters.Request(names=['energy_threshold', 'repeated_frames']),
+    )
     assert r.values[0].double_value == 4.5 and r.values[1].string_value == 'on', cam.output()

@@ -2,31 +2,42 @@
 frames through the real energy and settle code (camera_synth: numpy/OpenCV images with sensor
 noise). Each fault is first shown to give a short t_vib without the checks (what the camera did
 before), then to be an INVALID trial with the reason; a normal clip is not flagged."""
+
 import math
 
 import pytest
+from bench_person import CHECKS as CHECKS_OF_THE_NODE
+from bench_person import synth_clips
+from camera_synth import Clip, render_clip, with_person
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
 from softbo_camera.quality import NOISE_LEARN_FRAMES, NoiseLearner, QualityLimits
 from softbo_camera.settle import INVALID, SETTLED, SettleDetector
 
-from bench_person import CHECKS as CHECKS_OF_THE_NODE, synth_clips
-from camera_synth import Clip, render_clip, with_person
-
 # A slowly decaying ringing after 40 still frames (the camera's view before the trial, from
 # which it learns that its sensor has noise); at rest from frame 95 on.
 BASE = dict(n_frames=130, still_from=95, decay_s=0.5, arrival_frame=40, approach_px_per_frame=0.0)
 A = BASE['arrival_frame']
 NORMAL = render_clip(**BASE)
-THRESHOLD = noise_floor(measure_frames(NORMAL.stamps_s[NORMAL.still_from:], NORMAL.frames[NORMAL.still_from:],
-                                       0.0, 1e12).energies).threshold
+THRESHOLD = noise_floor(
+    measure_frames(
+        NORMAL.stamps_s[NORMAL.still_from :], NORMAL.frames[NORMAL.still_from :], 0.0, 1e12
+    ).energies
+).threshold
 CHECKS = QualityLimits()
 
 
 def measure(clip, quality=CHECKS, **options):
-    return measure_frames(clip.stamps_s, clip.frames, clip.arrival_s, THRESHOLD, quality=quality,
-                          max_frame_gap_s=0.1, **options).result
+    return measure_frames(
+        clip.stamps_s,
+        clip.frames,
+        clip.arrival_s,
+        THRESHOLD,
+        quality=quality,
+        max_frame_gap_s=0.1,
+        **options,
+    ).result
 
 
 def normal_t_vib(**options):
@@ -35,8 +46,11 @@ def normal_t_vib(**options):
     return r.t_vib_s
 
 
-@pytest.mark.parametrize('options', [{}, {'roi': (40, 20, 80, 50)}, {'debounce_frames': 2}],
-                         ids=['whole-frame', 'tight-roi', 'K=2'])
+@pytest.mark.parametrize(
+    'options',
+    [{}, {'roi': (40, 20, 80, 50)}, {'debounce_frames': 2}],
+    ids=['whole-frame', 'tight-roi', 'K=2'],
+)
 def test_a_normal_ringing_clip_is_not_flagged(options):
     r = measure(NORMAL, **options)
     assert r.outcome == SETTLED and r.reason == ''
@@ -55,13 +69,19 @@ def test_a_noiseless_rendered_camera_may_repeat_frames():
     exactly, and that is a settle, not a fault (the camera learns it from its still frames)."""
     clip = render_clip(**dict(BASE, noise_sigma=0.0), freeze_from=A + 6)
     r = measure(clip)
-    assert r.outcome == SETTLED and r.energy == 0.0 and r.t_vib_s == pytest.approx(measure(clip, None).t_vib_s)
+    assert (
+        r.outcome == SETTLED
+        and r.energy == 0.0
+        and r.t_vib_s == pytest.approx(measure(clip, None).t_vib_s)
+    )
 
 
 def test_exposure_dropping_to_30_percent_after_the_arrival_is_invalid():
     clip = render_clip(**BASE, gain=lambda k: 1.0 if k < A + 5 else 0.3)
     before = measure(clip, None)
-    assert before.outcome == SETTLED and before.t_vib_s < normal_t_vib() - 0.5  # the old, short t_vib
+    assert (
+        before.outcome == SETTLED and before.t_vib_s < normal_t_vib() - 0.5
+    )  # the old, short t_vib
     r = measure(clip)
     assert r.outcome == INVALID and r.t_vib_s is None and not r.timed_out
     assert 'brightness of the ROI changed by -70 %' in r.reason and 'exposure' in r.reason
@@ -74,11 +94,16 @@ def test_a_person_sized_occluder_is_invalid():
         if k < A + 4:
             return None
         return (max(60, 160 - 20 * (k - A - 3)), 160, 115.0)
+
     clip = render_clip(**BASE, occluder=person)
     before = measure(clip, None)
     assert before.outcome == SETTLED and before.t_vib_s < 0.5  # the old, short t_vib
     r = measure(clip)
-    assert r.outcome == INVALID and '% of the ROI differs' in r.reason and 'in front of the hand' in r.reason
+    assert (
+        r.outcome == INVALID
+        and '% of the ROI differs' in r.reason
+        and 'in front of the hand' in r.reason
+    )
     assert 'brightness' not in r.reason
 
 
@@ -95,9 +120,11 @@ def test_repeated_frames_on_a_noisy_camera_are_invalid(pattern):
     else:  # every frame of the trial twice, with new stamps (a driver filling in frames)
         clip = render_clip(**BASE)
         frames = clip.frames[:A] + [f for f in clip.frames[A:] for _ in (0, 1)]
-        clip.frames = frames[:len(clip.frames)]
+        clip.frames = frames[: len(clip.frames)]
     before = measure(clip, None)
-    assert before.outcome == SETTLED and before.energy == 0.0 and before.t_vib_s < 0.3  # the old, short t_vib
+    assert (
+        before.outcome == SETTLED and before.energy == 0.0 and before.t_vib_s < 0.3
+    )  # the old, short t_vib
     r = measure(clip)
     assert r.outcome == INVALID and 'repeats the previous one exactly (E_t = 0.0)' in r.reason
     assert f'learned from {NOISE_LEARN_FRAMES} still frames' in r.reason
@@ -132,28 +159,37 @@ def test_a_frame_gap_in_the_settle_window_is_invalid_with_the_reason():
     detector settled on the first frame after the gap."""
     clip = render_clip(**BASE)
     k = A + 8
-    stamps = clip.stamps_s[:k] + [t + 27.8 for t in clip.stamps_s[k + 1:]]
-    frames = clip.frames[:k] + clip.frames[k + 1:]
+    stamps = clip.stamps_s[:k] + [t + 27.8 for t in clip.stamps_s[k + 1 :]]
+    frames = clip.frames[:k] + clip.frames[k + 1 :]
     before = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD).result
     assert before.outcome == SETTLED and before.t_vib_s > 27.0  # measured across the gap
     r = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD, max_frame_gap_s=0.1).result
     assert r.outcome == INVALID and r.t_vib_s is None
     # One frame dropped and 27.8 s lost: 27.8 s + 2 frame periods between the frames either side.
-    assert r.reason.startswith('frame gap 27.867 s ending at t = ') and 'about 835 frame(s) lost' in r.reason
+    assert (
+        r.reason.startswith('frame gap 27.867 s ending at t = ')
+        and 'about 835 frame(s) lost' in r.reason
+    )
     assert r.max_frame_gap_s == pytest.approx(27.8 + 2 / 30)
 
 
 def test_gap_bound_and_max_gap_on_streams():
     det = SettleDetector(10.0, max_frame_gap_s=0.1)
     det.arm(1, 0.0)
-    for k, t in enumerate((0.0, 1 / 30, 2 / 30, 2 / 30 + 0.1)):  # a gap of exactly the bound is allowed
+    for k, t in enumerate(
+        (0.0, 1 / 30, 2 / 30, 2 / 30 + 0.1)
+    ):  # a gap of exactly the bound is allowed
         assert det.push_energy(t, 50.0, k) is None
     r = det.push_energy(2 / 30 + 0.1 + 1 / 30, 5.0)
     assert r.outcome == SETTLED and r.max_frame_gap_s == pytest.approx(0.1)
     det.arm(2, 0.25)
     assert det.push_energy(0.25, 50.0) is None
     r = det.push_energy(0.5, 5.0)
-    assert r.outcome == INVALID and 'frame gap 0.250 s' in r.reason and math.isclose(r.max_frame_gap_s, 0.25)
+    assert (
+        r.outcome == INVALID
+        and 'frame gap 0.250 s' in r.reason
+        and math.isclose(r.max_frame_gap_s, 0.25)
+    )
     with pytest.raises(ValueError, match='max_frame_gap_s'):
         SettleDetector(10.0, max_frame_gap_s=0.0)
 
@@ -167,9 +203,19 @@ def test_a_person_standing_over_the_hand_is_invalid(fraction):
     """A dark blob of 10/20/40 % of the ROI slides in 0.4 s after the arrival and stands over the
     hand: it hides the ringing, so E_t falls early. Before, only the 40 % blob was flagged (by the
     brightness check); the 10/20 % ones settled early with no flag."""
-    frames = with_person(NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'stand', HAND_XY, 0.4)
-    clip = Clip(frames, NORMAL.stamps_s, NORMAL.fps, NORMAL.arrival_s, A, NORMAL.still_from,
-                NORMAL.settle_frame, NORMAL.positions_px)
+    frames = with_person(
+        NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'stand', HAND_XY, 0.4
+    )
+    clip = Clip(
+        frames,
+        NORMAL.stamps_s,
+        NORMAL.fps,
+        NORMAL.arrival_s,
+        A,
+        NORMAL.still_from,
+        NORMAL.settle_frame,
+        NORMAL.positions_px,
+    )
     before = measure(clip, None)
     assert before.outcome == SETTLED and before.t_vib_s < normal_t_vib() - 0.3  # the short t_vib
     r = measure(clip)
@@ -183,9 +229,19 @@ def test_a_person_crossing_as_the_hand_settles_is_invalid(fraction):
     """The blob crosses the frame in the 1.2 s around the true settle: E_t stays high while it
     passes, so the settle comes late (a long, wrong t_vib), and nothing was flagged before."""
     true = normal_t_vib()
-    frames = with_person(NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'cross', HAND_XY, true)
-    clip = Clip(frames, NORMAL.stamps_s, NORMAL.fps, NORMAL.arrival_s, A, NORMAL.still_from,
-                NORMAL.settle_frame, NORMAL.positions_px)
+    frames = with_person(
+        NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'cross', HAND_XY, true
+    )
+    clip = Clip(
+        frames,
+        NORMAL.stamps_s,
+        NORMAL.fps,
+        NORMAL.arrival_s,
+        A,
+        NORMAL.still_from,
+        NORMAL.settle_frame,
+        NORMAL.positions_px,
+    )
     before = measure(clip, None)
     assert before.outcome == SETTLED and before.t_vib_s > true + 0.3  # the long t_vib
     r = measure(clip)
@@ -207,12 +263,22 @@ def test_frames_faster_than_the_camera_delivers_are_invalid():
     +1/+2/+3 ms after it, inserted in the stream (an injector on the image topic)."""
     clip = render_clip(**dict(BASE, noise_sigma=0.0))
     k = A
-    stamps = clip.stamps_s[:k] + [clip.arrival_s + d for d in (0.001, 0.002, 0.003)] + clip.stamps_s[k:]
+    stamps = (
+        clip.stamps_s[:k] + [clip.arrival_s + d for d in (0.001, 0.002, 0.003)] + clip.stamps_s[k:]
+    )
     frames = clip.frames[:k] + [clip.frames[k - 1]] * 3 + clip.frames[k:]
     before = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD, debounce_frames=2).result
-    assert before.outcome == SETTLED and before.t_vib_s == pytest.approx(0.001)  # what the camera did
-    r = measure_frames(stamps, frames, clip.arrival_s, THRESHOLD, debounce_frames=2, **CHECKS_OF_THE_NODE).result
-    assert r.outcome == INVALID and ' ms apart at t = 0.00' in r.reason and 'second image source' in r.reason
+    assert before.outcome == SETTLED and before.t_vib_s == pytest.approx(
+        0.001
+    )  # what the camera did
+    r = measure_frames(
+        stamps, frames, clip.arrival_s, THRESHOLD, debounce_frames=2, **CHECKS_OF_THE_NODE
+    ).result
+    assert (
+        r.outcome == INVALID
+        and ' ms apart at t = 0.00' in r.reason
+        and 'second image source' in r.reason
+    )
 
 
 def test_a_replayed_earlier_frame_is_invalid_on_a_camera_without_noise():
@@ -220,12 +286,18 @@ def test_a_replayed_earlier_frame_is_invalid_on_a_camera_without_noise():
     frames in between: a copy of a frame of the approach inserted later in the window."""
     clip = render_clip(**dict(BASE, noise_sigma=0.0, approach_px_per_frame=6.0))
     frames = list(clip.frames)
-    frames[A + 5] = frames[A - 3]   # the hand 18 px away, 0.1 s before the arrival
-    r = measure_frames(clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE).result
+    frames[A + 5] = frames[A - 3]  # the hand 18 px away, 0.1 s before the arrival
+    r = measure_frames(
+        clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE
+    ).result
     assert r.outcome == INVALID and 'repeats an earlier frame exactly' in r.reason
-    still = render_clip(**dict(BASE, noise_sigma=0.0), freeze_from=A + 6)   # a still hand: fine
-    assert measure_frames(still.stamps_s, still.frames, still.arrival_s, THRESHOLD,
-                          **CHECKS_OF_THE_NODE).result.outcome == SETTLED
+    still = render_clip(**dict(BASE, noise_sigma=0.0), freeze_from=A + 6)  # a still hand: fine
+    assert (
+        measure_frames(
+            still.stamps_s, still.frames, still.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE
+        ).result.outcome
+        == SETTLED
+    )
 
 
 def test_an_a_b_a_repeat_in_the_window_counts_only_where_frames_have_noise():
@@ -236,7 +308,9 @@ def test_an_a_b_a_repeat_in_the_window_counts_only_where_frames_have_noise():
         clip = render_clip(**dict(BASE, noise_sigma=sigma))
         frames = list(clip.frames)
         frames[A + 12] = frames[A + 10]
-        r = measure_frames(clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE).result
+        r = measure_frames(
+            clip.stamps_s, frames, clip.arrival_s, THRESHOLD, **CHECKS_OF_THE_NODE
+        ).result
         assert r.outcome == expected, (sigma, r.reason)
         if expected == INVALID:
             assert 'repeats an earlier frame exactly' in r.reason

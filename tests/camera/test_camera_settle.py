@@ -1,4 +1,5 @@
 """Settle detection (eq. 11) on streams of (stamp, E_t): the rules documented in settle.py."""
+
 import math
 
 import numpy as np
@@ -42,7 +43,7 @@ def test_debounce_t_vib_is_the_first_of_k_frames():
     energies = [50, 5, 50, 5, 5, 50, 5, 5, 5, 5]
     det = SettleDetector(10.0, debounce_frames=3)
     det.arm(1, 0.0)
-    (i, r), = feed(det, energies)
+    ((i, r),) = feed(det, energies)
     assert i == 8 and r.settle_index == 6 and r.t_vib_s == pytest.approx(6 * DT)
     assert r.decided_stamp_s == pytest.approx(8 * DT)
     det1 = SettleDetector(10.0, debounce_frames=1)
@@ -53,23 +54,25 @@ def test_debounce_t_vib_is_the_first_of_k_frames():
 def test_a_frame_without_energy_breaks_the_run():
     det = SettleDetector(10.0, debounce_frames=2)
     det.arm(1, 0.0)
-    (i, r), = feed(det, [50, 5, None, 5, 5])
+    ((i, r),) = feed(det, [50, 5, None, 5, 5])
     assert r.settle_index == 3 and r.frames_used == 4
 
 
 def test_min_wait():
     det = SettleDetector(10.0, min_wait_s=2.5 * DT)
     det.arm(1, 0.0)
-    (i, r), = feed(det, [5, 5, 5, 5])
+    ((i, r),) = feed(det, [5, 5, 5, 5])
     assert i == 3 and r.frames_used == 4
 
 
 def test_timeout_counts_in_stamps():
     det = SettleDetector(10.0, timeout_s=3 * DT + 1e-9)
     det.arm(9, 0.0)
-    (i, r), = feed(det, [50, 50, 50, 50, 50, 1])
+    ((i, r),) = feed(det, [50, 50, 50, 50, 50, 1])
     assert i == 4 and r.timed_out and r.t_vib_s is None and r.energy is None
-    assert 'settle_timeout_s' in r.reason and r.frames_used == 4 and r.stamp_s == pytest.approx(4 * DT)
+    assert (
+        'settle_timeout_s' in r.reason and r.frames_used == 4 and r.stamp_s == pytest.approx(4 * DT)
+    )
 
 
 def test_newer_arm_overtakes_and_no_stale_result_leaks():
@@ -107,7 +110,11 @@ def test_late_arm_replays_frames_after_the_arrival():
     det = SettleDetector(10.0)
     feed(det, [50, 50, 50, 3, 50])  # frame 3 settles the trial that arrives at frame 2
     results = det.arm(1, 2 * DT)
-    assert len(results) == 1 and results[0].t_vib_s == pytest.approx(DT) and results[0].frames_used == 2
+    assert (
+        len(results) == 1
+        and results[0].t_vib_s == pytest.approx(DT)
+        and results[0].frames_used == 2
+    )
 
 
 def test_push_frame_uses_the_last_pre_arrival_frame_as_reference():
@@ -126,8 +133,13 @@ def test_stamps_must_increase_and_bad_settings_are_refused():
     det.push_energy(1.0, 5.0)
     with pytest.raises(ValueError, match='not after'):
         det.push_energy(1.0, 5.0)
-    for kwargs in (dict(energy_threshold=0.0), dict(energy_threshold=math.nan),
-                   dict(energy_threshold=1.0, debounce_frames=0), dict(energy_threshold=1.0, min_wait_s=-1),
-                   dict(energy_threshold=1.0, timeout_s=0.0), dict(energy_threshold=1.0, min_wait_s=5, timeout_s=2)):
+    for kwargs in (
+        dict(energy_threshold=0.0),
+        dict(energy_threshold=math.nan),
+        dict(energy_threshold=1.0, debounce_frames=0),
+        dict(energy_threshold=1.0, min_wait_s=-1),
+        dict(energy_threshold=1.0, timeout_s=0.0),
+        dict(energy_threshold=1.0, min_wait_s=5, timeout_s=2),
+    ):
         with pytest.raises(ValueError):
             SettleDetector(**kwargs)

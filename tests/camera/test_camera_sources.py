@@ -1,9 +1,11 @@
 """The camera's source checks in-process (issue 21 item 1): softbo_common.graph_sources on
 endpoint lists as rclpy reports them, and CameraCore fed with rendered frames while the graph
 it reads (its read_graph input) holds the trusted driver, an intruder or an unnamed writer."""
+
 import time
 
 import pytest
+from camera_synth import render_clip
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
@@ -11,20 +13,27 @@ from softbo_camera.camera_core import CameraCore
 from softbo_camera.input_guard import InputGuard
 from softbo_camera.params import defaults, validate
 from softbo_camera.settle import INVALID, SETTLED
-from softbo_common.graph_sources import (UNKNOWN_NAMESPACE, UNKNOWN_NODE, Endpoint, TrustedSources,
-                                         endpoints_from, trusted_node_name)
-
-from camera_synth import render_clip
+from softbo_common.graph_sources import (
+    UNKNOWN_NAMESPACE,
+    UNKNOWN_NODE,
+    Endpoint,
+    TrustedSources,
+    endpoints_from,
+    trusted_node_name,
+)
 
 IMAGES, EVENTS = '/camera/image_raw', '/softbo/motion_event'
 DRIVER = Endpoint('driver', '/', (1,) * 16)
 DRIVER_EVENTS = Endpoint('driver', '/', (2,) * 16)
 INJECTOR = Endpoint('injector', '/', (3,) * 16)
 UNNAMED = Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, (4,) * 16)
-DRIVER_UNNAMED = Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, DRIVER.gid)   # the same writer, paused
+DRIVER_UNNAMED = Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, DRIVER.gid)  # the same writer, paused
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(measure_frames(CLIP.stamps_s[CLIP.still_from:], CLIP.frames[CLIP.still_from:],
-                                       0.0, 1e12).energies).threshold
+THRESHOLD = noise_floor(
+    measure_frames(
+        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
+    ).energies
+).threshold
 
 
 # -- graph_sources ---------------------------------------------------------------------------
@@ -42,10 +51,11 @@ def test_trusted_names_resolve_like_topics():
 def test_classify_intruders_unnamed_and_remembered_gids():
     class Info:  # what rclpy's TopicEndpointInfo offers
         node_name, node_namespace, endpoint_gid = 'injector', '/', [3] * 16
+
     assert endpoints_from([Info()]) == [INJECTOR]
     sources = TrustedSources(IMAGES, '/driver')
     v = sources.classify([UNNAMED, DRIVER_UNNAMED])
-    assert not v.ok and len(v.unresolved) == 2 and not v.intruders   # nobody called a forger
+    assert not v.ok and len(v.unresolved) == 2 and not v.intruders  # nobody called a forger
     assert 'whose node the graph does not name yet' in v.describe()
     v = sources.classify([DRIVER, INJECTOR])
     assert v.intruder_names == ['/injector'] and v.trusted == (DRIVER,)
@@ -75,8 +85,14 @@ class Lab:
         self.settled, self.log = [], Log()
         v = dict(defaults(), energy_threshold=THRESHOLD, **overrides)
         guard = InputGuard([TrustedSources(EVENTS, '/driver'), TrustedSources(IMAGES, '/driver')])
-        self.core = CameraCore(v, self.log, self.settled.append, lambda *a: None, inputs=guard,
-                               read_graph=lambda: {t: list(e) for t, e in self.graph.items()})
+        self.core = CameraCore(
+            v,
+            self.log,
+            self.settled.append,
+            lambda *a: None,
+            inputs=guard,
+            read_graph=lambda: {t: list(e) for t, e in self.graph.items()},
+        )
         self.base = 100.0
 
     def trial(self, trial_id, during=None):
@@ -104,7 +120,10 @@ def test_an_intruder_in_the_graph_refuses_the_arming_and_is_named():
     lab = Lab()
     lab.graph[IMAGES].append(INJECTOR)
     answer = lab.trial(1)
-    assert not answer.accepted and '/injector publishes on /camera/image_raw (only /driver may)' in answer.message
+    assert (
+        not answer.accepted
+        and '/injector publishes on /camera/image_raw (only /driver may)' in answer.message
+    )
     # un-armed ARRIVED (drivers without the handshake): answered INVALID at once, not measured
     assert [(r.trial_id, r.outcome) for r in lab.settled] == [(1, INVALID)]
     assert '/injector published on /camera/image_raw during trial 1' in lab.settled[0].reason
@@ -117,25 +136,31 @@ def test_an_intruder_in_the_graph_refuses_the_arming_and_is_named():
 def test_an_intruder_that_joins_and_leaves_during_the_trial_makes_it_invalid(topic):
     lab = Lab()
 
-    def during(k):   # in the graph for two frames after the arrival, gone long before the settle
+    def during(k):  # in the graph for two frames after the arrival, gone long before the settle
         if k == CLIP.arrival_frame + 1:
             lab.graph[topic].append(INJECTOR)
-            lab.core.refresh_sources()     # what the node's timer or a match does
+            lab.core.refresh_sources()  # what the node's timer or a match does
         elif k == CLIP.arrival_frame + 3:
             lab.graph[topic].remove(INJECTOR)
             lab.core.refresh_sources()
+
     lab.trial(1, during)
     [r] = lab.settled
     assert r.outcome == INVALID and f'/injector published on {topic} during trial 1' in r.reason
-    assert lab.trial(2).accepted and lab.settled[-1].outcome == SETTLED   # the next one is checked afresh
+    assert (
+        lab.trial(2).accepted and lab.settled[-1].outcome == SETTLED
+    )  # the next one is checked afresh
 
 
 def test_an_unnamed_publisher_holds_the_settle_until_it_is_named():
     lab = Lab()
-    lab.graph[IMAGES] = [DRIVER, UNNAMED]   # a writer whose node description has not come yet
-    assert lab.trial(1).accepted            # not refused: it is not known to be a forger
+    lab.graph[IMAGES] = [DRIVER, UNNAMED]  # a writer whose node description has not come yet
+    assert lab.trial(1).accepted  # not refused: it is not known to be a forger
     assert lab.settled == [] and any('waits until the graph names' in ln for ln in lab.log.lines)
-    lab.graph[IMAGES] = [DRIVER, Endpoint('driver', '/', UNNAMED.gid)]   # named: the driver's second writer
+    lab.graph[IMAGES] = [
+        DRIVER,
+        Endpoint('driver', '/', UNNAMED.gid),
+    ]  # named: the driver's second writer
     lab.core.refresh_sources()
     assert [(r.trial_id, r.outcome) for r in lab.settled] == [(1, SETTLED)]
 
@@ -158,7 +183,10 @@ def test_a_paused_driver_whose_writers_lost_their_names_is_still_trusted():
     names the driver's writers _NODE_NAME_UNKNOWN_; their gids were seen named before."""
     lab = Lab()
     lab.trial(1)
-    lab.graph = {IMAGES: [DRIVER_UNNAMED], EVENTS: [Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, DRIVER_EVENTS.gid)]}
+    lab.graph = {
+        IMAGES: [DRIVER_UNNAMED],
+        EVENTS: [Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, DRIVER_EVENTS.gid)],
+    }
     assert lab.trial(2).accepted
     assert [(r.trial_id, r.outcome) for r in lab.settled] == [(1, SETTLED), (2, SETTLED)]
 
@@ -167,10 +195,16 @@ def test_frames_going_back_during_a_trial_make_it_invalid():
     """A second source whose frames carry older stamps than the driver's newest (they were
     skipped before, without a word to the trial)."""
     lab = Lab()
-    for k, f in enumerate(CLIP.frames[:CLIP.arrival_frame + 4]):
+    for k, f in enumerate(CLIP.frames[: CLIP.arrival_frame + 4]):
         if k == CLIP.arrival_frame:
             lab.core.arrived(1, lab.base + CLIP.arrival_s)
         lab.core.frame(lab.base + CLIP.stamps_s[k], f, 'rgb8', 'camera')
-    lab.core.frame(lab.base + CLIP.arrival_s + 0.001, CLIP.frames[CLIP.arrival_frame - 1], 'rgb8', 'camera')
+    lab.core.frame(
+        lab.base + CLIP.arrival_s + 0.001, CLIP.frames[CLIP.arrival_frame - 1], 'rgb8', 'camera'
+    )
     [r] = lab.settled
-    assert r.outcome == INVALID and 'came after one stamped' in r.reason and 'second image source' in r.reason
+    assert (
+        r.outcome == INVALID
+        and 'came after one stamped' in r.reason
+        and 'second image source' in r.reason
+    )

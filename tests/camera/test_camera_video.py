@@ -1,17 +1,17 @@
 """Synthetic clips with a known settle frame, through the core, a video file and the `measure` tool."""
+
 import copy
 import json
 import os
 import subprocess
 
-from ament_index_python.packages import get_package_prefix
 import pytest
 import yaml
+from ament_index_python.packages import get_package_prefix
+from camera_synth import render_clip, write_video
 
 from softbo_camera import measure_frames, measure_video
 from softbo_camera.calibration import load_calibration, noise_floor
-
-from camera_synth import render_clip, write_video
 
 
 def tool(name):
@@ -20,7 +20,9 @@ def tool(name):
 
 def calibrated_threshold(clip):
     """E_th from the still tail of the clip, the way `calibrate` does it (q0.99 x 1.5)."""
-    still = measure_frames(clip.stamps_s[clip.still_from:], clip.frames[clip.still_from:], 0.0, 1e12)
+    still = measure_frames(
+        clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
+    )
     return noise_floor(still.energies).threshold
 
 
@@ -56,9 +58,11 @@ def test_frames_before_arrival_do_not_settle():
 def test_debounce_prevents_the_early_false_settle_of_noise(noisy):
     threshold = calibrated_threshold(noisy)
     k1 = measure_frames(noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold).result
-    k2 = measure_frames(noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold, debounce_frames=2).result
-    assert k1.settle_index < noisy.still_from       # K = 1 settles at a turning point of the ringing
-    assert k2.settle_index == noisy.settle_frame    # K = 2 waits for the real settle
+    k2 = measure_frames(
+        noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold, debounce_frames=2
+    ).result
+    assert k1.settle_index < noisy.still_from  # K = 1 settles at a turning point of the ringing
+    assert k2.settle_index == noisy.settle_frame  # K = 2 waits for the real settle
     assert k2.t_vib_s == pytest.approx(noisy.t_vib_s, abs=1e-9)
 
 
@@ -76,8 +80,21 @@ def test_measure_tool_matches_the_core(clean, tmp_path):
     path = write_video(clean, str(tmp_path / 'clip.avi'))
     threshold = calibrated_threshold(clean)
     png = tmp_path / 'energy.png'
-    out = subprocess.run([tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold',
-                          repr(threshold), '--plot', str(png)], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [
+            tool('measure'),
+            path,
+            '--arrival-s',
+            repr(clean.arrival_s),
+            '--threshold',
+            repr(threshold),
+            '--plot',
+            str(png),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     core = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold).result
@@ -87,11 +104,19 @@ def test_measure_tool_matches_the_core(clean, tmp_path):
     assert report['energy'][0] is None and len(report['energy']) == len(report['stamps_s'])
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
 
-    never = subprocess.run([tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', '1'],
-                           capture_output=True, text=True, timeout=60)
+    never = subprocess.run(
+        [tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', '1'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert never.returncode == 0
     report = json.loads(never.stdout)
-    assert report['t_vib_s'] is None and report['settled'] is False and 'end of frames' in report['reason']
+    assert (
+        report['t_vib_s'] is None
+        and report['settled'] is False
+        and 'end of frames' in report['reason']
+    )
 
 
 def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_path):
@@ -99,21 +124,48 @@ def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_pa
     it). Now a person standing over the hand makes it answer invalid with the reason; with
     --no-checks it measures the paper's way (the short t_vib)."""
     from camera_synth import with_person
+
     threshold = calibrated_threshold(clean)
     seen = copy.copy(clean)
-    seen.frames = with_person(clean.frames, clean.stamps_s, clean.arrival_s, 0.4, 'stand', (80.0, 45.0), 0.4)
+    seen.frames = with_person(
+        clean.frames, clean.stamps_s, clean.arrival_s, 0.4, 'stand', (80.0, 45.0), 0.4
+    )
     path = write_video(seen, str(tmp_path / 'person.avi'))
-    args = [tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', repr(threshold)]
-    report = json.loads(subprocess.run(args, capture_output=True, text=True, timeout=60, check=True).stdout)
-    assert report['outcome'] == 'invalid' and report['settled'] is False and report['t_vib_s'] is None
+    args = [
+        tool('measure'),
+        path,
+        '--arrival-s',
+        repr(clean.arrival_s),
+        '--threshold',
+        repr(threshold),
+    ]
+    report = json.loads(
+        subprocess.run(args, capture_output=True, text=True, timeout=60, check=True).stdout
+    )
+    assert (
+        report['outcome'] == 'invalid' and report['settled'] is False and report['t_vib_s'] is None
+    )
     assert "outside the hand's region" in report['reason'], report['reason']
-    assert report['checks']['max_stray_fraction'] == 0.01 and report['checks']['min_frame_interval_s'] > 0
-    bare = json.loads(subprocess.run(args + ['--no-checks'], capture_output=True, text=True, timeout=60,
-                                     check=True).stdout)
+    assert (
+        report['checks']['max_stray_fraction'] == 0.01
+        and report['checks']['min_frame_interval_s'] > 0
+    )
+    bare = json.loads(
+        subprocess.run(
+            args + ['--no-checks'], capture_output=True, text=True, timeout=60, check=True
+        ).stdout
+    )
     assert bare['outcome'] == 'settled' and bare['checks'] is None
-    assert bare['t_vib_s'] < clean.t_vib_s - 0.3      # hidden ringing: the short t_vib
-    ok = json.loads(subprocess.run([tool('measure'), write_video(clean, str(tmp_path / 'clean.avi')),
-                                    *args[2:]], capture_output=True, text=True, timeout=60, check=True).stdout)
+    assert bare['t_vib_s'] < clean.t_vib_s - 0.3  # hidden ringing: the short t_vib
+    ok = json.loads(
+        subprocess.run(
+            [tool('measure'), write_video(clean, str(tmp_path / 'clean.avi')), *args[2:]],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=True,
+        ).stdout
+    )
     assert ok['outcome'] == 'settled' and ok['t_vib_s'] == pytest.approx(clean.t_vib_s, abs=1e-9)
 
 
@@ -121,12 +173,20 @@ def test_measure_tool_refuses_missing_and_corrupt_videos(tmp_path):
     corrupt = tmp_path / 'corrupt.avi'
     corrupt.write_bytes(b'RIFF\x00\x00\x00\x00AVI garbage' * 50)
     for path, text in ((tmp_path / 'missing.avi', 'not found'), (corrupt, 'corrupt')):
-        out = subprocess.run([tool('measure'), str(path), '--arrival-s', '0', '--threshold', '10'],
-                             capture_output=True, text=True, timeout=60)
+        out = subprocess.run(
+            [tool('measure'), str(path), '--arrival-s', '0', '--threshold', '10'],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert out.returncode == 2 and out.stdout == ''
         assert text in out.stderr and 'Traceback' not in out.stderr
-    bad = subprocess.run([tool('measure'), str(corrupt), '--arrival-s', '0', '--threshold', '-3'],
-                         capture_output=True, text=True, timeout=60)
+    bad = subprocess.run(
+        [tool('measure'), str(corrupt), '--arrival-s', '0', '--threshold', '-3'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert bad.returncode == 2 and '--threshold' in bad.stderr
 
 
@@ -134,13 +194,21 @@ def test_calibrate_writes_a_parameter_file(clean, tmp_path):
     still = render_clip(noise_sigma=1.0, n_frames=40, arrival_frame=0, still_from=0, seed=4)
     path = write_video(still, str(tmp_path / 'still.avi'))
     params_file = tmp_path / 'cal.yaml'
-    out = subprocess.run([tool('calibrate'), path, '--output', str(params_file), '--margin', '2'],
-                         capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [tool('calibrate'), path, '--output', str(params_file), '--margin', '2'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0, out.stderr
     stats = json.loads(out.stdout)
-    assert stats['frames'] == 39 and stats['threshold'] == pytest.approx(2 * stats['quantile_value'])
+    assert stats['frames'] == 39 and stats['threshold'] == pytest.approx(
+        2 * stats['quantile_value']
+    )
     doc = yaml.safe_load(params_file.read_text())
-    assert doc['camera']['ros__parameters']['energy_threshold'] == pytest.approx(stats['threshold'], rel=1e-6)
+    assert doc['camera']['ros__parameters']['energy_threshold'] == pytest.approx(
+        stats['threshold'], rel=1e-6
+    )
     assert load_calibration(str(params_file))['grayscale'] is True
     # The proposed E_th separates the still hand from the ringing one on the clean clip.
     m = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, stats['threshold'])

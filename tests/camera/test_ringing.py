@@ -1,4 +1,5 @@
 """The ringing estimator on E_t series with a known mode: E_t ~ |speed| oscillates at 2 f."""
+
 import math
 
 import numpy as np
@@ -10,13 +11,13 @@ from softbo_camera.ringing import estimate_ringing
 def series(f_hz, zeta, seconds=4.0, fps=30.0, amplitude=400.0, phase=0.3, noise=0.0, seed=0):
     t = np.arange(0.0, seconds, 1.0 / fps) + 10.0
     w = 2 * math.pi * f_hz
-    sigma = zeta * w / math.sqrt(1 - zeta ** 2)
+    sigma = zeta * w / math.sqrt(1 - zeta**2)
     e = amplitude * np.exp(-sigma * (t - 10.0)) * np.abs(np.cos(w * (t - 10.0) + phase))
     e += noise * np.random.default_rng(seed).random(len(t))
     return list(t), [None] + list(e[1:])
 
 
-@pytest.mark.parametrize("f_hz,zeta", [(2.85, 0.011), (1.9, 0.03), (4.2, 0.005), (6.5, 0.02)])
+@pytest.mark.parametrize('f_hz,zeta', [(2.85, 0.011), (1.9, 0.03), (4.2, 0.005), (6.5, 0.02)])
 def test_frequency_and_damping_of_a_clean_mode(f_hz, zeta):
     t, e = series(f_hz, zeta)
     est = estimate_ringing(t, e, arrival_s=10.0)
@@ -35,23 +36,23 @@ def test_noise_below_the_floor_is_left_out_of_the_damping():
 
 def test_the_energy_exponent_scales_the_damping():
     t, e = series(2.85, 0.011)
-    e2 = [None] + [x ** 0.5 for x in e[1:]]  # E_t growing as the square root of the amplitude
+    e2 = [None] + [x**0.5 for x in e[1:]]  # E_t growing as the square root of the amplitude
     plain = estimate_ringing(t, e2, arrival_s=10.0)
     fixed = estimate_ringing(t, e2, arrival_s=10.0, energy_exponent=0.5)
     assert plain.damping_ratio == pytest.approx(0.0055, rel=0.2)
     assert fixed.damping_ratio == pytest.approx(0.011, rel=0.15)
-    with pytest.raises(ValueError, match="energy_exponent"):
+    with pytest.raises(ValueError, match='energy_exponent'):
         estimate_ringing(t, e2, energy_exponent=0.0)
 
 
 def test_short_uneven_or_aperiodic_series_give_no_estimate_and_say_why():
     t, e = series(2.85, 0.011, seconds=0.3)
-    assert "need at least" in estimate_ringing(t, e).reason
+    assert 'need at least' in estimate_ringing(t, e).reason
     t, e = series(2.85, 0.011)
     t[20] += 0.02
-    assert "not evenly spaced" in estimate_ringing(t, e).reason
+    assert 'not evenly spaced' in estimate_ringing(t, e).reason
     t, e = series(2.85, 0.4, seconds=2.0)  # dies out within a period: too few peaks
     est = estimate_ringing(t, e, floor=5.0)
-    assert not est.ok and "peaks of E_t" in est.reason
+    assert not est.ok and 'peaks of E_t' in est.reason
     flat = estimate_ringing([i / 30 for i in range(60)], [None] + [50.0] * 59)
     assert not flat.ok

@@ -1,9 +1,10 @@
 """Helpers of the driver tests: paths, free ports, the fake controller's control link."""
+
 import os
 import socket
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SETTLED_PEER = os.path.join(HERE, "settled_peer.py")
+SETTLED_PEER = os.path.join(HERE, 'settled_peer.py')
 # Short, fast geometry where timing does not matter (t_op at 900 mm/s, 3700 mm/s^2: 0.53 s).
 P_S_MM = (250.0, -400.0, 150.0)
 D1_MM, D2_MM = 20.0, 50.0
@@ -12,49 +13,60 @@ D1_MM, D2_MM = 20.0, 50.0
 def executable(name):
     """An installed console script of softbo_ur5_driver (what `ros2 run` would start)."""
     from ament_index_python.packages import get_package_prefix
-    return os.path.join(get_package_prefix("softbo_ur5_driver"), "lib", "softbo_ur5_driver", name)
+
+    return os.path.join(get_package_prefix('softbo_ur5_driver'), 'lib', 'softbo_ur5_driver', name)
 
 
 def free_port():
     with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
+        s.bind(('127.0.0.1', 0))
         return s.getsockname()[1]
 
 
 class Fake:
     def __init__(self, proc, ports):
         self.proc = proc
-        self.secondary_port = ports["secondary_port"]
-        self.primary_port = ports["primary_port"]
-        self.dashboard_port = ports["dashboard_port"]
-        self.control_port = ports["control_port"]
+        self.secondary_port = ports['secondary_port']
+        self.primary_port = ports['primary_port']
+        self.dashboard_port = ports['dashboard_port']
+        self.control_port = ports['control_port']
 
     def cmd(self, line):
         from softbo_ur5_driver.fake_controller import control
+
         answer = control(self.control_port, line)
-        assert answer["ok"], answer
+        assert answer['ok'], answer
         return answer
 
     def programs(self):
-        return self.cmd("programs")["programs"]
+        return self.cmd('programs')['programs']
 
 
 def driver_args(fake, callback_port, **overrides):
     """Command line of a driver process on the fake controller, fast settings for tests."""
     params = {
-        "p_s_mm": "[%s]" % ", ".join(str(x) for x in P_S_MM), "d1_mm": D1_MM, "d2_mm": D2_MM,
-        "home_velocity_mm_s": 500.0, "home_acceleration_mm_s2": 2000.0, "home_settle_s": 0.3,
-        "settle_wait_timeout_s": 5.0, "motion_timeout_margin_s": 3.0,
-        "urscript.robot_host": "127.0.0.1", "urscript.primary_port": fake.primary_port,
-        "urscript.dashboard_port": fake.dashboard_port,
-        "urscript.pc_host": "127.0.0.1", "urscript.callback_bind_host": "127.0.0.1",
-        "urscript.callback_port": callback_port, "urscript.reconnect_backoff_initial_s": 0.1,
-        "urscript.reconnect_backoff_max_s": 0.4, "trusted_camera_node": "settled_peer",
+        'p_s_mm': '[%s]' % ', '.join(str(x) for x in P_S_MM),
+        'd1_mm': D1_MM,
+        'd2_mm': D2_MM,
+        'home_velocity_mm_s': 500.0,
+        'home_acceleration_mm_s2': 2000.0,
+        'home_settle_s': 0.3,
+        'settle_wait_timeout_s': 5.0,
+        'motion_timeout_margin_s': 3.0,
+        'urscript.robot_host': '127.0.0.1',
+        'urscript.primary_port': fake.primary_port,
+        'urscript.dashboard_port': fake.dashboard_port,
+        'urscript.pc_host': '127.0.0.1',
+        'urscript.callback_bind_host': '127.0.0.1',
+        'urscript.callback_port': callback_port,
+        'urscript.reconnect_backoff_initial_s': 0.1,
+        'urscript.reconnect_backoff_max_s': 0.4,
+        'trusted_camera_node': 'settled_peer',
     }
     params.update(overrides)
-    args = [executable("driver"), "--ros-args"]
+    args = [executable('driver'), '--ros-args']
     for k, v in params.items():
-        args += ["-p", f"{k}:={v}"]
+        args += ['-p', f'{k}:={v}']
     return args
 
 
@@ -65,15 +77,21 @@ class Caller:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
+
         from softbo_msgs.msg import MotionEvent
         from softbo_msgs.srv import RunTrial
+
         self._rclpy = rclpy
         self.RunTrial = RunTrial
-        self.node = rclpy.create_node("driver_test_caller", context=context)
-        self.client = self.node.create_client(RunTrial, "softbo/run_trial")
+        self.node = rclpy.create_node('driver_test_caller', context=context)
+        self.client = self.node.create_client(RunTrial, 'softbo/run_trial')
         self.events = []
-        self.node.create_subscription(MotionEvent, "softbo/motion_event", self.events.append,
-                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.node.create_subscription(
+            MotionEvent,
+            'softbo/motion_event',
+            self.events.append,
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+        )
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
 
@@ -83,6 +101,7 @@ class Caller:
         right after discovery can be lost (seen here: "no answer to trial 30" with the driver
         up), so a test's first real call would wait out its timeout instead of testing."""
         import time
+
         deadline = time.monotonic() + timeout_s
         if not self.client.wait_for_service(timeout_sec=timeout_s):
             return False
@@ -94,11 +113,13 @@ class Caller:
         return False
 
     def call_async(self, trial_id, v, a):
-        return self.client.call_async(self.RunTrial.Request(trial_id=trial_id, velocity_mm_s=v,
-                                                            acceleration_mm_s2=a))
+        return self.client.call_async(
+            self.RunTrial.Request(trial_id=trial_id, velocity_mm_s=v, acceleration_mm_s2=a)
+        )
 
     def spin_until(self, predicate, timeout_s=30.0):
         import time
+
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if predicate():
@@ -108,7 +129,7 @@ class Caller:
 
     def call(self, trial_id, v, a, timeout_s=30.0):
         future = self.call_async(trial_id, v, a)
-        assert self.spin_until(future.done, timeout_s), f"no answer to trial {trial_id}"
+        assert self.spin_until(future.done, timeout_s), f'no answer to trial {trial_id}'
         return future.result()
 
     def phases(self, trial_id):

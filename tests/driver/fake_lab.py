@@ -1,14 +1,21 @@
 """In-process fakes for the sequencer tests: a backend whose motions are instant and scripted,
 and a camera that answers ArmCamera and reports a Settled when it sees ARRIVED."""
+
 import math
 import threading
 
 import numpy as np
 
-from softbo_ur5_driver.backend import (Backend, BackendStatus, MeasurementInvalid, MotionAborted, MotionStamps,
-                                       NotReady)
-from softbo_ur5_driver.trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
 from softbo_common.status import MotionPhase, SettledResult
+from softbo_ur5_driver.backend import (
+    Backend,
+    BackendStatus,
+    MeasurementInvalid,
+    MotionAborted,
+    MotionStamps,
+    NotReady,
+)
+from softbo_ur5_driver.trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
 
 
 class FakeBackend(Backend):
@@ -43,21 +50,24 @@ class FakeBackend(Backend):
         return self.tcp.copy()
 
     def run_motion(self, trajectory, trial_id, on_started, on_arrived, timeout_s):
-        self.calls.append(("trial", trial_id))
+        self.calls.append(('trial', trial_id))
         if self.not_ready:
             raise NotReady(self.not_ready)
         start = self.clock_s
         on_started(start)
         if self.block_motion:
             if not self.stopped.wait(5.0):
-                raise AssertionError("run_motion was never stopped")
+                raise AssertionError('run_motion was never stopped')
             self.tcp = trajectory.position_mm(trajectory.t_op_s / 2)
             raise MotionAborted(self.stop_reason)
         if self.abort_with:
             self.tcp = trajectory.position_mm(trajectory.t_op_s / 2)
             self.clock_s += trajectory.t_op_s / 2
-            raise (self.abort_with if isinstance(self.abort_with, BaseException)
-                   else MotionAborted(self.abort_with))
+            raise (
+                self.abort_with
+                if isinstance(self.abort_with, BaseException)
+                else MotionAborted(self.abort_with)
+            )
         self.clock_s += trajectory.t_op_s + self.slow_s
         self.tcp = np.asarray(trajectory.points_mm[-1], dtype=float)
         on_arrived(self.clock_s)
@@ -71,7 +81,7 @@ class FakeBackend(Backend):
         return ok
 
     def go_home(self, trajectory, timeout_s):
-        self.calls.append(("home", tuple(np.round(trajectory.points_mm[0], 3))))
+        self.calls.append(('home', tuple(np.round(trajectory.points_mm[0], 3))))
         if self.home_fails:
             raise MotionAborted(self.home_fails)
         start = self.clock_s
@@ -94,30 +104,41 @@ class FakeCamera:
         self.backend = backend
         self.sequencer = None
         self.accept = True
-        self.refuse_message = "no frames"
-        self.silent = False                # no answer: the arm call raises CameraNotArmed
-        self.clock_offset_s = -0.02        # newest frame stamp minus the backend clock
+        self.refuse_message = 'no frames'
+        self.silent = False  # no answer: the arm call raises CameraNotArmed
+        self.clock_offset_s = -0.02  # newest frame stamp minus the backend clock
         self.t_vib_s = 0.7
         self.result = SettledResult.SETTLED
-        self.reason = ""
-        self.report_id_offset = 0          # report for another trial id (a stale or forged one)
+        self.reason = ''
+        self.report_id_offset = 0  # report for another trial id (a stale or forged one)
         self.report = True
         self.armed = []
         self.events = []
 
     def arm(self, trial_id, settle_timeout_s):
         if self.silent:
-            raise CameraNotArmed("no answer to softbo/arm_camera within 0.1 s")
+            raise CameraNotArmed('no answer to softbo/arm_camera within 0.1 s')
         self.armed.append((trial_id, settle_timeout_s))
-        return ArmAnswer(self.accept, "" if self.accept else self.refuse_message, 30.0,
-                         self.backend.now_s() + self.clock_offset_s)
+        return ArmAnswer(
+            self.accept,
+            '' if self.accept else self.refuse_message,
+            30.0,
+            self.backend.now_s() + self.clock_offset_s,
+        )
 
     def publish_event(self, trial_id, phase, stamp_s, reason):
         self.events.append((trial_id, MotionPhase(phase), stamp_s, reason))
         if phase == MotionPhase.ARRIVED and self.report:
             t_vib = self.t_vib_s if self.result == SettledResult.SETTLED else math.nan
-            self.sequencer.on_settled(SettledReport(trial_id + self.report_id_offset, self.result, t_vib,
-                                                    self.reason, stamp_s + (0 if math.isnan(t_vib) else t_vib)))
+            self.sequencer.on_settled(
+                SettledReport(
+                    trial_id + self.report_id_offset,
+                    self.result,
+                    t_vib,
+                    self.reason,
+                    stamp_s + (0 if math.isnan(t_vib) else t_vib),
+                )
+            )
 
     def phases(self, trial_id):
         return [p for t, p, _, _ in self.events if t == trial_id]

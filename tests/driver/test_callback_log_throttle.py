@@ -1,11 +1,12 @@
 """A peer that floods the callback port does not flood the driver's log (urscript/callback.py).
 In-process: the real CallbackServer on 127.0.0.1, real sockets."""
+
 import threading
 import time
 
-from softbo_ur5_driver.urscript.callback import CallbackServer, ThrottledWarn
-
 from fake_ur_helpers import send_lines
+
+from softbo_ur5_driver.urscript.callback import CallbackServer, ThrottledWarn
 
 
 def test_the_first_of_a_kind_at_once_then_one_per_period_with_a_count():
@@ -14,13 +15,13 @@ def test_the_first_of_a_kind_at_once_then_one_per_period_with_a_count():
     for i in range(10):
         warn('line', f'rejected {i}')
         now[0] += 0.1
-    warn('peer', 'refused a connection')        # another kind is not held back
+    warn('peer', 'refused a connection')  # another kind is not held back
     assert logged == ['rejected 0', 'refused a connection']
     now[0] = 5.5
     warn('line', 'rejected 10')
     assert logged[-1] == 'rejected 10 (9 more like it in the 6 s before, not logged)'
     now[0] = 11.0
-    warn('line', 'rejected 11')                 # nothing left out since: no count
+    warn('line', 'rejected 11')  # nothing left out since: no count
     assert logged[-1] == 'rejected 11'
 
 

@@ -4,15 +4,23 @@ on the fake controller, whose `late` fault delays the program's arrival line) st
 with the computed arrival (start + t_op) when the line is later than a few ms, and says so in
 the event's reason. The old code stamped ARRIVED when the late line was read (accepted: 0.1 s
 late against a 0.20 s tolerance here), so every t_vib was that much short."""
+
 import pytest
+from driver_helpers import (
+    D1_MM,
+    D2_MM,
+    P_S_MM,
+    SETTLED_PEER,
+    Caller,
+    driver_args,
+    free_port,
+    stamp_s,
+)
+
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
-
 from softbo_ur5_driver.geometry import Trajectory, UPath
 from softbo_ur5_driver.trial.sequencer import ARRIVAL_REPORT_SLACK_S
-
-from driver_helpers import (D1_MM, D2_MM, P_S_MM, SETTLED_PEER, Caller, driver_args, free_port,
-                            stamp_s)
 
 PATH = UPath(P_S_MM, D1_MM, D2_MM)
 S = RunTrial.Response
@@ -31,12 +39,12 @@ def caller(ros_context):
 
 
 def test_a_late_arrival_line_does_not_shorten_t_vib(spawn, python_exe, fake, caller):
-    driver = spawn(driver_args(fake, free_port()), name="driver")
-    peer = spawn([python_exe, SETTLED_PEER, "--t-vib-s", "0.7"], name="peer")
-    assert peer.wait_for_output("peer ready", 30), peer.output()
-    assert driver.wait_for_output("connected to the controller", 30), driver.output()
+    driver = spawn(driver_args(fake, free_port()), name='driver')
+    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.7'], name='peer')
+    assert peer.wait_for_output('peer ready', 30), peer.output()
+    assert driver.wait_for_output('connected to the controller', 30), driver.output()
     assert caller.wait_for_service(30)
-    assert caller.spin_until(lambda: caller.node.count_publishers("softbo/motion_event") > 0, 30)
+    assert caller.spin_until(lambda: caller.node.count_publishers('softbo/motion_event') > 0, 30)
     caller.spin_until(lambda: False, 0.2)
     t_op = Trajectory.u_path(PATH, V, A).t_op_s
 
@@ -46,19 +54,20 @@ def test_a_late_arrival_line_does_not_shorten_t_vib(spawn, python_exe, fake, cal
     assert caller.spin_until(lambda: ARRIVED in caller.phases(1), 5), caller.events
     started, arrived = caller.event(1, STARTED), caller.event(1, ARRIVED)
     on_time_delay_s = stamp_s(arrived.stamp) - stamp_s(started.stamp) - t_op
-    assert arrived.reason == "" and on_time_delay_s <= ARRIVAL_REPORT_SLACK_S, on_time_delay_s
-    assert stamp_s(arrived.stamp) - stamp_s(started.stamp) == pytest.approx(r.t_op_measured_s,
-                                                                           abs=1e-6)
+    assert arrived.reason == '' and on_time_delay_s <= ARRIVAL_REPORT_SLACK_S, on_time_delay_s
+    assert stamp_s(arrived.stamp) - stamp_s(started.stamp) == pytest.approx(
+        r.t_op_measured_s, abs=1e-6
+    )
 
     # late by 0.1 s: inside the tolerance, so the trial counts, but measured from the
     # computed arrival, and the event says how late the line was
-    fake.cmd(f"late {LATE_S}")
+    fake.cmd(f'late {LATE_S}')
     r = caller.call(2, V, A)
     assert r.status == S.STATUS_OK, r.message + driver.output()
     assert r.t_op_measured_s == pytest.approx(t_op + LATE_S, abs=0.05)
     assert caller.spin_until(lambda: ARRIVED in caller.phases(2), 5), caller.events
     started, arrived = caller.event(2, STARTED), caller.event(2, ARRIVED)
     assert stamp_s(arrived.stamp) - stamp_s(started.stamp) == pytest.approx(t_op, abs=1e-6)
-    assert arrived.reason.startswith("arrival report 0.1"), arrived.reason
-    assert "t_vib is measured from the computed arrival" in arrived.reason
-    assert "t_vib is measured from the computed arrival" in driver.output()
+    assert arrived.reason.startswith('arrival report 0.1'), arrived.reason
+    assert 't_vib is measured from the computed arrival' in arrived.reason
+    assert 't_vib is measured from the computed arrival' in driver.output()

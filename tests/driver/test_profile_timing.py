@@ -7,6 +7,7 @@ a = 1500..3700 step 200 mm/s^2) and each length of the U-path's segments:
 - T is the minimum time: a first-principles simulation (accelerate at a up to v, brake at a
   as late as possible, explicit time stepping, no profile formulas) takes the same time.
 """
+
 import itertools
 import math
 
@@ -20,7 +21,7 @@ from softbo_ur5_driver.profile import TRAPEZOID, TRIANGLE, SegmentProfile
 VELOCITIES = np.arange(100.0, 901.0, 100.0)
 ACCELERATIONS = np.arange(1500.0, 3701.0, 200.0)
 DOMAIN = list(itertools.product(VELOCITIES, ACCELERATIONS))
-LENGTHS = (200.0, 500.0)   # the U-path's d1 and d2 (defaults)
+LENGTHS = (200.0, 500.0)  # the U-path's d1 and d2 (defaults)
 
 
 def test_domain_is_the_papers():
@@ -32,7 +33,7 @@ def test_both_kinds_occur_on_the_domain():
     assert kinds == {TRAPEZOID, TRIANGLE}
 
 
-@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize('length', LENGTHS)
 def test_profile_integrates_to_the_length_within_limits(length):
     for v, a in DOMAIN:
         prof = SegmentProfile(length, v, a, a)
@@ -47,7 +48,9 @@ def test_profile_integrates_to_the_length_within_limits(length):
         assert np.max(np.abs(np.diff(speed) / np.diff(t))) <= a * (1 + 1e-6)
         # distance(t) is the integral of speed(t) everywhere, not only at the end
         for x in (0.25 * T, 0.5 * T, 0.9 * T):
-            partial, _ = quad(prof.speed, 0.0, x, points=[b for b in breaks if b < x] or None, limit=200)
+            partial, _ = quad(
+                prof.speed, 0.0, x, points=[b for b in breaks if b < x] or None, limit=200
+            )
             assert prof.distance(x) == pytest.approx(partial, abs=1e-6)
 
 
@@ -68,7 +71,7 @@ def _simulate_min_time(length, v_max, accel, dt):
         braking |= v * v / (2 * accel) >= length - x
         step = np.where(braking, np.minimum(dt, v / accel), dt)
         v_new = np.where(braking, v - accel * step, np.minimum(v + accel * step, v_max))
-        v_new = np.where(braking & (v <= accel * dt), 0.0, v_new)   # the shortened last step
+        v_new = np.where(braking & (v <= accel * dt), 0.0, v_new)  # the shortened last step
         reached |= v_new >= v_max
         live = ~done
         x = np.where(live, x + 0.5 * (v + v_new) * step, x)

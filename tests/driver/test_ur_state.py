@@ -1,4 +1,5 @@
 """The robot-state stream codec against the documented byte layout (big-endian)."""
+
 import struct
 
 import pytest
@@ -8,16 +9,23 @@ from softbo_ur5_driver.urscript import robot_state as us
 
 def _documented_robot_mode_bytes(protective=False, running=False, mode=7):
     # Laid out field by field from the client-interface documentation, not from the codec.
-    payload = (struct.pack(">Q", 123456789)
-               + bytes([1, 1, 1, 0, int(protective), int(running), 0])
-               + struct.pack(">B", mode) + struct.pack(">B", 0)
-               + struct.pack(">d", 1.0) + struct.pack(">d", 0.5) + struct.pack(">d", 1.0)
-               + b"\x00")                                   # reserved byte (newer software)
-    sub = struct.pack(">iB", len(payload) + 5, 0) + payload
-    joints = struct.pack(">iB", 5 + 6 * 41, 1) + bytes(6 * 41)       # skipped by length
-    cart = struct.pack(">iB", 5 + 96, 4) + struct.pack(">12d", 0.25, -0.4, 0.15, 0.0, 3.14, 0.0, *[0.0] * 6)
+    payload = (
+        struct.pack('>Q', 123456789)
+        + bytes([1, 1, 1, 0, int(protective), int(running), 0])
+        + struct.pack('>B', mode)
+        + struct.pack('>B', 0)
+        + struct.pack('>d', 1.0)
+        + struct.pack('>d', 0.5)
+        + struct.pack('>d', 1.0)
+        + b'\x00'
+    )  # reserved byte (newer software)
+    sub = struct.pack('>iB', len(payload) + 5, 0) + payload
+    joints = struct.pack('>iB', 5 + 6 * 41, 1) + bytes(6 * 41)  # skipped by length
+    cart = struct.pack('>iB', 5 + 96, 4) + struct.pack(
+        '>12d', 0.25, -0.4, 0.15, 0.0, 3.14, 0.0, *[0.0] * 6
+    )
     body = sub + joints + cart
-    return struct.pack(">iB", len(body) + 5, 16) + body
+    return struct.pack('>iB', len(body) + 5, 16) + body
 
 
 def test_decodes_the_documented_layout():
@@ -30,7 +38,7 @@ def test_decodes_the_documented_layout():
     assert m.timestamp == 123456789 and m.is_real_robot_connected and m.is_robot_power_on
     assert m.is_protective_stopped and not m.is_emergency_stopped and not m.is_program_running
     assert m.robot_mode == us.ROBOT_MODE_RUNNING and m.speed_scaling == 0.5
-    assert m.not_ready_reason() == "protective stop"
+    assert m.not_ready_reason() == 'protective stop'
     assert state.cartesian.pose[:3] == (0.25, -0.4, 0.15)
 
 
@@ -47,20 +55,23 @@ def test_stream_split_anywhere_and_other_messages_skipped():
         dec = us.StreamDecoder()
         kinds = []
         for i in range(0, len(raw), chunk):
-            kinds += [k for k, _ in dec.feed(raw[i:i + chunk])]
+            kinds += [k for k, _ in dec.feed(raw[i : i + chunk])]
         assert kinds == [20, 16, 16, 16]
 
 
 def test_readiness_reasons():
-    assert us.RobotModeData().not_ready_reason() == ""
-    assert us.RobotModeData(is_emergency_stopped=True, is_protective_stopped=True).not_ready_reason() == "emergency stop"
-    assert "POWER_OFF" in us.RobotModeData(robot_mode=us.ROBOT_MODE_POWER_OFF).not_ready_reason()
-    assert "already running" in us.RobotModeData(is_program_running=True).not_ready_reason()
+    assert us.RobotModeData().not_ready_reason() == ''
+    assert (
+        us.RobotModeData(is_emergency_stopped=True, is_protective_stopped=True).not_ready_reason()
+        == 'emergency stop'
+    )
+    assert 'POWER_OFF' in us.RobotModeData(robot_mode=us.ROBOT_MODE_POWER_OFF).not_ready_reason()
+    assert 'already running' in us.RobotModeData(is_program_running=True).not_ready_reason()
 
 
 def test_garbage_is_a_protocol_error():
     with pytest.raises(us.ProtocolError):
-        list(us.StreamDecoder().feed(struct.pack(">iB", 2, 16)))
-    body = struct.pack(">iB", 500, 0) + b"\x00" * 10
+        list(us.StreamDecoder().feed(struct.pack('>iB', 2, 16)))
+    body = struct.pack('>iB', 500, 0) + b'\x00' * 10
     with pytest.raises(us.ProtocolError):
         us.apply_robot_state(us.RobotState(), body)

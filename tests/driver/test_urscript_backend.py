@@ -1,15 +1,15 @@
 """The urscript backend against the fake controller, running in its own process (real TCP)."""
+
 import threading
 import time
 
 import numpy as np
 import pytest
+from driver_helpers import P_S_MM
+from fake_ur_helpers import PATH, make_backend, wait_until
 
 from softbo_ur5_driver.backend import MotionAborted, NotReady
 from softbo_ur5_driver.validation import Limits, home_trajectory, validate_request
-
-from driver_helpers import P_S_MM
-from fake_ur_helpers import PATH, make_backend, wait_until
 
 
 @pytest.fixture
@@ -25,80 +25,106 @@ _wait = wait_until
 def test_motion_is_timed_by_the_callbacks_and_tracked_in_state(fake, backend):
     traj = validate_request(1, 900.0, 3700.0, PATH, Limits())
     got = {}
-    stamps = backend.run_motion(traj, 1, lambda s: got.setdefault("started", s),
-                                lambda s: got.setdefault("arrived", s), timeout_s=5.0)
-    assert (got["started"], got["arrived"]) == (stamps.started_s, stamps.arrived_s)
+    stamps = backend.run_motion(
+        traj,
+        1,
+        lambda s: got.setdefault('started', s),
+        lambda s: got.setdefault('arrived', s),
+        timeout_s=5.0,
+    )
+    assert (got['started'], got['arrived']) == (stamps.started_s, stamps.arrived_s)
     assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.3)
-    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-6, 2, "TCP not at P_E")
+    _wait(
+        lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-6,
+        2,
+        'TCP not at P_E',
+    )
     back = backend.go_home(home_trajectory(PATH, 500.0, 2000.0, Limits()), timeout_s=5.0)
     assert back.arrived_s > back.started_s
-    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - np.array(P_S_MM)) < 1e-6, 2, "TCP not at P_S")
-    kinds = [(p["kind"], p["trial_id"], p["outcome"]) for p in fake.programs()]
-    assert kinds == [("trial", 1, "done"), ("home", 1, "done")]
+    _wait(
+        lambda: np.linalg.norm(backend.tcp_position_mm() - np.array(P_S_MM)) < 1e-6,
+        2,
+        'TCP not at P_S',
+    )
+    kinds = [(p['kind'], p['trial_id'], p['outcome']) for p in fake.programs()]
+    assert kinds == [('trial', 1, 'done'), ('home', 1, 'done')]
 
 
 def test_protective_stop_aborts_and_blocks_until_cleared(fake, backend):
-    slow = validate_request(2, 20.0, 1500.0, PATH, Limits())          # ~4.6 s
-    threading.Timer(0.5, fake.cmd, args=("protective_stop",)).start()
+    slow = validate_request(2, 20.0, 1500.0, PATH, Limits())  # ~4.6 s
+    threading.Timer(0.5, fake.cmd, args=('protective_stop',)).start()
     with pytest.raises(MotionAborted) as err:
         backend.run_motion(slow, 2, None, None, timeout_s=10.0)
-    assert err.value.reason == "protective stop"
-    assert not backend.status().ready and backend.status().reason.startswith("protective stop")
+    assert err.value.reason == 'protective stop'
+    assert not backend.status().ready and backend.status().reason.startswith('protective stop')
     with pytest.raises(NotReady):
         backend.run_motion(slow, 3, None, None, timeout_s=10.0)
-    assert [p["trial_id"] for p in fake.programs()] == [2]            # nothing sent while stopped
-    fake.cmd("clear")
-    _wait(lambda: backend.status().ready, 3, "not ready after clear")
-    fake.cmd("emergency_stop")
-    _wait(lambda: backend.status().reason.startswith("emergency stop"), 3, "emergency stop not seen")
+    assert [p['trial_id'] for p in fake.programs()] == [2]  # nothing sent while stopped
+    fake.cmd('clear')
+    _wait(lambda: backend.status().ready, 3, 'not ready after clear')
+    fake.cmd('emergency_stop')
+    _wait(
+        lambda: backend.status().reason.startswith('emergency stop'), 3, 'emergency stop not seen'
+    )
     assert not backend.status().transient
-    fake.cmd("clear")
-    _wait(lambda: backend.status().ready, 3, "not ready after clearing the emergency stop")
+    fake.cmd('clear')
+    _wait(lambda: backend.status().ready, 3, 'not ready after clearing the emergency stop')
 
 
 def test_a_dropped_link_is_reconnected_and_a_running_motion_survives(fake, backend):
-    traj = validate_request(4, 100.0, 1500.0, PATH, Limits())         # ~1.1 s
-    threading.Timer(0.3, fake.cmd, args=("drop 0.5",)).start()
+    traj = validate_request(4, 100.0, 1500.0, PATH, Limits())  # ~1.1 s
+    threading.Timer(0.3, fake.cmd, args=('drop 0.5',)).start()
     stamps = backend.run_motion(traj, 4, None, None, timeout_s=5.0)
     assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.3)
-    _wait(lambda: backend.status().ready, 5, "never reconnected")
-    fake.cmd("drop 0")
-    _wait(lambda: not backend.status().ready, 3, "drop not noticed")
+    _wait(lambda: backend.status().ready, 5, 'never reconnected')
+    fake.cmd('drop 0')
+    _wait(lambda: not backend.status().ready, 3, 'drop not noticed')
     assert backend.status().transient
-    _wait(lambda: backend.status().ready, 5, "never reconnected after the second drop")
+    _wait(lambda: backend.status().ready, 5, 'never reconnected after the second drop')
 
 
 def test_late_answer_times_out_and_not_at_start_is_refused(fake, backend):
     traj = validate_request(5, 900.0, 3700.0, PATH, Limits())
-    fake.cmd("late 3")
+    fake.cmd('late 3')
     with pytest.raises(MotionAborted) as err:
         backend.run_motion(traj, 5, None, None, timeout_s=traj.t_op_s + 0.5)
-    assert "no arrival within" in err.value.reason
-    _wait(lambda: backend.status().ready, 3, "not ready after `stop program`")
+    assert 'no arrival within' in err.value.reason
+    _wait(lambda: backend.status().ready, 3, 'not ready after `stop program`')
     # The robot is now at P_E: a trial program refuses to move from there, and the controller's
     # own words (its textmsg on the primary interface) end the wait at once, not a timeout.
     t0 = time.monotonic()
     with pytest.raises(NotReady) as err:
         backend.run_motion(validate_request(6, 900.0, 3700.0, PATH, Limits()), 6, None, None, 5.0)
-    assert "controller: softbo: TCP not at the start point, trial 6 not run" in err.value.reason
-    assert time.monotonic() - t0 < 1.0     # start_timeout_s is 2 s
-    outcomes = [(p["kind"], p.get("outcome")) for p in fake.programs()]
-    assert outcomes[0] == ("trial", "stopped: stop program while late")
-    assert outcomes[1][0] == "trial" and outcomes[1][1].startswith("halted: softbo: TCP not at the start point")
+    assert 'controller: softbo: TCP not at the start point, trial 6 not run' in err.value.reason
+    assert time.monotonic() - t0 < 1.0  # start_timeout_s is 2 s
+    outcomes = [(p['kind'], p.get('outcome')) for p in fake.programs()]
+    assert outcomes[0] == ('trial', 'stopped: stop program while late')
+    assert outcomes[1][0] == 'trial' and outcomes[1][1].startswith(
+        'halted: softbo: TCP not at the start point'
+    )
 
 
 def test_a_shaped_motion_runs_on_the_fake_controller_as_a_servoj_loop(fake, backend):
     """The shaped program (urscript/shaped.py), interpreted by the fake controller on its own
     (fake_ur/script_ext.py, servo_runner.py): P_S -> P_E in the shaped t_op, reports and all."""
     from softbo_ur5_driver.motion import MotionSpec, validate_motion
-    traj = validate_motion(11, MotionSpec.with_shapers(900, 3700, ("zvd", 2.85, 0.014), ("zvd", 15.0, 0.07)),
-                           PATH, Limits())
+
+    traj = validate_motion(
+        11,
+        MotionSpec.with_shapers(900, 3700, ('zvd', 2.85, 0.014), ('zvd', 15.0, 0.07)),
+        PATH,
+        Limits(),
+    )
     stamps = backend.run_motion(traj, 11, None, None, timeout_s=10.0)
     # one setpoint per controller step (CB3: 8 ms), the last one on or after t_op
     assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.3)
-    _wait(lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-3, 2, "TCP not at P_E")
+    _wait(
+        lambda: np.linalg.norm(backend.tcp_position_mm() - traj.points_mm[-1]) < 1e-3,
+        2,
+        'TCP not at P_E',
+    )
     (entry,) = fake.programs()
-    assert entry["kind"] == "trial" and entry["outcome"] == "done"
-    assert "servoj(" in entry["text"] and "movel(" not in entry["text"]
-    true_t_op = entry["arrived_true_s"] - entry["started_true_s"]
+    assert entry['kind'] == 'trial' and entry['outcome'] == 'done'
+    assert 'servoj(' in entry['text'] and 'movel(' not in entry['text']
+    true_t_op = entry['arrived_true_s'] - entry['started_true_s']
     assert true_t_op == pytest.approx(traj.t_op_s, abs=0.02)

@@ -1,6 +1,7 @@
 """Shared pieces of the fault tests: parameter files, the graph's processes, a MotionEvent
 watcher and process scanning. Reuses the driver and optimize-node test helpers (imported
 from their folders) instead of copying them."""
+
 import copy
 import importlib.util
 import json
@@ -44,12 +45,16 @@ from softbo_msgs.srv import RunTrial  # noqa: E402
 
 PHASE_STARTED, PHASE_ARRIVED = MotionEvent.PHASE_STARTED, MotionEvent.PHASE_ARRIVED
 PHASE_HOME, PHASE_ABORTED = MotionEvent.PHASE_HOME, MotionEvent.PHASE_ABORTED
-RT = RunTrial.Response          # RunTrial's STATUS_* codes
+RT = RunTrial.Response  # RunTrial's STATUS_* codes
 
 # A 4-setting domain: the optimiser's first trials come quickly, the settings are all fast.
-SIM_DOMAIN = {'velocity_min_mm_s': 800.0, 'velocity_max_mm_s': 900.0,
-              'acceleration_min_mm_s2': 2300.0, 'acceleration_max_mm_s2': 2700.0,
-              'acceleration_step_mm_s2': 400.0}
+SIM_DOMAIN = {
+    'velocity_min_mm_s': 800.0,
+    'velocity_max_mm_s': 900.0,
+    'acceleration_min_mm_s2': 2300.0,
+    'acceleration_max_mm_s2': 2700.0,
+    'acceleration_step_mm_s2': 400.0,
+}
 
 
 def _nest(flat):
@@ -87,21 +92,37 @@ def sim_params(path, width=96, height=54, driver=None, camera=None, optimize=Non
     (E_th scaled as docs/sim.md says), with short wall-clock timeouts and a small domain.
     """
     from ament_index_python.packages import get_package_share_directory
+
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
-    shipped = os.path.join(get_package_share_directory('softbo_bringup'), 'config',
-                           'sim_campaign.yaml')
+
+    shipped = os.path.join(
+        get_package_share_directory('softbo_bringup'), 'config', 'sim_campaign.yaml'
+    )
     with open(shipped) as f:
         doc = copy.deepcopy(yaml.safe_load(f))
     small = {
-        'driver': {'home_velocity_mm_s': 500.0, 'home_acceleration_mm_s2': 2000.0,
-                   'home_settle_s': 0.5, 'settle_wait_timeout_s': 15.0,
-                   'mujoco.camera_width_px': width, 'mujoco.camera_height_px': height,
-                   'mujoco.real_time_factor': 0.0},
-        'camera': {'energy_threshold': float(scaled_threshold(width, height)),
-                   'settle_timeout_s': 25.0, 'frame_watchdog_s': 5.0},
-        'optimize': {'retry_delay_s': 1.0, 'service_wait_s': 60.0, 'trial_timeout_s': 120.0,
-                     'pause_poll_s': 0.5, 'max_trials': 4,
-                     **{f'domain.{k}': v for k, v in SIM_DOMAIN.items()}},
+        'driver': {
+            'home_velocity_mm_s': 500.0,
+            'home_acceleration_mm_s2': 2000.0,
+            'home_settle_s': 0.5,
+            'settle_wait_timeout_s': 15.0,
+            'mujoco.camera_width_px': width,
+            'mujoco.camera_height_px': height,
+            'mujoco.real_time_factor': 0.0,
+        },
+        'camera': {
+            'energy_threshold': float(scaled_threshold(width, height)),
+            'settle_timeout_s': 25.0,
+            'frame_watchdog_s': 5.0,
+        },
+        'optimize': {
+            'retry_delay_s': 1.0,
+            'service_wait_s': 60.0,
+            'trial_timeout_s': 120.0,
+            'pause_poll_s': 0.5,
+            'max_trials': 4,
+            **{f'domain.{k}': v for k, v in SIM_DOMAIN.items()},
+        },
     }
     for name, extra in (('driver', driver), ('camera', camera), ('optimize', optimize)):
         small[name].update(extra or {})
@@ -121,8 +142,18 @@ def node_args(package, exe, name, *params_files):
 
 def start_fake(spawn):
     """The fake UR controller on free ports (the only stand-in allowed: the robot itself)."""
-    proc = spawn([executable('softbo_ur5_driver', 'fake_controller'), '--secondary-port', '0',
-                  '--control-port', '0', '--tcp-mm', '250,-400,150'], name='fake_controller')
+    proc = spawn(
+        [
+            executable('softbo_ur5_driver', 'fake_controller'),
+            '--secondary-port',
+            '0',
+            '--control-port',
+            '0',
+            '--tcp-mm',
+            '250,-400,150',
+        ],
+        name='fake_controller',
+    )
     assert proc.wait_for_output('"control_port"', 30), proc.output()
     line = next(ln for ln in proc.output().splitlines() if ln.startswith('{'))
     return Fake(proc, json.loads(line))
@@ -131,17 +162,26 @@ def start_fake(spawn):
 def records(bag_dir):
     """TrialRecords in the bag, read with softbo's reader (it reads files cut by a kill)."""
     from softbo_optimizer.bag import BagReader
+
     return [m for _msg, m in BagReader(str(bag_dir)).decoded(['/softbo/trials'])]
 
 
 def assert_records_are_the_printed_lines(recs, lines):
     """Every printed progress line is a TrialRecord in the bag, in order, and nothing else."""
     assert len(recs) == len(lines) > 0, (len(recs), lines)
-    status = {TrialRecord.STATUS_OK: 'ok', TrialRecord.STATUS_FAILED: 'FAILED',
-              TrialRecord.STATUS_REJECTED: 'REJECTED'}
-    for r, p in zip(recs, lines):
+    status = {
+        TrialRecord.STATUS_OK: 'ok',
+        TrialRecord.STATUS_FAILED: 'FAILED',
+        TrialRecord.STATUS_REJECTED: 'REJECTED',
+    }
+    for r, p in zip(recs, lines, strict=False):
         assert (r.n, r.trial_id, r.velocity_mm_s, r.acceleration_mm_s2, status[r.status]) == (
-            p['n'], p['trial_id'], p['v'], p['a'], p['status']), (r, p)
+            p['n'],
+            p['trial_id'],
+            p['v'],
+            p['a'],
+            p['status'],
+        ), (r, p)
 
 
 class MotionWatch:
@@ -150,15 +190,20 @@ class MotionWatch:
     def __init__(self, context):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+
         self.node = rclpy.create_node('fault_test_watch', context=context)
         self.events = []
         self._lock = threading.Lock()
-        self.records = []          # (n, trial_id) of every TrialRecord seen
+        self.records = []  # (n, trial_id) of every TrialRecord seen
         self._events_sub = self.node.create_subscription(
-            MotionEvent, interfaces.MOTION_EVENT_TOPIC, self._on_event,
-            interfaces.MOTION_EVENT_QOS.to_rclpy())
-        self.node.create_subscription(TrialRecord, interfaces.TRIALS_TOPIC, self._on_record,
-                                      interfaces.TRIALS_QOS.to_rclpy())
+            MotionEvent,
+            interfaces.MOTION_EVENT_TOPIC,
+            self._on_event,
+            interfaces.MOTION_EVENT_QOS.to_rclpy(),
+        )
+        self.node.create_subscription(
+            TrialRecord, interfaces.TRIALS_TOPIC, self._on_record, interfaces.TRIALS_QOS.to_rclpy()
+        )
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()

@@ -10,12 +10,14 @@ camera's. --hold-s seconds later it removes its publisher again (so the driver c
 Prints one JSON line per forged message, "forger ready" once the driver's MotionEvent
 publisher is known.
 """
+
 import argparse
 import json
 import time
 
 import rclpy
 from rclpy.node import Node
+
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent, Settled
 
@@ -33,14 +35,21 @@ def main():
     rclpy.init()
     node = Node(args.name)
     events = []
-    node.create_subscription(MotionEvent, interfaces.MOTION_EVENT_TOPIC, events.append,
-                             interfaces.MOTION_EVENT_QOS.to_rclpy())
-    started = []            # distinct trial ids in the order their STARTED came
-    targets = {}            # trial id -> forged t_vib
+    node.create_subscription(
+        MotionEvent,
+        interfaces.MOTION_EVENT_TOPIC,
+        events.append,
+        interfaces.MOTION_EVENT_QOS.to_rclpy(),
+    )
+    started = []  # distinct trial ids in the order their STARTED came
+    targets = {}  # trial id -> forged t_vib
     pub, drop_at = None, None
     try:
         deadline = time.monotonic() + 30.0
-        while node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0 and time.monotonic() < deadline:
+        while (
+            node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0
+            and time.monotonic() < deadline
+        ):
             rclpy.spin_once(node, timeout_sec=0.05)
         print('forger ready', flush=True)
         while rclpy.ok():
@@ -51,20 +60,35 @@ def main():
                     started.append(e.trial_id)
                     if len(started) in ordinals and pub is None:
                         targets[e.trial_id] = values[ordinals.index(len(started))]
-                        pub = node.create_publisher(Settled, interfaces.SETTLED_TOPIC,
-                                                    interfaces.SETTLED_QOS.to_rclpy())
-                        drop_at = time.monotonic() + 60.0   # should the trial never arrive
+                        pub = node.create_publisher(
+                            Settled, interfaces.SETTLED_TOPIC, interfaces.SETTLED_QOS.to_rclpy()
+                        )
+                        drop_at = time.monotonic() + 60.0  # should the trial never arrive
                 elif e.phase == MotionEvent.PHASE_ARRIVED and e.trial_id in targets and pub:
                     t_vib_s = targets[e.trial_id]
-                    msg = Settled(trial_id=e.trial_id, t_vib_s=t_vib_s, result=Settled.RESULT_SETTLED,
-                                  energy=1.0, energy_threshold=28.4, frames_used=60)
+                    msg = Settled(
+                        trial_id=e.trial_id,
+                        t_vib_s=t_vib_s,
+                        result=Settled.RESULT_SETTLED,
+                        energy=1.0,
+                        energy_threshold=28.4,
+                        frames_used=60,
+                    )
                     stamp_ns = e.stamp.sec * 1_000_000_000 + e.stamp.nanosec
                     if abs(t_vib_s) < 1e9:
                         stamp_ns += int(t_vib_s * 1e9)
                     msg.stamp.sec, msg.stamp.nanosec = divmod(max(stamp_ns, 0), 1_000_000_000)
                     pub.publish(msg)
-                    print(json.dumps({'forged': e.trial_id, 't_vib_s': t_vib_s,
-                                      'ordinal': started.index(e.trial_id) + 1}), flush=True)
+                    print(
+                        json.dumps(
+                            {
+                                'forged': e.trial_id,
+                                't_vib_s': t_vib_s,
+                                'ordinal': started.index(e.trial_id) + 1,
+                            }
+                        ),
+                        flush=True,
+                    )
                     drop_at = time.monotonic() + args.hold_s
             if pub is not None and drop_at is not None and time.monotonic() >= drop_at:
                 node.destroy_publisher(pub)

@@ -9,6 +9,7 @@
 
 Randomness from a seeded numpy Generator, so a failure can be replayed.
 """
+
 import argparse
 import json
 import time
@@ -16,6 +17,7 @@ import time
 import numpy as np
 import rclpy
 from rclpy.node import Node
+
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import RunTrial
@@ -45,7 +47,7 @@ BAD_REQUESTS = [
 
 
 def _stamp(msg_stamp, rng):
-    msg_stamp.sec = int(rng.integers(-2**31, 2**31))
+    msg_stamp.sec = int(rng.integers(-(2**31), 2**31))
     msg_stamp.nanosec = int(rng.integers(0, 10**9))
 
 
@@ -53,51 +55,89 @@ def requests(node):
     client = node.create_client(RunTrial, interfaces.RUN_TRIAL_SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), 'no softbo/run_trial'
     for what, trial_id, v, a, expect in BAD_REQUESTS:
-        future = client.call_async(RunTrial.Request(trial_id=trial_id, velocity_mm_s=v,
-                                                    acceleration_mm_s2=a))
+        future = client.call_async(
+            RunTrial.Request(trial_id=trial_id, velocity_mm_s=v, acceleration_mm_s2=a)
+        )
         rclpy.spin_until_future_complete(node, future, timeout_sec=30.0)
         r = future.result()
-        print(json.dumps({'what': what, 'expect': expect, 'answered': r is not None,
-                          'success': bool(r and r.success), 'status': r.status if r else None,
-                          'moved': bool(r and r.moved), 'message': r.message if r else '',
-                          't_op_measured_s': repr(r.t_op_measured_s) if r else ''}), flush=True)
+        print(
+            json.dumps(
+                {
+                    'what': what,
+                    'expect': expect,
+                    'answered': r is not None,
+                    'success': bool(r and r.success),
+                    'status': r.status if r else None,
+                    'moved': bool(r and r.moved),
+                    'message': r.message if r else '',
+                    't_op_measured_s': repr(r.t_op_measured_s) if r else '',
+                }
+            ),
+            flush=True,
+        )
     print('requests done', flush=True)
 
 
 def flood(node, n, rng, subscribers):
-    events = node.create_publisher(MotionEvent, interfaces.MOTION_EVENT_TOPIC,
-                                   interfaces.MOTION_EVENT_QOS.to_rclpy())
-    settled = node.create_publisher(Settled, interfaces.SETTLED_TOPIC,
-                                    interfaces.SETTLED_QOS.to_rclpy())
-    energy = node.create_publisher(VibrationEnergy, interfaces.ENERGY_TOPIC,
-                                   interfaces.ENERGY_QOS.to_rclpy())
+    events = node.create_publisher(
+        MotionEvent, interfaces.MOTION_EVENT_TOPIC, interfaces.MOTION_EVENT_QOS.to_rclpy()
+    )
+    settled = node.create_publisher(
+        Settled, interfaces.SETTLED_TOPIC, interfaces.SETTLED_QOS.to_rclpy()
+    )
+    energy = node.create_publisher(
+        VibrationEnergy, interfaces.ENERGY_TOPIC, interfaces.ENERGY_QOS.to_rclpy()
+    )
     # The writers themselves matched their readers (driver and camera): from then on reliable
     # samples reach them, so no sleep is needed.
     deadline = time.monotonic() + 20.0
-    while (events.get_subscription_count() < subscribers or settled.get_subscription_count() < 1) \
-            and time.monotonic() < deadline:
+    while (
+        events.get_subscription_count() < subscribers or settled.get_subscription_count() < 1
+    ) and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     junk = [NAN, INF, -INF, 1e308, -1.0, 0.0]
     t0 = time.monotonic()
     for i in range(n):
-        phase = (MotionEvent.PHASE_ARRIVED if i % 2 else
-                 int(rng.choice([MotionEvent.PHASE_ABORTED, MotionEvent.PHASE_STARTED,
-                                 MotionEvent.PHASE_HOME, 7, 255])))
-        e = MotionEvent(trial_id=int(rng.integers(1, 2**63)), phase=phase,
-                        reason='x' * int(rng.integers(0, 2000)) if i % 17 == 0 else '')
+        phase = (
+            MotionEvent.PHASE_ARRIVED
+            if i % 2
+            else int(
+                rng.choice(
+                    [
+                        MotionEvent.PHASE_ABORTED,
+                        MotionEvent.PHASE_STARTED,
+                        MotionEvent.PHASE_HOME,
+                        7,
+                        255,
+                    ]
+                )
+            )
+        )
+        e = MotionEvent(
+            trial_id=int(rng.integers(1, 2**63)),
+            phase=phase,
+            reason='x' * int(rng.integers(0, 2000)) if i % 17 == 0 else '',
+        )
         _stamp(e.stamp, rng)
         events.publish(e)
         if i % 4 == 0:
-            s = Settled(trial_id=int(rng.integers(1, 2**63)), t_vib_s=float(rng.choice(junk)),
-                        energy=float(rng.choice(junk)), energy_threshold=float(rng.choice(junk)),
-                        timed_out=bool(i % 8), frames_used=int(rng.integers(0, 2**32)),
-                        reason='junk')
+            s = Settled(
+                trial_id=int(rng.integers(1, 2**63)),
+                t_vib_s=float(rng.choice(junk)),
+                energy=float(rng.choice(junk)),
+                energy_threshold=float(rng.choice(junk)),
+                timed_out=bool(i % 8),
+                frames_used=int(rng.integers(0, 2**32)),
+                reason='junk',
+            )
             _stamp(s.stamp, rng)
             settled.publish(s)
-            v = VibrationEnergy(trial_id=int(rng.integers(0, 2**63)),
-                                energy=float(rng.choice(junk)),
-                                frame_index=int(rng.integers(0, 2**63)),
-                                time_since_arrival_s=float(rng.choice(junk)))
+            v = VibrationEnergy(
+                trial_id=int(rng.integers(0, 2**63)),
+                energy=float(rng.choice(junk)),
+                frame_index=int(rng.integers(0, 2**63)),
+                time_since_arrival_s=float(rng.choice(junk)),
+            )
             _stamp(v.header.stamp, rng)
             energy.publish(v)
         if i % 200 == 0:
@@ -105,6 +145,7 @@ def flood(node, n, rng, subscribers):
     print(f'flood done {time.monotonic() - t0:.2f}', flush=True)
     # every reliable sample acknowledged by its readers before the publishers go away
     from rclpy.duration import Duration
+
     for pub in (events, settled, energy):
         pub.wait_for_all_acked(Duration(seconds=10))
 
@@ -114,8 +155,12 @@ def main():
     ap.add_argument('what', choices=['requests', 'flood'])
     ap.add_argument('--n', type=int, default=4000)
     ap.add_argument('--seed', type=int, default=0)
-    ap.add_argument('--subscribers', type=int, default=2,
-                    help='readers of softbo/motion_event to be matched before the flood')
+    ap.add_argument(
+        '--subscribers',
+        type=int,
+        default=2,
+        help='readers of softbo/motion_event to be matched before the flood',
+    )
     args = ap.parse_args()
     rclpy.init()
     node = Node('hostile')

@@ -1,6 +1,7 @@
 """docs/faults.md names, for every fault, the test that shows it: each `file::test` it names
 is a test function in that file (a renamed or removed test shows up here, not in a reader's
 trust)."""
+
 import os
 import re
 

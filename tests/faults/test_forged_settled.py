@@ -3,13 +3,20 @@ and answers its ARRIVED with a forged Settled (the right trial id, t_vib -1.5 s,
 before the camera does. The simulated lab (driver, camera, optimize, each its own process):
 neither value is ever recorded; each forged attempt is failed and retried with a fresh id,
 and the campaign reaches its cap with the camera's own measurements only."""
+
 import math
 import os
 
 import pytest
-
-from fault_graph import (HERE, assert_records_are_the_printed_lines, node_args, progress,
-                         records, sim_params, write_params)
+from fault_graph import (
+    HERE,
+    assert_records_are_the_printed_lines,
+    node_args,
+    progress,
+    records,
+    sim_params,
+    write_params,
+)
 
 FORGER = os.path.join(HERE, 'forger.py')
 MAX_TRIALS = 4
@@ -20,22 +27,33 @@ pytestmark = pytest.mark.slow
 def test_a_forged_settled_from_another_node_is_never_recorded(tmp_path, spawn, python_exe):
     params = sim_params(tmp_path / 'params.yaml')
     bag = str(tmp_path / 'campaign')
-    mine = write_params(tmp_path / 'optimize.yaml', {'optimize': {
-        'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}})
+    mine = write_params(
+        tmp_path / 'optimize.yaml',
+        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}},
+    )
     camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
     driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
     assert camera.wait_for_output('camera ready', 30), camera.output()
     assert driver.wait_for_output('driver ready', 60), driver.output()
     # the 2nd and the 4th motions: trial n=2's first attempt, then (after its retry, the 3rd
     # motion) trial n=3's first attempt
-    forger = spawn([python_exe, FORGER, '--forge', '2,4',
-                    '--t-vib-s=' + ','.join(repr(v) for v in FORGED_VALUES_S)], name='forger')
+    forger = spawn(
+        [
+            python_exe,
+            FORGER,
+            '--forge',
+            '2,4',
+            '--t-vib-s=' + ','.join(repr(v) for v in FORGED_VALUES_S),
+        ],
+        name='forger',
+    )
     assert forger.wait_for_output('forger ready', 30), forger.output()
-    opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, mine),
-                name='optimize')
+    opt = spawn(
+        node_args('softbo_optimizer', 'optimize', 'optimize', params, mine), name='optimize'
+    )
     assert opt.wait(240) == 0, opt.output() + driver.output()[-3000:]
     forged = [ln for ln in forger.output().splitlines() if ln.startswith('{')]
-    assert len(forged) == 2, forger.output()    # both forgeries reached the driver's graph
+    assert len(forged) == 2, forger.output()  # both forgeries reached the driver's graph
     recs = records(bag)
     assert_records_are_the_printed_lines(recs, progress(opt.output()))
     assert [r.n for r in recs] == list(range(1, MAX_TRIALS + 1))

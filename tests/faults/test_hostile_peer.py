@@ -2,13 +2,21 @@
 controller) and the real camera node: every bad RunTrial is refused with the broken limit,
 nothing is sent to the robot, floods of junk MotionEvents, Settled and VibrationEnergy crash
 nothing, and a valid trial afterwards still runs."""
+
 import json
 import signal
 
 import pytest
-
-from fault_graph import (HOSTILE, RT, SETTLED_PEER, Caller, driver_args, executable,
-                         start_fake, write_params)
+from fault_graph import (
+    HOSTILE,
+    RT,
+    SETTLED_PEER,
+    Caller,
+    driver_args,
+    executable,
+    start_fake,
+    write_params,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -16,13 +24,24 @@ FLOOD = 4000
 
 
 def test_hostile_requests_are_refused_floods_crash_nothing_and_a_valid_trial_still_runs(
-        tmp_path, spawn, python_exe, ros_context, free_port):
+    tmp_path, spawn, python_exe, ros_context, free_port
+):
     fake = start_fake(spawn)
     driver = spawn(driver_args(fake, free_port), name='driver')
-    camera_params = write_params(tmp_path / 'camera.yaml', {'camera': {
-        'frame_watchdog_s': 2.0, 'settle_timeout_s': 5.0}})
-    camera = spawn([executable('softbo_camera', 'camera'), '--ros-args', '-r', '__node:=camera',
-                    '--params-file', camera_params], name='camera')
+    camera_params = write_params(
+        tmp_path / 'camera.yaml', {'camera': {'frame_watchdog_s': 2.0, 'settle_timeout_s': 5.0}}
+    )
+    camera = spawn(
+        [
+            executable('softbo_camera', 'camera'),
+            '--ros-args',
+            '-r',
+            '__node:=camera',
+            '--params-file',
+            camera_params,
+        ],
+        name='camera',
+    )
     assert driver.wait_for_output('driver ready', 60), driver.output()
     assert camera.wait_for_output('camera ready', 30), camera.output()
 
@@ -43,7 +62,7 @@ def test_hostile_requests_are_refused_floods_crash_nothing_and_a_valid_trial_sti
     flood = spawn([python_exe, HOSTILE, 'flood', '--n', str(FLOOD)], name='hostile_flood')
     assert flood.wait(90) == 0, flood.output()
     seconds = float(flood.output().split('flood done ')[1].split()[0])
-    assert seconds < 15.0, flood.output()   # thousands of messages in a few seconds
+    assert seconds < 15.0, flood.output()  # thousands of messages in a few seconds
     for proc in (fake.proc, driver):
         assert proc.proc.poll() is None, proc.output()[-3000:]
         assert 'Traceback' not in proc.output(), proc.output()[-3000:]
@@ -66,7 +85,9 @@ def test_hostile_requests_are_refused_floods_crash_nothing_and_a_valid_trial_sti
     assert r.status == RT.STATUS_OK and r.moved, (r.message, driver.output()[-3000:])
     assert r.t_vib_s == 0.7
     programs = fake.programs()
-    assert any(p['accepted'] and p.get('trial_id') == 424242 and p.get('outcome') == 'done'
-               for p in programs), programs
+    assert any(
+        p['accepted'] and p.get('trial_id') == 424242 and p.get('outcome') == 'done'
+        for p in programs
+    ), programs
     for proc in (fake.proc, driver):
         assert proc.proc.poll() is None, proc.output()[-3000:]

@@ -3,34 +3,54 @@ and restarted on its bag: the campaign resumes, no completed trial is lost, the 
 STATUS_BUSY with the orphaned trial pauses it (no failed attempt), no trial id is used twice,
 and the decisions after the resume are those of an uninterrupted run given the recorded
 results (`replay --offline`)."""
+
 import os
 import re
 import signal
 
 import pytest
-
-from fault_graph import (PHASE_ARRIVED, MotionWatch, assert_records_are_the_printed_lines,
-                         check_bag_dir, executable, node_args, progress, records, sim_params,
-                         write_params)
+from fault_graph import (
+    PHASE_ARRIVED,
+    MotionWatch,
+    assert_records_are_the_printed_lines,
+    check_bag_dir,
+    executable,
+    node_args,
+    progress,
+    records,
+    sim_params,
+    write_params,
+)
 
 pytestmark = pytest.mark.slow
 
 MAX_TRIALS = 4
-KILLED_IN = 2      # n of the trial in progress when the optimiser is killed
+KILLED_IN = 2  # n of the trial in progress when the optimiser is killed
 
 
 def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
-        tmp_path, spawn, ros_context):
+    tmp_path, spawn, ros_context
+):
     # Real time (real_time_factor 1) and a 3 s hold at P_S: the orphaned trial keeps the
     # driver busy for a few seconds after the kill, long enough for the resumed optimiser
     # to meet it.
-    params = sim_params(tmp_path / 'params.yaml', driver={
-        'mujoco.real_time_factor': 1.0, 'home_settle_s': 3.0, 'settle_wait_timeout_s': 40.0})
+    params = sim_params(
+        tmp_path / 'params.yaml',
+        driver={
+            'mujoco.real_time_factor': 1.0,
+            'home_settle_s': 3.0,
+            'settle_wait_timeout_s': 40.0,
+        },
+    )
     bag = str(tmp_path / 'campaign')
-    first = write_params(tmp_path / 'first.yaml', {'optimize': {
-        'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 5}})
-    again = write_params(tmp_path / 'again.yaml', {'optimize': {
-        'resume_bag': bag, 'max_trials': MAX_TRIALS, 'seed': 5}})
+    first = write_params(
+        tmp_path / 'first.yaml',
+        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 5}},
+    )
+    again = write_params(
+        tmp_path / 'again.yaml',
+        {'optimize': {'resume_bag': bag, 'max_trials': MAX_TRIALS, 'seed': 5}},
+    )
     watch = MotionWatch(ros_context)
     try:
         camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
@@ -38,8 +58,9 @@ def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
         assert camera.wait_for_output('camera ready', 30), camera.output()
         assert driver.wait_for_output('driver ready', 60), driver.output()
         assert watch.matched(), 'the watch never matched the driver'
-        opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, first),
-                    name='optimize')
+        opt = spawn(
+            node_args('softbo_optimizer', 'optimize', 'optimize', params, first), name='optimize'
+        )
         orphan_id = watch.wait_for_trial(KILLED_IN, PHASE_ARRIVED, 90)
         assert orphan_id, opt.output() + driver.output()
         opt.signal_group(signal.SIGKILL)
@@ -49,8 +70,9 @@ def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
         # every trial it printed (printing comes after the fsync) is in the bag already
         assert_records_are_the_printed_lines(records(bag), printed)
 
-        resumed = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, again),
-                        name='resumed')
+        resumed = spawn(
+            node_args('softbo_optimizer', 'optimize', 'optimize', params, again), name='resumed'
+        )
         assert resumed.wait(120) == 0, resumed.output() + driver.output()[-3000:]
     finally:
         watch.close()
@@ -64,8 +86,11 @@ def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
     # The orphaned trial made the driver answer STATUS_BUSY (seed 5: for about 26 s of its
     # settle, return and hold, while the resumed optimiser needs a few s to start): that paused
     # the campaign, it cost no attempt.
-    assert re.search(rf'campaign paused before trial n={KILLED_IN}: .*Waiting for it to finish '
-                     r'that trial; .*\(status BUSY\)\.', out), out
+    assert re.search(
+        rf'campaign paused before trial n={KILLED_IN}: .*Waiting for it to finish '
+        r'that trial; .*\(status BUSY\)\.',
+        out,
+    ), out
     assert f'campaign resumed: the driver accepted trial n={KILLED_IN}' in out, out
     recs = records(bag)
     assert_records_are_the_printed_lines(recs, printed + continued)

@@ -6,15 +6,22 @@ progress is lost (no Settled in time) and retried; the campaign must go on by it
 the camera is back, within a bounded time, with the camera's own measurements only; the
 driver must not call the camera a forger (the old code refused every trial for good with
 "untrusted node(s) ['_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_'] ... stop them")."""
+
 import math
 import signal
 import time
 
 import pytest
-
-from fault_graph import (PHASE_ARRIVED, MotionWatch,
-                         assert_records_are_the_printed_lines, node_args, progress, records,
-                         sim_params, write_params)
+from fault_graph import (
+    PHASE_ARRIVED,
+    MotionWatch,
+    assert_records_are_the_printed_lines,
+    node_args,
+    progress,
+    records,
+    sim_params,
+    write_params,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -38,15 +45,18 @@ def watch(ros_context):
 def test_a_camera_paused_20_s_mid_trial_lets_the_campaign_go_on(tmp_path, spawn, watch):
     params = sim_params(tmp_path / 'params.yaml')
     bag = str(tmp_path / 'campaign')
-    mine = write_params(tmp_path / 'optimize.yaml', {'optimize': {
-        'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}})
+    mine = write_params(
+        tmp_path / 'optimize.yaml',
+        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}},
+    )
     camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
     driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
     assert camera.wait_for_output('camera ready', 30), camera.output()
     assert driver.wait_for_output('driver ready', 60), driver.output()
     assert watch.matched(1), driver.output()
-    opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, mine),
-                name='optimize')
+    opt = spawn(
+        node_args('softbo_optimizer', 'optimize', 'optimize', params, mine), name='optimize'
+    )
     victim = watch.wait_for_trial(VICTIM_TRIAL, PHASE_ARRIVED, 120)
     assert victim, opt.output()
     camera.signal_group(signal.SIGSTOP)
@@ -55,15 +65,20 @@ def test_a_camera_paused_20_s_mid_trial_lets_the_campaign_go_on(tmp_path, spawn,
     finally:
         camera.signal_group(signal.SIGCONT)
     resumed_at = time.monotonic()
+
     # the next motion comes by itself, within a bounded time
     def next_motion():
         ids = watch.started_ids()
         return len(ids) > ids.index(victim) + 1
+
     deadline = resumed_at + BACK_WITHIN_S
     while not next_motion() and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert next_motion(), (f'no motion within {BACK_WITHIN_S:g} s of SIGCONT\n' + opt.output()
-                           + driver.output()[-3000:])
+    assert next_motion(), (
+        f'no motion within {BACK_WITHIN_S:g} s of SIGCONT\n'
+        + opt.output()
+        + driver.output()[-3000:]
+    )
     print(f'the next motion started {time.monotonic() - resumed_at:.1f} s after SIGCONT')
     assert opt.wait(240) == 0, opt.output() + driver.output()[-3000:]
     recs = records(bag)

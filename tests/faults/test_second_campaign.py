@@ -2,10 +2,16 @@
 camera (the README's start-them-one-by-one flow). Each campaign has its own bag; both reach
 their cap with every trial ok at the first attempt, and no trial id of the second campaign is
 one of the first's (a camera that remembers finished ids would otherwise ignore its ARRIVEDs)."""
-import pytest
 
-from fault_graph import (assert_records_are_the_printed_lines, node_args, progress, records,
-                         sim_params, write_params)
+import pytest
+from fault_graph import (
+    assert_records_are_the_printed_lines,
+    node_args,
+    progress,
+    records,
+    sim_params,
+    write_params,
+)
 
 MAX_TRIALS = 3
 pytestmark = pytest.mark.slow
@@ -21,21 +27,26 @@ def test_a_second_campaign_against_the_same_driver_and_camera_runs_clean(tmp_pat
     for k in (1, 2):
         bag = str(tmp_path / f'campaign{k}')
         # the same seed: the same settings in the same order, so only the ids can differ
-        mine = write_params(tmp_path / f'optimize{k}.yaml', {'optimize': {
-            'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 2}})
-        opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params, mine),
-                    name=f'optimize{k}')
+        mine = write_params(
+            tmp_path / f'optimize{k}.yaml',
+            {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 2}},
+        )
+        opt = spawn(
+            node_args('softbo_optimizer', 'optimize', 'optimize', params, mine), name=f'optimize{k}'
+        )
         assert opt.wait(180) == 0, opt.output() + driver.output()[-3000:]
         recs = records(bag)
         assert_records_are_the_printed_lines(recs, progress(opt.output()))
         assert [(r.n, r.status, r.attempts) for r in recs] == [
-            (n, 0, 1) for n in range(1, MAX_TRIALS + 1)], (opt.output(), driver.output()[-3000:])
+            (n, 0, 1) for n in range(1, MAX_TRIALS + 1)
+        ], (opt.output(), driver.output()[-3000:])
         campaigns.append(recs)
     first, second = campaigns
     assert not {r.trial_id for r in first} & {r.trial_id for r in second}
     # the same decisions (same seed) on the same long-running lab
     assert [(r.velocity_mm_s, r.acceleration_mm_s2) for r in first] == [
-        (r.velocity_mm_s, r.acceleration_mm_s2) for r in second]
+        (r.velocity_mm_s, r.acceleration_mm_s2) for r in second
+    ]
     assert first[0].campaign_id and second[0].campaign_id != first[0].campaign_id
     for proc in (camera, driver):
         assert proc.proc.poll() is None and 'Traceback' not in proc.output(), proc.output()

@@ -1,41 +1,51 @@
 """The motion space: shapers, motion files, exact timing and validation of shaped moves."""
+
 import json
-import math
 
 import numpy as np
 import pytest
 
 from softbo_ur5_driver.geometry import Trajectory, UPath
-from softbo_ur5_driver.motion import (MotionError, MotionLimits, MotionSpec, ShapedTrajectory, convolve,
-                                      loads, make_shaper, motion_t_op_s, validate_motion)
-from softbo_ur5_driver.motion import dumps, from_dict
+from softbo_ur5_driver.motion import (
+    MotionError,
+    MotionLimits,
+    MotionSpec,
+    ShapedTrajectory,
+    convolve,
+    dumps,
+    from_dict,
+    loads,
+    make_shaper,
+    motion_t_op_s,
+    validate_motion,
+)
 from softbo_ur5_driver.validation import Limits, RequestRejected, validate_request
 
 PATH = UPath()
 LIMITS = Limits()
-ZVD = MotionSpec.with_shapers(900, 3700, ("zvd", 2.85, 0.011))
-TWO = MotionSpec.with_shapers(1000, 4000, ("zvd", 2.85, 0.011), ("zvd", 15.2, 0.07))
+ZVD = MotionSpec.with_shapers(900, 3700, ('zvd', 2.85, 0.011))
+TWO = MotionSpec.with_shapers(1000, 4000, ('zvd', 2.85, 0.011), ('zvd', 15.2, 0.07))
 
 
-@pytest.mark.parametrize("name", ["zv", "zvd", "zvdd", "ei"])
+@pytest.mark.parametrize('name', ['zv', 'zvd', 'zvdd', 'ei'])
 def test_shaper_amplitudes_are_positive_sum_to_one_and_cancel_the_tuned_mode(name):
     s = make_shaper(name, 2.85, 0.011)
     assert all(a > 0 for a in s.amplitudes)
     assert sum(s.amplitudes) == pytest.approx(1.0, abs=1e-12)
     assert s.times_s[0] == 0.0 and s.duration_s == pytest.approx((len(s.times_s) - 1) * 0.5 / 2.85)
-    assert s.residual(2.85, 0.011) < (0.06 if name == "ei" else 1e-9)
+    assert s.residual(2.85, 0.011) < (0.06 if name == 'ei' else 1e-9)
     assert s.residual(0.8, 0.011) > 0.7  # a slow mode is hardly touched (low-pass)
 
 
 def test_zvd_is_robust_to_a_ten_percent_frequency_error_and_zv_is_not():
-    zv, zvd = make_shaper("zv", 2.85, 0.011), make_shaper("zvd", 2.85, 0.011)
+    zv, zvd = make_shaper('zv', 2.85, 0.011), make_shaper('zvd', 2.85, 0.011)
     for f in (2.85 * 0.9, 2.85 * 1.1):
         assert zvd.residual(f, 0.011) < 0.03
         assert zv.residual(f, 0.011) > 0.14
 
 
 def test_the_convolution_of_two_shapers_cancels_both_modes_and_adds_their_lengths():
-    a, b = make_shaper("zvd", 2.85, 0.011), make_shaper("zv", 15.2, 0.07)
+    a, b = make_shaper('zvd', 2.85, 0.011), make_shaper('zv', 15.2, 0.07)
     c = convolve(a, b)
     assert len(c.amplitudes) == 6 and sum(c.amplitudes) == pytest.approx(1.0)
     assert c.duration_s == pytest.approx(a.duration_s + b.duration_s)
@@ -48,24 +58,38 @@ def test_a_motion_file_round_trips_and_the_plain_family_has_no_shaper_fields():
     assert loads(dumps(TWO)) == TWO
     plain = MotionSpec.plain(700, 2100)
     d = json.loads(dumps(plain))
-    assert d == {"schema": "softbo.motion", "version": 1, "family": "trapezoid",
-                 "velocity_mm_s": 700.0, "acceleration_mm_s2": 2100.0}
+    assert d == {
+        'schema': 'softbo.motion',
+        'version': 1,
+        'family': 'trapezoid',
+        'velocity_mm_s': 700.0,
+        'acceleration_mm_s2': 2100.0,
+    }
     assert from_dict(d) == plain
 
 
-@pytest.mark.parametrize("change,fragment", [
-    ({"schema": "other"}, "not a motion file"),
-    ({"version": 2}, "version 2 is not supported"),
-    ({"version": True}, "version True"),
-    ({"family": "bang"}, "unknown motion family 'bang'"),
-    ({"extra": 1}, "unknown key(s) ['extra']"),
-    ({"velocity_mm_s": "fast"}, "velocity_mm_s must be a number"),
-    ({"shapers": [{"type": "zvd", "frequency_hz": float("nan"), "damping_ratio": 0.0}]}, "must be finite"),
-    ({"shapers": [{"type": "zx", "frequency_hz": 2.0, "damping_ratio": 0.0}]}, "unknown shaper type 'zx'"),
-    ({"shapers": [{"type": "zv", "frequency_hz": 2.0}]}, "exactly the keys"),
-    ({"shapers": []}, "needs 1 to 3 shapers"),
-    ({"shapers": {"type": "zv"}}, "must be a list"),
-])
+@pytest.mark.parametrize(
+    'change,fragment',
+    [
+        ({'schema': 'other'}, 'not a motion file'),
+        ({'version': 2}, 'version 2 is not supported'),
+        ({'version': True}, 'version True'),
+        ({'family': 'bang'}, "unknown motion family 'bang'"),
+        ({'extra': 1}, "unknown key(s) ['extra']"),
+        ({'velocity_mm_s': 'fast'}, 'velocity_mm_s must be a number'),
+        (
+            {'shapers': [{'type': 'zvd', 'frequency_hz': float('nan'), 'damping_ratio': 0.0}]},
+            'must be finite',
+        ),
+        (
+            {'shapers': [{'type': 'zx', 'frequency_hz': 2.0, 'damping_ratio': 0.0}]},
+            "unknown shaper type 'zx'",
+        ),
+        ({'shapers': [{'type': 'zv', 'frequency_hz': 2.0}]}, 'exactly the keys'),
+        ({'shapers': []}, 'needs 1 to 3 shapers'),
+        ({'shapers': {'type': 'zv'}}, 'must be a list'),
+    ],
+)
 def test_bad_motion_files_are_refused_with_what_is_allowed(change, fragment):
     d = ZVD.to_dict()
     d.update(change)
@@ -76,15 +100,15 @@ def test_bad_motion_files_are_refused_with_what_is_allowed(change, fragment):
 
 def test_missing_fields_and_a_shaper_on_the_plain_family_are_refused():
     d = ZVD.to_dict()
-    del d["shapers"]
-    with pytest.raises(MotionError, match="lacks"):
+    del d['shapers']
+    with pytest.raises(MotionError, match='lacks'):
         from_dict(d)
     plain = MotionSpec.plain(700, 2100).to_dict()
-    plain["shapers"] = ZVD.to_dict()["shapers"]
-    with pytest.raises(MotionError, match="unknown key"):
+    plain['shapers'] = ZVD.to_dict()['shapers']
+    with pytest.raises(MotionError, match='unknown key'):
         from_dict(plain)
-    with pytest.raises(MotionError, match="has no shapers"):
-        MotionSpec("trapezoid", 700, 2100, ZVD.shapers)
+    with pytest.raises(MotionError, match='has no shapers'):
+        MotionSpec('trapezoid', 700, 2100, ZVD.shapers)
 
 
 def test_the_plain_family_validates_to_exactly_the_papers_trajectory():
@@ -110,7 +134,9 @@ def test_shaped_path_is_the_weighted_sum_of_delayed_plain_moves():
     traj = ShapedTrajectory(Trajectory.u_path(PATH, 1000, 4000), TWO.shaper())
     s = traj.shaper
     for t in np.linspace(0.0, traj.t_op_s, 37):
-        want = sum(a * traj.plain.position_mm(t - d) for a, d in zip(s.amplitudes, s.times_s))
+        want = sum(
+            a * traj.plain.position_mm(t - d) for a, d in zip(s.amplitudes, s.times_s, strict=False)
+        )
         np.testing.assert_allclose(traj.position_mm(t), want, atol=1e-9)
 
 
@@ -131,18 +157,26 @@ def test_corner_cut_is_bounded_and_checked():
     traj = validate_motion(1, ZVD, PATH, LIMITS)
     cut = traj.corner_cut_mm()
     assert 5.0 < cut < 20.0  # it does blend the corners, by centimetres at most
-    with pytest.raises(RequestRejected, match="cuts a corner of the U by"):
+    with pytest.raises(RequestRejected, match='cuts a corner of the U by'):
         validate_motion(1, ZVD, PATH, LIMITS, MotionLimits(max_corner_cut_mm=cut - 1.0))
 
 
-@pytest.mark.parametrize("spec,fragment", [
-    (MotionSpec.with_shapers(900, 3700, ("zvd", 0.1, 0.01)), "shapers[0].frequency_hz=0.1 is outside [0.5, 40]"),
-    (MotionSpec.with_shapers(900, 3700, ("zv", 2.85, 0.0), ("zvd", 15, 0.5)),
-     "shapers[1].damping_ratio=0.5 is outside [0, 0.3]"),
-    (MotionSpec.with_shapers(900, 3700, ("zvdd", 0.9, 0.0)), "max_shaper_duration_s=1.5"),
-    (MotionSpec.with_shapers(1200, 3700, ("zv", 2.85, 0.01)), "max_velocity_mm_s"),
-    (MotionSpec.with_shapers(900, -1, ("zv", 2.85, 0.01)), "acceleration_mm_s2=-1 is outside"),
-])
+@pytest.mark.parametrize(
+    'spec,fragment',
+    [
+        (
+            MotionSpec.with_shapers(900, 3700, ('zvd', 0.1, 0.01)),
+            'shapers[0].frequency_hz=0.1 is outside [0.5, 40]',
+        ),
+        (
+            MotionSpec.with_shapers(900, 3700, ('zv', 2.85, 0.0), ('zvd', 15, 0.5)),
+            'shapers[1].damping_ratio=0.5 is outside [0, 0.3]',
+        ),
+        (MotionSpec.with_shapers(900, 3700, ('zvdd', 0.9, 0.0)), 'max_shaper_duration_s=1.5'),
+        (MotionSpec.with_shapers(1200, 3700, ('zv', 2.85, 0.01)), 'max_velocity_mm_s'),
+        (MotionSpec.with_shapers(900, -1, ('zv', 2.85, 0.01)), 'acceleration_mm_s2=-1 is outside'),
+    ],
+)
 def test_bad_shaped_motions_are_rejected_with_the_limit(spec, fragment):
     with pytest.raises(RequestRejected) as err:
         validate_motion(1, spec, PATH, LIMITS)
@@ -154,5 +188,5 @@ def test_a_shaped_path_outside_the_workspace_is_rejected():
     # blend (convex), so the check must accept it; a lower ceiling then rejects the corner
     path = UPath(p_s_mm=(250.0, -400.0, 150.0), d1_mm=200.0, d2_mm=500.0)
     validate_motion(1, ZVD, path, Limits(workspace_max_mm=(800.0, 800.0, 350.0)))
-    with pytest.raises(RequestRejected, match="outside the workspace"):
+    with pytest.raises(RequestRejected, match='outside the workspace'):
         validate_motion(1, ZVD, path, Limits(workspace_max_mm=(800.0, 800.0, 349.0)))

@@ -1,4 +1,5 @@
 """The BoTorch comparator (benchmark only): runs when botorch is installed, explains itself when not."""
+
 import os
 import subprocess
 import sys
@@ -7,17 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from softbo_optimizer.core.comparators.botorch_qlognei import INSTALL_HINT, available
 from softbo_optimizer.benchmark.landscape import Landscape
+from softbo_optimizer.core.comparators.botorch_qlognei import INSTALL_HINT, available
 from softbo_optimizer.core.methods import BENCHMARK_ONLY, METHODS, make_optimizer
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _campaign(seed, budget, peek=False):
-    land = Landscape.shipped("mujoco_world")
+    land = Landscape.shipped('mujoco_world')
     rng = np.random.default_rng(seed)
-    opt = make_optimizer("botorch_qlognei", land.domain, seed, budget_trials=budget)
+    opt = make_optimizer('botorch_qlognei', land.domain, seed, budget_trials=budget)
     asked = []
     while not opt.done:
         s = opt.ask()
@@ -30,37 +31,67 @@ def _campaign(seed, budget, peek=False):
 
 
 def test_a_campaign_cannot_choose_it():
-    assert "botorch_qlognei" in BENCHMARK_ONLY and "botorch_qlognei" not in METHODS
+    assert 'botorch_qlognei' in BENCHMARK_ONLY and 'botorch_qlognei' not in METHODS
 
 
-@pytest.mark.skipif(not available(), reason="botorch/torch not installed (optional: "
-                    "pip install -r requirements-botorch.txt); the comparator test needs them")
+@pytest.mark.skipif(
+    not available(),
+    reason='botorch/torch not installed (optional: '
+    'pip install -r requirements-botorch.txt); the comparator test needs them',
+)
 def test_comparator_finds_a_good_setting_and_repeats_exactly():
     land, opt, asked = _campaign(5, 24)
-    assert opt.n_told == 24 and opt.stop_reason.startswith("trial budget (24)")
-    assert len(set(asked[:12])) == 12                     # the space-filling start
+    assert opt.n_told == 24 and opt.stop_reason.startswith('trial budget (24)')
+    assert len(set(asked[:12])) == 12  # the space-filling start
     b = land.domain.index_of(opt.best().setting)
-    assert land.mean_s[b] - land.mean_s.min() < 0.5       # the grid spans ~3-10 s
+    assert land.mean_s[b] - land.mean_s.min() < 0.5  # the grid spans ~3-10 s
     # Same seed, same decisions; reading best() mid-run (the anytime table does) changes nothing.
     assert _campaign(5, 24, peek=True)[2] == asked
 
 
-@pytest.mark.skipif(available(), reason="botorch is installed here: the refusal is for its absence")
+@pytest.mark.skipif(available(), reason='botorch is installed here: the refusal is for its absence')
 def test_benchmark_says_how_to_enable_it_when_absent(tmp_path):
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "benchmark"), "--methods",
-                        "botorch_qlognei", "--experiments", "2", "--out", str(tmp_path)],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "requirements-botorch.txt" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / 'scripts' / 'benchmark'),
+            '--methods',
+            'botorch_qlognei',
+            '--experiments',
+            '2',
+            '--out',
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (
+        r.returncode != 0 and 'requirements-botorch.txt' in r.stderr and 'Traceback' not in r.stderr
+    )
 
 
 def test_benchmark_refusal_when_torch_cannot_be_imported(tmp_path):
     # A torch that fails to import, first on the path: the state of a machine without it.
-    (tmp_path / "torch").mkdir()
-    (tmp_path / "torch" / "__init__.py").write_text("raise ImportError('No module named torch')\n")
-    env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "benchmark"), "--methods",
-                        "proposed,botorch_qlognei", "--experiments", "2", "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True, timeout=120, env=env)
-    assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert INSTALL_HINT.split(":")[0] in r.stderr and "requirements-botorch.txt" in r.stderr
-    assert not (tmp_path / "o" / "table3.csv").exists()     # nothing ran before the refusal
+    (tmp_path / 'torch').mkdir()
+    (tmp_path / 'torch' / '__init__.py').write_text("raise ImportError('No module named torch')\n")
+    env = {**os.environ, 'PYTHONPATH': f'{tmp_path}{os.pathsep}{os.environ.get("PYTHONPATH", "")}'}
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / 'scripts' / 'benchmark'),
+            '--methods',
+            'proposed,botorch_qlognei',
+            '--experiments',
+            '2',
+            '--out',
+            str(tmp_path / 'o'),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert r.returncode != 0 and 'Traceback' not in r.stderr
+    assert INSTALL_HINT.split(':')[0] in r.stderr and 'requirements-botorch.txt' in r.stderr
+    assert not (tmp_path / 'o' / 'table3.csv').exists()  # nothing ran before the refusal

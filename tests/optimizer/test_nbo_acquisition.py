@@ -1,4 +1,5 @@
 """nbo's acquisition: knowledge gradient values and the space-filling start."""
+
 import numpy as np
 
 from softbo_optimizer.core.nbo.acquisition import knowledge_gradient, maximin_next
@@ -9,9 +10,9 @@ def test_kg_is_zero_where_a_trial_cannot_change_the_answer_and_prefers_uncertain
     cov = np.diag([1e-10, 0.04, 0.04, 0.04])
     tried = np.array([True, True, True, False])
     kg = knowledge_gradient(mean, cov, noise_var=0.01, tried=tried, candidates=np.arange(4))
-    assert kg[0] < 1e-6                      # known exactly: nothing to learn
-    assert kg[2] < 1e-6                      # hopeless: 25 S.D. behind
-    assert kg[1] > 1e-3 and kg[3] > kg[1]    # untried contender closer to the best gains most
+    assert kg[0] < 1e-6  # known exactly: nothing to learn
+    assert kg[2] < 1e-6  # hopeless: 25 S.D. behind
+    assert kg[1] > 1e-3 and kg[3] > kg[1]  # untried contender closer to the best gains most
     assert np.all(kg >= -1e-12)
 
 

@@ -1,4 +1,5 @@
 """nbo's GP: the MAP fit recovers a known noise level; gradient; per-setting effect; calibration."""
+
 import numpy as np
 import pytest
 from scipy.optimize import approx_fprime
@@ -8,7 +9,7 @@ from softbo_optimizer.core.nbo.features import features
 from softbo_optimizer.core.nbo.model import Data, Hyper, Posterior, fit, neg_log_posterior
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def x():
     return features(Domain.eq28())
 
@@ -21,7 +22,7 @@ def _trials(x, noise_sd_s, n, seed):
     return idx, f + noise_sd_s * rng.standard_normal(n)
 
 
-@pytest.mark.parametrize("noise_sd_s", [0.3, 1.0, 2.5])
+@pytest.mark.parametrize('noise_sd_s', [0.3, 1.0, 2.5])
 def test_fit_recovers_a_known_noise_level(x, noise_sd_s):
     idx, t = _trials(x, noise_sd_s, 150, seed=3)
     data = Data.from_trials(idx, t)
@@ -35,13 +36,15 @@ def test_grouping_keeps_the_within_setting_scatter():
     assert d.index.tolist() == [4, 7] and d.count.tolist() == [3, 1]
     assert d.scale_s == pytest.approx(3.5)
     assert d.mean[0] == pytest.approx(3.0 / 3.5)
-    assert d.ss[0] == pytest.approx(2.0 / 3.5 ** 2) and d.ss[1] == 0.0
+    assert d.ss[0] == pytest.approx(2.0 / 3.5**2) and d.ss[1] == 0.0
 
 
 def test_gradient_matches_finite_differences(x):
     idx, t = _trials(x, 1.0, 40, seed=0)
     data = Data.from_trials(idx, t)
-    theta = Hyper.default(x.shape[1], data) + np.random.default_rng(1).normal(0, 0.3, x.shape[1] + 4)
+    theta = Hyper.default(x.shape[1], data) + np.random.default_rng(1).normal(
+        0, 0.3, x.shape[1] + 4
+    )
     analytic = neg_log_posterior(theta, x, data)[1]
     numeric = approx_fprime(theta, lambda th: neg_log_posterior(th, x, data)[0], 1e-6)
     np.testing.assert_allclose(analytic, numeric, rtol=1e-3, atol=1e-3)
@@ -71,4 +74,3 @@ def test_calibration_factor_flags_a_model_surprised_by_its_data(x):
     stiff[dim] = np.log(0.01)
     assert Posterior(x, data, stiff).calibration_factor() > 3.0
     assert Posterior(x, data, fitted).calibration_factor() < 3.0
-

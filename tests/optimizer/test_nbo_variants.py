@@ -3,6 +3,7 @@
 The variants were nbo options until its state version 2; these tests came with them from the
 package's tests (selection phase, OCBA, recommend_kappa, the trend, per-setting noise).
 """
+
 import json
 import sys
 from pathlib import Path
@@ -11,11 +12,17 @@ import numpy as np
 import pytest
 from scipy.optimize import approx_fprime
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'scripts'))
 
 import nbo_variants  # noqa: E402
-from nbo_variant_model import (VariantPosterior, fit, neg_log_posterior, ocba_next,  # noqa: E402
-                               shrunk_noise_var)
+from nbo_variant_model import (
+    VariantPosterior,
+    fit,
+    neg_log_posterior,
+    ocba_next,  # noqa: E402
+    shrunk_noise_var,
+)
+
 from softbo_optimizer.benchmark.landscape import Landscape, landscape_path  # noqa: E402
 from softbo_optimizer.core.domain import Domain  # noqa: E402
 from softbo_optimizer.core.methods import load_optimizer, make_optimizer  # noqa: E402
@@ -24,9 +31,9 @@ from softbo_optimizer.core.nbo.model import Data, Hyper, Posterior  # noqa: E402
 from softbo_optimizer.core.nbo.model import fit as shipped_fit  # noqa: E402
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def world():
-    return Landscape.from_csv(landscape_path("mujoco_world"))
+    return Landscape.from_csv(landscape_path('mujoco_world'))
 
 
 def _trace(opt, land, steps, seed=4):
@@ -42,13 +49,13 @@ def _trace(opt, land, steps, seed=4):
 def test_with_no_variant_set_it_decides_exactly_as_the_shipped_nbo(world):
     # Past the 8 space-filling settings, so the model's fit and KG* decide (same seed, same
     # trials, the same decision values to the last digit).
-    shipped = make_optimizer("nbo", world.domain, seed=3)
+    shipped = make_optimizer('nbo', world.domain, seed=3)
     variant = nbo_variants.make(world.domain, seed=3)
     assert _trace(shipped, world, 12) == _trace(variant, world, 12)
-    assert json.dumps(shipped.state_dict()["extra"]) == json.dumps(variant.state_dict()["extra"])
-    lcb = _trace(nbo_variants.make(world.domain, seed=3, acquisition="lcb"), world, 12)
-    assert lcb[:8] == _trace(make_optimizer("nbo", world.domain, seed=3), world, 8)
-    assert lcb[8:] != _trace(make_optimizer("nbo", world.domain, seed=3), world, 12)[8:]
+    assert json.dumps(shipped.state_dict()['extra']) == json.dumps(variant.state_dict()['extra'])
+    lcb = _trace(nbo_variants.make(world.domain, seed=3, acquisition='lcb'), world, 12)
+    assert lcb[:8] == _trace(make_optimizer('nbo', world.domain, seed=3), world, 8)
+    assert lcb[8:] != _trace(make_optimizer('nbo', world.domain, seed=3), world, 12)[8:]
 
 
 def test_a_version1_round3_state_resumes_here_exactly_and_the_shipped_nbo_refuses_it(world):
@@ -59,13 +66,13 @@ def test_a_version1_round3_state_resumes_here_exactly_and_the_shipped_nbo_refuse
         opt.tell(s, world.sample(s, rng))
     # As round 3 saved it: no version, no known-motion-time options (they did not exist).
     state = json.loads(json.dumps(opt.state_dict()))
-    del state["version"]
-    for key in ("known_motion_time", "path_d1_mm", "path_d2_mm"):
-        del state["options"][key]
-    with pytest.raises(ValueError, match="linear_trend=True.*nbo_variants"):
+    del state['version']
+    for key in ('known_motion_time', 'path_d1_mm', 'path_d2_mm'):
+        del state['options'][key]
+    with pytest.raises(ValueError, match='linear_trend=True.*nbo_variants'):
         load_optimizer(json.loads(json.dumps(state)))
     resumed = nbo_variants.load(state)
-    assert resumed.options["known_motion_time"] is False and resumed.options["linear_trend"]
+    assert resumed.options['known_motion_time'] is False and resumed.options['linear_trend']
     for _ in range(4):
         a, b = opt.ask(), resumed.ask()
         assert a == b
@@ -75,22 +82,24 @@ def test_a_version1_round3_state_resumes_here_exactly_and_the_shipped_nbo_refuse
     assert resumed.best() == opt.best()
     again = nbo_variants.load(json.loads(json.dumps(resumed.state_dict())))
     assert again.ask() == resumed.ask()
-    with pytest.raises(ValueError, match="not an nbo optimiser state"):
-        nbo_variants.load({"method": "proposed"})
+    with pytest.raises(ValueError, match='not an nbo optimiser state'):
+        nbo_variants.load({'method': 'proposed'})
 
 
 def test_bad_variant_options_say_what_is_allowed():
     d = Domain.eq28()
-    for options, message in (({"select_share": 0.0}, "select_share must be in"),
-                             ({"select_top_k": 1}, "select_top_k must be an integer >= 2"),
-                             ({"recommend_kappa": -1.0}, "recommend_kappa must be"),
-                             ({"acquisition": "ucb"}, "acquisition must be one of"),
-                             ({"transform": "log"}, "known_motion_time needs transform='relative'"),
-                             ({"prior_length": 0.0}, "prior_length must be a finite number > 0"),
-                             ({"m_th": 10}, "unknown option")):
+    for options, message in (
+        ({'select_share': 0.0}, 'select_share must be in'),
+        ({'select_top_k': 1}, 'select_top_k must be an integer >= 2'),
+        ({'recommend_kappa': -1.0}, 'recommend_kappa must be'),
+        ({'acquisition': 'ucb'}, 'acquisition must be one of'),
+        ({'transform': 'log'}, "known_motion_time needs transform='relative'"),
+        ({'prior_length': 0.0}, 'prior_length must be a finite number > 0'),
+        ({'m_th': 10}, 'unknown option'),
+    ):
         with pytest.raises(ValueError, match=message):
             nbo_variants.make(d, 0, **options)
-    assert nbo_variants.make(d, 0, transform="log", known_motion_time=False)
+    assert nbo_variants.make(d, 0, transform='log', known_motion_time=False)
 
 
 # --- the model variants ----------------------------------------------------------------------
@@ -124,13 +133,14 @@ def test_linear_trend_carries_a_slope_to_the_untried_edge():
 
 
 def test_shrunk_noise_moves_from_pooled_to_the_settings_own_scatter():
-    data = Data.from_trials([0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2],
-                            [5.0] + [4.0, 4.01] * 5 + [6.0, 8.0])
+    data = Data.from_trials(
+        [0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2], [5.0] + [4.0, 4.01] * 5 + [6.0, 8.0]
+    )
     pooled = 0.04
     v = shrunk_noise_var(data, pooled, dof=4.0)
-    assert v[0] == pytest.approx(pooled)                      # one trial: nothing of its own
-    assert v[1] < 0.5 * pooled                                # ten quiet repeats: mostly its own
-    assert v[2] > pooled                                      # two far-apart trials: noisier
+    assert v[0] == pytest.approx(pooled)  # one trial: nothing of its own
+    assert v[1] < 0.5 * pooled  # ten quiet repeats: mostly its own
+    assert v[2] > pooled  # two far-apart trials: noisier
     assert np.allclose(shrunk_noise_var(data, pooled, dof=1e9), pooled)
 
 
@@ -146,7 +156,7 @@ def test_per_setting_noise_narrows_a_quiet_well_repeated_setting(world):
     pooled, own = Posterior(x, data, theta), VariantPosterior(x, data, theta, shrink_dof=4.0)
     assert own.noise_var_at[40] < 0.5 * pooled.noise_var_at[40]
     assert own.std_s()[40] < pooled.std_s()[40]
-    assert own.noise_var_at[5] == pytest.approx(pooled.noise_var)    # untried: the pooled noise
+    assert own.noise_var_at[5] == pytest.approx(pooled.noise_var)  # untried: the pooled noise
 
 
 # --- the selection phase and the recommendation ------------------------------------------------
@@ -160,9 +170,9 @@ def test_ocba_spends_on_the_leader_and_its_close_rival_not_on_a_far_one():
         i = ocba_next(mean, var, counts, cand)
         picks.append(i)
         counts[i] += 1
-    assert 3 not in picks                                   # not a candidate
-    assert picks.count(2) == 0                              # 2 s behind: 3 trials are plenty
-    assert min(picks.count(0), picks.count(1)) >= 10        # the near-tie gets the trials
+    assert 3 not in picks  # not a candidate
+    assert picks.count(2) == 0  # 2 s behind: 3 trials are plenty
+    assert min(picks.count(0), picks.count(1)) >= 10  # the near-tie gets the trials
 
 
 def test_ocba_gives_a_noisier_rival_more_trials():
@@ -188,7 +198,7 @@ def test_selection_phase_only_repeats_tried_settings():
     opt = _drive(nbo_variants.make(d, seed=1, n_init=4, select_from=8), mean, 1.0, 8)
     before = opt.counts() > 0
     _drive(opt, mean, 1.0, 10, seed=2)
-    assert np.array_equal(opt.counts() > 0, before)        # no new setting once selection starts
+    assert np.array_equal(opt.counts() > 0, before)  # no new setting once selection starts
     assert opt.counts()[before].sum() == 18
 
 
@@ -202,7 +212,7 @@ def test_recommend_kappa_prefers_the_replicated_setting_on_a_near_tie():
         opt = nbo_variants.make(d, seed=0, recommend_kappa=kappa, **opts)
         for t in (6.0, 6.8, 5.2, 6.0, 6.6, 5.4, 6.3, 5.7):
             opt.tell((100.0, 1000.0), t)
-        opt.tell((300.0, 2000.0), 5.0)        # one lucky-looking trial far from the rest
+        opt.tell((300.0, 2000.0), 5.0)  # one lucky-looking trial far from the rest
         for s, t in (((200.0, 1000.0), 7.0), ((100.0, 2000.0), 7.5)):
             opt.tell(s, t)
         picks[kappa] = opt.best().setting

@@ -1,4 +1,5 @@
 """State round trip: an optimiser rebuilt from its serialised state makes the same decisions."""
+
 import json
 
 import numpy as np
@@ -8,9 +9,9 @@ from softbo_optimizer.benchmark.landscape import Landscape, landscape_path
 from softbo_optimizer.core.methods import METHODS, default_options, load_optimizer, make_optimizer
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def paper():
-    return Landscape.from_csv(landscape_path("paper_shaped"))
+    return Landscape.from_csv(landscape_path('paper_shaped'))
 
 
 def _step(opt, land, rng):
@@ -25,44 +26,49 @@ def _step(opt, land, rng):
 # same kind of state with fewer draws made) and from past its min_trials (23); the fast loop
 # checks nbo's round trip on the decisions right after a reload, at its start and where its
 # model has just taken over from the random design.
-EXPENSIVE = {"nbo"}
+EXPENSIVE = {'nbo'}
 DECISIONS_AFTER_RELOAD = 4
 # ... and they run a 30-trial campaign (nbo's budget rule still ends it, past min_trials 20)
 # instead of the default 60: the later GP fits are the costly ones and test nothing new here.
-OPTIONS = {"nbo": {"budget_trials": 30}}
+OPTIONS = {'nbo': {'budget_trials': 30}}
 
 
 def _cases():
     for method in METHODS:
         for steps in (5, 23) if method in EXPENSIVE else (0, 5, 23):
             marks = [pytest.mark.slow] if method in EXPENSIVE else []
-            yield pytest.param(method, steps, None, marks=marks, id=f"{steps}-{method}")
+            yield pytest.param(method, steps, None, marks=marks, id=f'{steps}-{method}')
         if method in EXPENSIVE:
-            for steps in (0, default_options(method)["n_init"]):
-                yield pytest.param(method, steps, DECISIONS_AFTER_RELOAD,
-                                   id=f"{steps}-{method}-first{DECISIONS_AFTER_RELOAD}")
+            for steps in (0, default_options(method)['n_init']):
+                yield pytest.param(
+                    method,
+                    steps,
+                    DECISIONS_AFTER_RELOAD,
+                    id=f'{steps}-{method}-first{DECISIONS_AFTER_RELOAD}',
+                )
 
 
-@pytest.mark.parametrize("method,steps,decisions", list(_cases()))
-@pytest.mark.parametrize("pending", [False, True])
-def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, decisions, pending,
-                                                             paper):
+@pytest.mark.parametrize('method,steps,decisions', list(_cases()))
+@pytest.mark.parametrize('pending', [False, True])
+def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(
+    method, steps, decisions, pending, paper
+):
     opt = make_optimizer(method, paper.domain, seed=17, **OPTIONS.get(method, {}))
     rng = np.random.default_rng(5)
     for k in range(steps):
         if opt.done:
             break
         if k == 3:
-            opt.tell_failed(opt.ask(), "camera timed out")
+            opt.tell_failed(opt.ask(), 'camera timed out')
         _step(opt, paper, rng)
     if pending and not opt.done:
-        opt.ask()                                  # asked, not told, then the process dies
-    text = json.dumps(opt.state_dict(), allow_nan=False)   # strict JSON, as the node writes it
+        opt.ask()  # asked, not told, then the process dies
+    text = json.dumps(opt.state_dict(), allow_nan=False)  # strict JSON, as the node writes it
     clone = load_optimizer(json.loads(text))
     assert json.dumps(clone.state_dict()) == text
     r1, r2 = np.random.default_rng(9), np.random.default_rng(9)
-    if decisions is None:   # to the end of the campaign
-        decisions = 2000 if method in ("gs10", "pso", "ssa") else 300
+    if decisions is None:  # to the end of the campaign
+        decisions = 2000 if method in ('gs10', 'pso', 'ssa') else 300
     for _ in range(decisions):
         assert opt.done == clone.done
         if opt.done:
@@ -77,25 +83,27 @@ def test_rebuilt_optimizer_asks_the_same_and_decides_the_same(method, steps, dec
 
 
 def test_state_holds_what_a_resume_needs(paper):
-    opt = make_optimizer("proposed", paper.domain, seed=1, tau_mode="fixed")
+    opt = make_optimizer('proposed', paper.domain, seed=1, tau_mode='fixed')
     rng = np.random.default_rng(0)
     for _ in range(4):
         _step(opt, paper, rng)
-    opt.tell_failed(opt.ask(), "refused")
+    opt.tell_failed(opt.ask(), 'refused')
     st = opt.state_dict()
-    for key in ("method", "domain", "options", "observations", "failures", "rng"):
+    for key in ('method', 'domain', 'options', 'observations', 'failures', 'rng'):
         assert key in st
-    assert st["options"]["tau_mode"] == "fixed"
-    assert len(st["observations"]) == 4 and st["failures"][0][2] == "refused"
-    assert st["rng"]["bit_generator"] == "PCG64"
+    assert st['options']['tau_mode'] == 'fixed'
+    assert len(st['observations']) == 4 and st['failures'][0][2] == 'refused'
+    assert st['rng']['bit_generator'] == 'PCG64'
 
 
 def test_bad_states_are_refused():
-    with pytest.raises(ValueError, match="method"):
-        load_optimizer({"observations": []})
-    with pytest.raises(ValueError, match="unknown method"):
-        load_optimizer({"method": "simplex"})
-    st = make_optimizer("ba", Landscape.from_csv(landscape_path("paper_shaped")).domain, seed=0).state_dict()
-    st["format"] = 99
-    with pytest.raises(ValueError, match="format"):
+    with pytest.raises(ValueError, match='method'):
+        load_optimizer({'observations': []})
+    with pytest.raises(ValueError, match='unknown method'):
+        load_optimizer({'method': 'simplex'})
+    st = make_optimizer(
+        'ba', Landscape.from_csv(landscape_path('paper_shaped')).domain, seed=0
+    ).state_dict()
+    st['format'] = 99
+    with pytest.raises(ValueError, match='format'):
         load_optimizer(st)

@@ -11,15 +11,17 @@ serves softbo/arm_camera like the camera node: it accepts, with the newest frame
 PC's clock now (the urscript backend's clock).
 Prints "camera ready", then one JSON line per Settled it sent.
 """
+
 import argparse
 import json
 import threading
 import time
 
 import rclpy
-from rclpy.node import Node
-from softbo_common import interfaces as contract
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+
+from softbo_common import interfaces as contract
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
@@ -31,8 +33,11 @@ def _stamp(msg_stamp, ns):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--delay-s', type=float, default=0.1)
-    ap.add_argument('--wait-for-driver', action='store_true',
-                    help='print "camera matched" once the driver publishes motion events')
+    ap.add_argument(
+        '--wait-for-driver',
+        action='store_true',
+        help='print "camera matched" once the driver publishes motion events',
+    )
     args = ap.parse_args()
     rclpy.init()
     node = Node(contract.CAMERA_NODE)
@@ -46,12 +51,15 @@ def main():
         _stamp(response.last_frame_stamp, time.time_ns())
         return response
 
-    node.create_service(ArmCamera, contract.ARM_CAMERA_SERVICE, on_arm,
-                        callback_group=ReentrantCallbackGroup())
-    settled = node.create_publisher(Settled, contract.SETTLED_TOPIC,
-                                    contract.SETTLED_QOS.to_rclpy())
-    energy = node.create_publisher(VibrationEnergy, contract.ENERGY_TOPIC,
-                                   contract.ENERGY_QOS.to_rclpy())
+    node.create_service(
+        ArmCamera, contract.ARM_CAMERA_SERVICE, on_arm, callback_group=ReentrantCallbackGroup()
+    )
+    settled = node.create_publisher(
+        Settled, contract.SETTLED_TOPIC, contract.SETTLED_QOS.to_rclpy()
+    )
+    energy = node.create_publisher(
+        VibrationEnergy, contract.ENERGY_TOPIC, contract.ENERGY_QOS.to_rclpy()
+    )
     started = {}
     frame = [0]
 
@@ -60,19 +68,32 @@ def main():
         t_op = (arrival_ns - started.get(trial_id, arrival_ns)) / 1e9
         t_vib = 0.5 + 1.0 / max(t_op, 0.1)
         for i in range(3):
-            e = VibrationEnergy(trial_id=trial_id, energy=50.0 / (i + 1), frame_index=frame[0],
-                                time_since_arrival_s=i / 30.0)
+            e = VibrationEnergy(
+                trial_id=trial_id,
+                energy=50.0 / (i + 1),
+                frame_index=frame[0],
+                time_since_arrival_s=i / 30.0,
+            )
             _stamp(e.header.stamp, arrival_ns + int(i * 1e9 / 30))
             e.header.frame_id = 'camera'
             energy.publish(e)
             frame[0] += 1
-        msg = Settled(trial_id=trial_id, result=Settled.RESULT_SETTLED, t_vib_s=t_vib, energy=1.0,
-                      energy_threshold=2.0, timed_out=False, frames_used=3,
-                      max_frame_gap_s=1 / 30.0)
+        msg = Settled(
+            trial_id=trial_id,
+            result=Settled.RESULT_SETTLED,
+            t_vib_s=t_vib,
+            energy=1.0,
+            energy_threshold=2.0,
+            timed_out=False,
+            frames_used=3,
+            max_frame_gap_s=1 / 30.0,
+        )
         _stamp(msg.stamp, arrival_ns + int(round(t_vib * 1e9)))
         settled.publish(msg)
-        print(json.dumps({'trial_id': trial_id, 't_op_measured_s': t_op, 't_vib_s': t_vib}),
-              flush=True)
+        print(
+            json.dumps({'trial_id': trial_id, 't_op_measured_s': t_op, 't_vib_s': t_vib}),
+            flush=True,
+        )
 
     def on_event(msg):
         ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
@@ -81,8 +102,9 @@ def main():
         elif msg.phase == MotionEvent.PHASE_ARRIVED:
             threading.Thread(target=answer, args=(msg.trial_id, ns), daemon=True).start()
 
-    node.create_subscription(MotionEvent, contract.MOTION_EVENT_TOPIC, on_event,
-                             contract.MOTION_EVENT_QOS.to_rclpy())
+    node.create_subscription(
+        MotionEvent, contract.MOTION_EVENT_TOPIC, on_event, contract.MOTION_EVENT_QOS.to_rclpy()
+    )
     print('camera ready', flush=True)
     if args.wait_for_driver:
         # Tests that want to know when the driver is in the graph wait for this line.

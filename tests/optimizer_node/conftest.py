@@ -1,4 +1,5 @@
 """Fixtures of the optimize-node tests: executables, free ports, progress-line parsing."""
+
 import os
 import re
 import socket
@@ -15,7 +16,9 @@ PROGRESS = re.compile(
     r'^trial n=(?P<n>\d+) id=(?P<trial_id>\d+) v=(?P<v>[\d.]+)mm/s a=(?P<a>[\d.]+)mm/s\^2 '
     r't_cy=(?P<t_cy>[\d.]+s|nan) \|J\(s\)\|=(?P<count>\d+) '
     r'(?P<best>best=\S+ mean=[\d.]+s|best=none)'
-    r' status=(?P<status>\w+)', re.M)
+    r' status=(?P<status>\w+)',
+    re.M,
+)
 
 
 def executable(pkg, name):
@@ -50,26 +53,43 @@ def progress(text):
     out = []
     for m in PROGRESS.finditer(text):
         t_cy = m.group('t_cy')
-        out.append({'n': int(m.group('n')), 'trial_id': int(m.group('trial_id')),
-                    'v': float(m.group('v')), 'a': float(m.group('a')),
-                    't_cy': float('nan') if t_cy == 'nan' else float(t_cy[:-1]),
-                    'count': int(m.group('count')), 'status': m.group('status')})
+        out.append(
+            {
+                'n': int(m.group('n')),
+                'trial_id': int(m.group('trial_id')),
+                'v': float(m.group('v')),
+                'a': float(m.group('a')),
+                't_cy': float('nan') if t_cy == 'nan' else float(t_cy[:-1]),
+                'count': int(m.group('count')),
+                'status': m.group('status'),
+            }
+        )
     return out
 
 
 @pytest.fixture
 def trial_server(spawn, python_exe):
     """start(*args) -> a running test RunTrial server (not the driver)."""
+
     def start(*args):
         server = spawn([python_exe, TRIAL_SERVER, *args], name='trial_server')
         assert server.wait_for_output('serving', 30), server.output()
         return server
+
     return start
 
 
-SMALL_DOMAIN = ['-p', 'domain.velocity_min_mm_s:=700.0', '-p', 'domain.velocity_max_mm_s:=900.0',
-                '-p', 'domain.acceleration_min_mm_s2:=2300.0',
-                '-p', 'domain.acceleration_max_mm_s2:=3100.0',
-                '-p', 'domain.acceleration_step_mm_s2:=400.0']
+SMALL_DOMAIN = [
+    '-p',
+    'domain.velocity_min_mm_s:=700.0',
+    '-p',
+    'domain.velocity_max_mm_s:=900.0',
+    '-p',
+    'domain.acceleration_min_mm_s2:=2300.0',
+    '-p',
+    'domain.acceleration_max_mm_s2:=3100.0',
+    '-p',
+    'domain.acceleration_step_mm_s2:=400.0',
+]
 
 sys.path.insert(0, HERE)

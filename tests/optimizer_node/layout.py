@@ -3,6 +3,7 @@
 Read with mcap's own readers (the seeking reader, which uses the summary, for a complete
 file), never with softbo's reader, so the check is independent of the code under test.
 """
+
 import os
 import time
 
@@ -14,8 +15,17 @@ from mcap_ros2.decoder import DecoderFactory
 from softbo_optimizer.bag import definitions
 
 DELIMITER = '\n' + '=' * 80 + '\nMSG: '
-QOS_KEYS = ['history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
-            'liveliness', 'liveliness_lease_duration', 'avoid_ros_namespace_conventions']
+QOS_KEYS = [
+    'history',
+    'depth',
+    'reliability',
+    'durability',
+    'deadline',
+    'lifespan',
+    'liveliness',
+    'liveliness_lease_duration',
+    'avoid_ros_namespace_conventions',
+]
 
 
 def check_file(path, expect_complete=True):
@@ -71,7 +81,9 @@ def check_file(path, expect_complete=True):
         messages = {}
         now_ns = time.time_ns()
         count = 0
-        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+        for _schema, channel, message, decoded in reader.iter_decoded_messages(
+            log_time_order=False
+        ):
             # nanoseconds since the epoch, not seconds or microseconds
             assert now_ns - 7 * 86400 * 10**9 < message.log_time <= now_ns + 10**9
             messages.setdefault(channel.topic, []).append(decoded)
@@ -112,8 +124,13 @@ def check_bag_dir(bag_dir, expect_complete=True):
         assert info['message_count'] == total
     for t in info['topics_with_message_count']:
         meta = t['topic_metadata']
-        assert set(meta) == {'name', 'type', 'serialization_format', 'offered_qos_profiles',
-                             'type_description_hash'}
+        assert set(meta) == {
+            'name',
+            'type',
+            'serialization_format',
+            'offered_qos_profiles',
+            'type_description_hash',
+        }
         assert meta['serialization_format'] == 'cdr'
         assert isinstance(meta['offered_qos_profiles'], list)
         assert meta['type_description_hash'] == definitions.type_hash(meta['type'])

@@ -1,16 +1,16 @@
 """The bag writer and reader on real CDR (rclpy) and real MCAP files, no ROS graph."""
+
 import hashlib
 import os
 import shutil
 import time
 
 import pytest
-from rclpy.serialization import serialize_message
-from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
-
 from layout import check_bag_dir
-from softbo_optimizer.bag import BagReader, BagReadError, BagWriteError, BagWriter
-from softbo_optimizer.bag import definitions, qos
+from rclpy.serialization import serialize_message
+
+from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
+from softbo_optimizer.bag import BagReader, BagReadError, BagWriteError, BagWriter, definitions, qos
 
 
 def _write_campaign(bag_dir, trials=5, custom_data=None):
@@ -23,14 +23,21 @@ def _write_campaign(bag_dir, trials=5, custom_data=None):
     sizes = []
     for n in range(1, trials + 1):
         for i in range(3):
-            w.write('/softbo/energy', serialize_message(
-                VibrationEnergy(trial_id=n, energy=10.0 * i, frame_index=3 * n + i)),
-                time.time_ns())
-        w.write('/softbo/settled', serialize_message(Settled(trial_id=n, t_vib_s=0.5)),
-                time.time_ns())
-        w.write('/softbo/trials', serialize_message(TrialRecord(n=n, trial_id=n, t_cy_s=8.0 + n,
-                                                                method='proposed')),
-                time.time_ns())
+            w.write(
+                '/softbo/energy',
+                serialize_message(
+                    VibrationEnergy(trial_id=n, energy=10.0 * i, frame_index=3 * n + i)
+                ),
+                time.time_ns(),
+            )
+        w.write(
+            '/softbo/settled', serialize_message(Settled(trial_id=n, t_vib_s=0.5)), time.time_ns()
+        )
+        w.write(
+            '/softbo/trials',
+            serialize_message(TrialRecord(n=n, trial_id=n, t_cy_s=8.0 + n, method='proposed')),
+            time.time_ns(),
+        )
         w.flush()
         sizes.append(os.path.getsize(w.path))
     return w, sizes
@@ -52,8 +59,10 @@ def test_full_definition_concatenates_dependencies_like_rosbag2():
     text = definitions.full_definition('softbo_msgs/msg/VibrationEnergy')
     parts = text.split('\n' + '=' * 80 + '\n')
     assert parts[0] == definitions.msg_text('softbo_msgs/msg/VibrationEnergy')
-    assert [p.split('\n', 1)[0] for p in parts[1:]] == ['MSG: std_msgs/Header',
-                                                       'MSG: builtin_interfaces/Time']
+    assert [p.split('\n', 1)[0] for p in parts[1:]] == [
+        'MSG: std_msgs/Header',
+        'MSG: builtin_interfaces/Time',
+    ]
     assert parts[2].split('\n', 1)[1] == definitions.msg_text('builtin_interfaces/msg/Time')
 
 
@@ -107,13 +116,17 @@ def test_continuing_a_bag_adds_the_next_file_and_keeps_the_old_one(tmp_path):
     w.close()
     old = open(w.path, 'rb').read()
     reader = BagReader(str(tmp_path / 'bag'))
-    w2 = BagWriter(str(tmp_path / 'bag'), custom_data=reader.custom_data(),
-                   previous_files=reader.file_stats(),
-                   previous_topics=list(reader.topics().values()))
+    w2 = BagWriter(
+        str(tmp_path / 'bag'),
+        custom_data=reader.custom_data(),
+        previous_files=reader.file_stats(),
+        previous_topics=list(reader.topics().values()),
+    )
     assert w2.file_name == 'bag_1.mcap'
     w2.add_topic('/softbo/trials', 'softbo_msgs/msg/TrialRecord', [qos.TRIALS])
-    w2.write('/softbo/trials', serialize_message(TrialRecord(n=3, trial_id=1000001)),
-             time.time_ns())
+    w2.write(
+        '/softbo/trials', serialize_message(TrialRecord(n=3, trial_id=1000001)), time.time_ns()
+    )
     w2.close()
     assert open(w.path, 'rb').read() == old
     messages, info = check_bag_dir(str(tmp_path / 'bag'))
@@ -133,6 +146,7 @@ def test_reader_refuses_what_is_not_a_ros2_mcap_bag(tmp_path):
         BagReader(str(tmp_path / 'text'))
     # An MCAP file of another profile (not ROS 2).
     from mcap.writer import Writer
+
     other = tmp_path / 'other'
     other.mkdir()
     with open(other / 'other_0.mcap', 'wb') as f:
@@ -144,9 +158,11 @@ def test_reader_refuses_what_is_not_a_ros2_mcap_bag(tmp_path):
     # A rosbag2 bag of another storage (sqlite3).
     sq = tmp_path / 'sqlite'
     sq.mkdir()
-    (sq / 'metadata.yaml').write_text('rosbag2_bagfile_information:\n  version: 9\n'
-                                      '  storage_identifier: sqlite3\n'
-                                      '  relative_file_paths: [sqlite_0.db3]\n')
+    (sq / 'metadata.yaml').write_text(
+        'rosbag2_bagfile_information:\n  version: 9\n'
+        '  storage_identifier: sqlite3\n'
+        '  relative_file_paths: [sqlite_0.db3]\n'
+    )
     with pytest.raises(BagReadError, match="storage 'sqlite3'"):
         BagReader(str(sq))
     shutil.rmtree(other)
@@ -158,8 +174,9 @@ def test_a_bag_being_written_cannot_be_written_by_a_second_writer(tmp_path):
     with pytest.raises(BagWriteError, match='being written by another process'):
         BagWriter(str(tmp_path / 'bag'), previous_files=reader.file_stats())
     w.close()
-    BagWriter(str(tmp_path / 'bag'), previous_files=BagReader(str(tmp_path / 'bag')).file_stats()
-              ).close()
+    BagWriter(
+        str(tmp_path / 'bag'), previous_files=BagReader(str(tmp_path / 'bag')).file_stats()
+    ).close()
 
 
 def test_a_file_killed_before_its_first_record_counts_as_empty(tmp_path):
@@ -174,28 +191,34 @@ def test_a_file_killed_before_its_first_record_counts_as_empty(tmp_path):
     w2.close()
     # rosbag2 could not open the empty file: it is not listed
     import yaml
+
     info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
-    assert info['rosbag2_bagfile_information']['relative_file_paths'] == ['bag_0.mcap',
-                                                                         'bag_2.mcap']
+    assert info['rosbag2_bagfile_information']['relative_file_paths'] == [
+        'bag_0.mcap',
+        'bag_2.mcap',
+    ]
 
 
 def test_completing_a_cut_file_keeps_every_message_and_adds_the_summary(tmp_path):
     from mcap.reader import make_reader
+
     from softbo_optimizer.bag.reader import read_mcap_file
     from softbo_optimizer.bag.repair import complete_file
+
     w, sizes = _write_campaign(str(tmp_path / 'bag'), trials=3)
     data = open(w.path, 'rb').read()
     w.close()
     cut = tmp_path / 'cut'
     cut.mkdir()
-    (cut / 'cut_0.mcap').write_bytes(data[:sizes[-2] + 40])  # inside trial 3's chunk
+    (cut / 'cut_0.mcap').write_bytes(data[: sizes[-2] + 40])  # inside trial 3's chunk
     before = read_mcap_file(str(cut / 'cut_0.mcap'))
     assert not before.complete
     assert complete_file(str(cut / 'cut_0.mcap')) == len(before.messages)
     after = read_mcap_file(str(cut / 'cut_0.mcap'))
     assert after.complete and after.has_summary
     assert [(m.topic, m.data, m.log_time_ns) for m in after.messages] == [
-        (m.topic, m.data, m.log_time_ns) for m in before.messages]
+        (m.topic, m.data, m.log_time_ns) for m in before.messages
+    ]
     with open(cut / 'cut_0.mcap', 'rb') as f:
         summary = make_reader(f).get_summary()
     assert summary.statistics.message_count == len(before.messages) == 10  # trials 1 and 2

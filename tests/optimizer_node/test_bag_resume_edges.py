@@ -3,15 +3,15 @@
 its own process. Each cut either resumes, and the continued bag then opens in mcap's seeking
 reader and in `rosbags`, or is refused with the true reason (how many recorded trials the cut
 removed, and which)."""
+
 import os
 import shutil
 import signal
 
 import pytest
-
 from conftest import HERE, SMALL_DOMAIN, progress
 
-pytestmark = pytest.mark.slow   # separate processes, real DDS
+pytestmark = pytest.mark.slow  # separate processes, real DDS
 
 FIXTURE = os.path.join(HERE, 'fixtures', 'bag_d76fe50', 'campaign')
 FILE = 'campaign_0.mcap'
@@ -30,6 +30,7 @@ def _cut_copy(tmp_path, keep_bytes):
 
 def _trial_ns(bag):
     from softbo_optimizer.bag import BagReader
+
     return [m.n for _msg, m in BagReader(bag).decoded(['/softbo/trials'])]
 
 
@@ -40,6 +41,7 @@ def _opens_in_strict_readers(bag):
     import yaml
     from mcap.reader import make_reader
     from rosbags.rosbag2 import Reader
+
     with open(os.path.join(bag, 'metadata.yaml')) as f:
         listed = yaml.safe_load(f)['rosbag2_bagfile_information']['relative_file_paths']
     strict = 0
@@ -47,8 +49,9 @@ def _opens_in_strict_readers(bag):
         with open(os.path.join(bag, name), 'rb') as f:
             reader = make_reader(f)
             assert reader.get_summary() is not None, name
-            strict += sum(1 for _s, channel, _m in reader.iter_messages()
-                          if channel.topic == '/softbo/trials')
+            strict += sum(
+                1 for _s, channel, _m in reader.iter_messages() if channel.topic == '/softbo/trials'
+            )
     with Reader(bag) as reader:
         trials = [c for c in reader.connections if c.topic == '/softbo/trials']
         by_rosbags = sum(1 for _ in reader.messages(connections=trials))
@@ -56,14 +59,17 @@ def _opens_in_strict_readers(bag):
 
 
 def test_a_bag_an_earlier_commit_wrote_still_replays_and_resumes(
-        tmp_path, spawn, trial_server, optimize_exe, replay_exe):
+    tmp_path, spawn, trial_server, optimize_exe, replay_exe
+):
     bag = str(tmp_path / 'campaign')
     shutil.copytree(FIXTURE, bag)
     replay = spawn([replay_exe, bag, '--offline'], name='replay')
     assert replay.wait(60) == 0, replay.output()
     trial_server('--delay-s', '0.05')
-    resumed = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p',
-                     'max_trials:=7', *COMMON], name='resumed')
+    resumed = spawn(
+        [optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p', 'max_trials:=7', *COMMON],
+        name='resumed',
+    )
     assert resumed.wait(90) == 0, resumed.output()
     assert 'resuming after trial 6' in resumed.output()
     assert _trial_ns(bag) == list(range(1, 8))
@@ -71,13 +77,16 @@ def test_a_bag_an_earlier_commit_wrote_still_replays_and_resumes(
 
 
 def test_a_cut_closing_magic_is_repaired_and_the_bag_opens_in_strict_readers(
-        tmp_path, spawn, trial_server, optimize_exe):
+    tmp_path, spawn, trial_server, optimize_exe
+):
     """Only the last 4 bytes (half the closing magic) gone: every record is whole, but
     mcap's seeking reader failed on the old resume (RecordLengthLimitExceeded)."""
     bag = _cut_copy(tmp_path, -4)
     trial_server('--delay-s', '0.05')
-    resumed = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p',
-                     'max_trials:=7', *COMMON], name='resumed')
+    resumed = spawn(
+        [optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p', 'max_trials:=7', *COMMON],
+        name='resumed',
+    )
     assert resumed.wait(90) == 0, resumed.output()
     out = resumed.output()
     assert 'resuming after trial 6' in out and f'{FILE} was cut short by a crash' in out, out
@@ -87,13 +96,15 @@ def test_a_cut_closing_magic_is_repaired_and_the_bag_opens_in_strict_readers(
 
 @pytest.mark.parametrize('keep_bytes', [0, 8, 30, 65, 1000, 'mid'])
 def test_a_cut_that_removed_recorded_trials_is_refused_naming_them(
-        tmp_path, spawn, optimize_exe, keep_bytes):
+    tmp_path, spawn, optimize_exe, keep_bytes
+):
     """metadata.yaml lists 6 trial records; a cut that left fewer is refused, saying how many
     and which (the old code said "bag directory already exists and is not empty" at 0, 8 and
     30 bytes, and silently started again at trial 1 at 65 and 1000 bytes)."""
     if keep_bytes == 'mid':
         # inside trial 4's chunk: trials 1..3 stay
         from softbo_optimizer.bag.reader import read_mcap_file
+
         content = read_mcap_file(os.path.join(FIXTURE, FILE))
         third = [m for m in content.messages if m.topic == '/softbo/trials'][2]
         data = open(os.path.join(FIXTURE, FILE), 'rb').read()
@@ -103,8 +114,7 @@ def test_a_cut_that_removed_recorded_trials_is_refused_naming_them(
         lost, held = '6 recorded trial(s), n = 1..6', 0
     bag = _cut_copy(tmp_path, keep_bytes)
     before = {n: open(os.path.join(bag, n), 'rb').read() for n in os.listdir(bag)}
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', *COMMON],
-                name='resume')
+    opt = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', *COMMON], name='resume')
     assert opt.wait(60) == 2, opt.output()
     out = opt.output()
     assert f'a cut removed {lost}' in out, out
@@ -115,14 +125,17 @@ def test_a_cut_that_removed_recorded_trials_is_refused_naming_them(
 
 
 def test_a_bag_cut_before_its_first_trial_resumes_at_trial_1(
-        tmp_path, spawn, trial_server, optimize_exe):
+    tmp_path, spawn, trial_server, optimize_exe
+):
     """A campaign killed before it recorded a trial, its file then cut to 30 bytes: nothing
     recorded is lost, so it resumes in place (the old code: "already exists and is not
     empty")."""
     server = trial_server('--not-ready-first', '1000')
     bag = str(tmp_path / 'campaign')
-    first = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p',
-                   'pause_poll_s:=0.2', *COMMON], name='first')
+    first = spawn(
+        [optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'pause_poll_s:=0.2', *COMMON],
+        name='first',
+    )
     assert first.wait_for_output('campaign paused before trial n=1', 60), first.output()
     first.signal_group(signal.SIGKILL)
     first.wait(10)
@@ -132,8 +145,10 @@ def test_a_bag_cut_before_its_first_trial_resumes_at_trial_1(
     data = open(path, 'rb').read()
     open(path, 'wb').write(data[:30])
     trial_server('--delay-s', '0.05')
-    resumed = spawn([optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p',
-                     'max_trials:=2', *COMMON], name='resumed')
+    resumed = spawn(
+        [optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p', 'max_trials:=2', *COMMON],
+        name='resumed',
+    )
     assert resumed.wait(90) == 0, resumed.output()
     assert [p['n'] for p in progress(resumed.output())] == [1, 2]
     assert _trial_ns(bag) == [1, 2]

@@ -1,19 +1,20 @@
 """The plain-Python campaign loop with the real optimiser core and a trial function."""
+
 import itertools
 import json
 import math
 
 import pytest
 
+from softbo_common.status import RecordStatus
+from softbo_msgs.srv import RunTrial
 from softbo_optimizer.campaign.loop import AbortCampaign, Campaign
 from softbo_optimizer.campaign.outcome import RunTrialAnswer, progress_line
 from softbo_optimizer.campaign.result import campaign_result, cycles_per_day
-from softbo_msgs.srv import RunTrial
-
-RT = RunTrial.Response
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import load_optimizer, make_optimizer
-from softbo_common.status import RecordStatus
+
+RT = RunTrial.Response
 
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
 
@@ -26,15 +27,23 @@ def t_cy_of(setting):
 def ok_trial(calls):
     def run(trial_id, setting):
         calls.append((trial_id, tuple(setting)))
-        return RunTrialAnswer.ok(t_op_s=1.0, t_op_measured_s=1.0,
-                              t_vib_s=t_cy_of(setting) - 1.0, t_cy_s=t_cy_of(setting))
+        return RunTrialAnswer.ok(
+            t_op_s=1.0, t_op_measured_s=1.0, t_vib_s=t_cy_of(setting) - 1.0, t_cy_s=t_cy_of(setting)
+        )
+
     return run
 
 
 def make(run, records, **kw):
     opt = kw.pop('optimizer', None) or make_optimizer('proposed', DOMAIN, seed=4)
-    return Campaign(opt, run, records.append, method='proposed',
-                    trial_ids=kw.pop('trial_ids', itertools.count(1)), **kw)
+    return Campaign(
+        opt,
+        run,
+        records.append,
+        method='proposed',
+        trial_ids=kw.pop('trial_ids', itertools.count(1)),
+        **kw,
+    )
 
 
 def test_records_every_field_and_the_state_after_the_tell():
@@ -43,7 +52,7 @@ def test_records_every_field_and_the_state_after_the_tell():
     c.run()
     assert [r.n for r in records] == [1, 2, 3, 4, 5, 6]
     assert c.stop_reason.startswith('trial cap reached')
-    for r, (trial_id, setting) in zip(records, calls):
+    for r, (trial_id, setting) in zip(records, calls, strict=False):
         assert r.trial_id == trial_id and (r.velocity_mm_s, r.acceleration_mm_s2) == setting
         assert r.t_cy_s == pytest.approx(t_cy_of(setting))
         assert r.status == RecordStatus.OK and r.attempts == 1 and r.reason == ''
@@ -53,8 +62,7 @@ def test_records_every_field_and_the_state_after_the_tell():
     # the decision fields of the proposed method are filled after the first (random) trial
     assert math.isfinite(records[2].acquisition_value) and math.isfinite(records[2].theta)
     assert math.isfinite(records[2].posterior_mean_s) and math.isfinite(records[2].tau_th)
-    assert records[-1].count_at_setting == sum(
-        1 for _i, s in calls if s == calls[-1][1])
+    assert records[-1].count_at_setting == sum(1 for _i, s in calls if s == calls[-1][1])
 
 
 def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
@@ -62,11 +70,24 @@ def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
 
     def run(trial_id, setting):
         attempts.append(trial_id)
-        return RunTrialAnswer(RT.STATUS_SETTLE_TIMEOUT, 'camera timed out', t_op_s=1.0,
-                           t_op_measured_s=1.0, moved=True)
+        return RunTrialAnswer(
+            RT.STATUS_SETTLE_TIMEOUT,
+            'camera timed out',
+            t_op_s=1.0,
+            t_op_measured_s=1.0,
+            moved=True,
+        )
+
     records, sleeps, logged = [], [], []
-    c = make(run, records, max_trials=1, retries=2, retry_delay_s=1.5, sleep=sleeps.append,
-             on_failed_attempt=lambda n, k, i, r: logged.append((n, k, i, r.message)))
+    c = make(
+        run,
+        records,
+        max_trials=1,
+        retries=2,
+        retry_delay_s=1.5,
+        sleep=sleeps.append,
+        on_failed_attempt=lambda n, k, i, r: logged.append((n, k, i, r.message)),
+    )
     c.run()
     assert attempts == [1, 2, 3]
     assert logged == [(1, k, k, 'camera timed out') for k in (1, 2, 3)]
@@ -78,7 +99,8 @@ def test_a_failed_trial_is_retried_with_fresh_ids_then_told_failed():
     assert c.optimizer.n_failed == 1 and c.optimizer.n_told == 0
     assert r.run_trial_status == RT.STATUS_SETTLE_TIMEOUT
     assert progress_line(r).endswith(
-        'status=FAILED run_trial=SETTLE_TIMEOUT attempts=3 reason="camera timed out"')
+        'status=FAILED run_trial=SETTLE_TIMEOUT attempts=3 reason="camera timed out"'
+    )
 
 
 def test_a_rejected_request_is_not_retried():
@@ -87,6 +109,7 @@ def test_a_rejected_request_is_not_retried():
     def run(trial_id, setting):
         attempts.append(trial_id)
         return RunTrialAnswer(RT.STATUS_REJECTED, 'velocity too high')
+
     records = []
     make(run, records, max_trials=2, retries=5).run()
     assert attempts == [1, 2]
@@ -96,6 +119,7 @@ def test_a_rejected_request_is_not_retried():
 def test_success_without_a_finite_cycle_time_is_a_failure():
     def run(trial_id, setting):
         return RunTrialAnswer.ok(t_cy_s=float('nan'))
+
     records = []
     make(run, records, max_trials=1, retries=0).run()
     assert records[0].status == RecordStatus.FAILED and 'finite t_cy' in records[0].reason
@@ -106,12 +130,14 @@ def test_an_exception_of_one_attempt_is_a_failed_attempt_but_abort_ends_the_camp
         if trial_id == 1:
             raise TimeoutError('no answer')
         return RunTrialAnswer.ok(t_cy_s=5.0)
+
     records = []
     make(flaky, records, max_trials=1, retries=1).run()
     assert records[0].status == RecordStatus.OK and records[0].attempts == 2
 
     def abort(trial_id, setting):
         raise AbortCampaign('stopped twice')
+
     records = []
     c = make(abort, records, max_trials=3)
     with pytest.raises(AbortCampaign):
@@ -125,6 +151,7 @@ def test_time_cap_and_stop_request_are_checked_between_trials():
     def run(trial_id, setting):
         now[0] += 10.0  # every trial takes 10 s
         return RunTrialAnswer.ok(t_cy_s=t_cy_of(setting))
+
     records = []
     c = make(run, records, max_time_s=25.0, clock=lambda: now[0])
     c.run()
@@ -135,6 +162,7 @@ def test_time_cap_and_stop_request_are_checked_between_trials():
     def run_and_request_stop(trial_id, setting):
         stop[0] = True  # Ctrl-C during the first trial
         return RunTrialAnswer.ok(t_cy_s=5.0)
+
     records = []
     c = make(run_and_request_stop, records, should_stop=lambda: stop[0])
     c.run()
@@ -185,8 +213,11 @@ def test_result_gives_eq32_at_the_optimum_and_flat_out():
 
 
 def test_bad_caps_are_refused():
-    for kw, text in (({'retries': -1}, 'retries'), ({'max_trials': -2}, 'max_trials'),
-                     ({'max_time_s': float('nan')}, 'max_time_s')):
+    for kw, text in (
+        ({'retries': -1}, 'retries'),
+        ({'max_trials': -2}, 'max_trials'),
+        ({'max_time_s': float('nan')}, 'max_time_s'),
+    ):
         with pytest.raises(ValueError, match=text):
             make(ok_trial([]), [], **kw)
 
@@ -198,27 +229,41 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
     from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
-    answers = ([RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
-               + [RunTrialAnswer(RT.STATUS_NOT_READY, 'robot away from P_S')] * 3
-               + [RunTrialAnswer(RT.STATUS_BUSY, 'trial 3 is running; one trial at a time')]
-               + [RunTrialAnswer.ok(t_cy_s=3.0, t_op_s=1.0, t_vib_s=2.0)] * 3)
+
+    answers = (
+        [RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
+        + [RunTrialAnswer(RT.STATUS_NOT_READY, 'robot away from P_S')] * 3
+        + [RunTrialAnswer(RT.STATUS_BUSY, 'trial 3 is running; one trial at a time')]
+        + [RunTrialAnswer.ok(t_cy_s=3.0, t_op_s=1.0, t_vib_s=2.0)] * 3
+    )
     calls, pauses, resumes, slept = [], [], [], []
 
     def run(trial_id, setting):
         calls.append(trial_id)
         return answers[len(calls) - 1]
+
     opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(opt, run, records.append, method='proposed', trial_ids=iter(range(1, 100)),
-                    retries=0, max_trials=2, sleep=slept.append, pause_poll_s=0.5,
-                    on_pause=lambda n, r: pauses.append((n, r)),
-                    on_resume=lambda n, s: resumes.append(n))
+    camp = Campaign(
+        opt,
+        run,
+        records.append,
+        method='proposed',
+        trial_ids=iter(range(1, 100)),
+        retries=0,
+        max_trials=2,
+        sleep=slept.append,
+        pause_poll_s=0.5,
+        on_pause=lambda n, r: pauses.append((n, r)),
+        on_resume=lambda n, s: resumes.append(n),
+    )
     camp.run()
-    assert [r.status for r in records] == [0, 0]          # retries=0, yet nothing failed
+    assert [r.status for r in records] == [0, 0]  # retries=0, yet nothing failed
     assert records[0].trial_id == 7 and records[0].attempts == 1
-    assert len(set(calls)) == len(calls) == 8             # every ask a fresh trial id
+    assert len(set(calls)) == len(calls) == 8  # every ask a fresh trial id
     assert [(n, r.status, r.message) for n, r in pauses] == [
-        (1, RT.STATUS_PROTECTIVE_STOP, 'protective stop')] and resumes == [1]
+        (1, RT.STATUS_PROTECTIVE_STOP, 'protective stop')
+    ] and resumes == [1]
     assert slept == [0.5] * 6
 
 
@@ -227,16 +272,27 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
     from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
+
     t = [0.0]
 
     def sleep(s):
         t[0] += s
+
     opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(opt, lambda i, s: RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP,
-                                                      'emergency stop'),
-                    records.append, method='proposed', trial_ids=iter(range(1, 1000)), retries=1,
-                    max_trials=1, sleep=sleep, clock=lambda: t[0], pause_poll_s=1.0, max_pause_s=5.0)
+    camp = Campaign(
+        opt,
+        lambda i, s: RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'emergency stop'),
+        records.append,
+        method='proposed',
+        trial_ids=iter(range(1, 1000)),
+        retries=1,
+        max_trials=1,
+        sleep=sleep,
+        clock=lambda: t[0],
+        pause_poll_s=1.0,
+        max_pause_s=5.0,
+    )
     camp.run()
     assert len(records) == 1 and records[0].status == RecordStatus.FAILED
     assert records[0].reason == 'emergency stop' and records[0].attempts == 2
@@ -249,13 +305,19 @@ def test_stop_request_while_paused_records_nothing():
     from softbo_optimizer.campaign.outcome import RunTrialAnswer
     from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.core.methods import make_optimizer
+
     stop = []
     opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(opt, lambda i, s: RunTrialAnswer(RT.STATUS_NOT_READY,
-                                                      'protective stop'),
-                    records.append, method='proposed', trial_ids=iter(range(1, 1000)),
-                    sleep=lambda s: stop.append(1), should_stop=lambda: len(stop) >= 3)
+    camp = Campaign(
+        opt,
+        lambda i, s: RunTrialAnswer(RT.STATUS_NOT_READY, 'protective stop'),
+        records.append,
+        method='proposed',
+        trial_ids=iter(range(1, 1000)),
+        sleep=lambda s: stop.append(1),
+        should_stop=lambda: len(stop) >= 3,
+    )
     camp.run()
     assert records == [] and 'while paused' in camp.stop_reason
 
@@ -272,10 +334,11 @@ def test_a_trial_aborted_by_the_stop_itself_is_recorded_not_retried():
             stop[0] = True
             return RunTrialAnswer(RT.STATUS_ABORTED, 'aborted: shutdown', moved=True)
         return RunTrialAnswer.ok(t_cy_s=5.0)
+
     records = []
     c = make(run, records, retries=2, should_stop=lambda: stop[0])
     c.run()
-    assert calls == [1, 2]                       # no retry after the stop
+    assert calls == [1, 2]  # no retry after the stop
     assert [r.status for r in records] == [RecordStatus.OK, RecordStatus.FAILED]
     assert records[1].reason == 'aborted: shutdown' and records[1].attempts == 1
     assert records[1].run_trial_status == RT.STATUS_ABORTED
@@ -284,8 +347,9 @@ def test_a_trial_aborted_by_the_stop_itself_is_recorded_not_retried():
 
 def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once():
     from softbo_optimizer.core.motion_time import path_time_s
+
     domain = Domain.eq28()
-    driver_s = path_time_s(domain, (250.0, 500.0, 250.0))      # the lab lifts 250 mm, not 200
+    driver_s = path_time_s(domain, (250.0, 500.0, 250.0))  # the lab lifts 250 mm, not 200
     said = []
 
     def run(trial_id, setting):
@@ -296,13 +360,25 @@ def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once(
         said.clear()
         opt = make_optimizer('nbo', domain, seed=0, path_d1_mm=d1)
         records = []
-        Campaign(opt, run, records.append, method='nbo', trial_ids=itertools.count(1),
-                 max_trials=4,
-                 on_motion_time_mismatch=lambda *a: said.append(a)).run()
+        Campaign(
+            opt,
+            run,
+            records.append,
+            method='nbo',
+            trial_ids=itertools.count(1),
+            max_trials=4,
+            on_motion_time_mismatch=lambda *a: said.append(a),
+        ).run()
         assert len(records) == 4 and all(r.status == RecordStatus.OK for r in records)
         assert len(said) == expected
     # The paper's method takes no motion time as known: nothing to compare.
-    Campaign(make_optimizer('proposed', domain, seed=0), run, [].append, method='proposed',
-             trial_ids=itertools.count(1), max_trials=2,
-             on_motion_time_mismatch=lambda *a: said.append(a)).run()
+    Campaign(
+        make_optimizer('proposed', domain, seed=0),
+        run,
+        [].append,
+        method='proposed',
+        trial_ids=itertools.count(1),
+        max_trials=2,
+        on_motion_time_mismatch=lambda *a: said.append(a),
+    ).run()
     assert said == []

@@ -1,21 +1,22 @@
 """The optimize node's parameters: declared the rclpy way, honest at run time (live or
 read-only, checked the same way), and whatever rcl merges from --params-file and -p is what
 the running node uses (read back from the running node through its parameter services)."""
+
 import time
 
 import pytest
 import rclpy
+from conftest import SMALL_DOMAIN, progress
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.node import Node
 
-from conftest import SMALL_DOMAIN, progress
-
 
 # ------------------------------------------------------------------ in-process (fast)
 def _node(args):
     from softbo_optimizer.node.optimize_node import OptimizeNode
+
     context = rclpy.Context()
     rclpy.init(args=['optimize', '--ros-args', *args], context=context)
     return OptimizeNode(context=context), context
@@ -36,14 +37,17 @@ def test_declared_with_descriptors_read_only_unless_live_and_doubles_take_intege
         assert not node.describe_parameter('seed').dynamic_typing
         # run-time changes go through the same checks
         from rclpy.parameter import Parameter
-        ok, = node.set_parameters([Parameter('max_trials', value=9)])
+
+        (ok,) = node.set_parameters([Parameter('max_trials', value=9)])
         assert ok.successful and node.parameters.live()['max_trials'] == 9
-        bad, = node.set_parameters([Parameter('pause_poll_s', value=0.0)])
+        (bad,) = node.set_parameters([Parameter('pause_poll_s', value=0.0)])
         assert not bad.successful and 'pause_poll_s must be a number > 0 s' in bad.reason
-        read_only, = node.set_parameters([Parameter('seed', value=3)])
+        (read_only,) = node.set_parameters([Parameter('seed', value=3)])
         assert not read_only.successful and 'read-only' in read_only.reason
-        as_int, = node.set_parameters([Parameter('retry_delay_s', value=1)])
-        assert as_int.successful and node.get_parameter('retry_delay_s').type_ == Parameter.Type.DOUBLE
+        (as_int,) = node.set_parameters([Parameter('retry_delay_s', value=1)])
+        assert (
+            as_int.successful and node.get_parameter('retry_delay_s').type_ == Parameter.Type.DOUBLE
+        )
     finally:
         node.destroy_node()
         context.try_shutdown()
@@ -51,10 +55,10 @@ def test_declared_with_descriptors_read_only_unless_live_and_doubles_take_intege
 
 def test_the_shipped_parameter_file_declares_nothing_unknown_and_p_after_it_wins():
     import os
+
     here = os.path.dirname(os.path.abspath(__file__))
     shipped = os.path.join(here, '..', '..', 'src', 'softbo_optimizer', 'config', 'optimize.yaml')
-    node, context = _node(['--params-file', shipped, '-p', 'max_trials:=8',
-                           '-r', '__ns:=/cell2'])
+    node, context = _node(['--params-file', shipped, '-p', 'max_trials:=8', '-r', '__ns:=/cell2'])
     try:
         assert node.parameters.unknown == []
         cfg = node.parameters.config()
@@ -64,22 +68,33 @@ def test_the_shipped_parameter_file_declares_nothing_unknown_and_p_after_it_wins
         context.try_shutdown()
 
 
-@pytest.mark.parametrize('layout, namespace, expected', [
-    ('"/**/*":\n  ros__parameters:\n    retries: 5\n'
-     '"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n', '/cell2', (8, 5)),
-    ('"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n', '/', (8, 2)),
-    # a bare node-name key does not reach a namespaced node
-    ('optimize:\n  ros__parameters:\n    max_trials: 150\n    retries: 5\n', '/cell2', (8, 2)),
-    # a literal /** block takes -p in, and the node's block after it wins over -p
-    ('/**:\n  ros__parameters:\n    retries: 5\n'
-     'optimize:\n  ros__parameters:\n    max_trials: 150\n', '/', (150, 5)),
-])
-def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, namespace,
-                                                           expected):
+@pytest.mark.parametrize(
+    'layout, namespace, expected',
+    [
+        (
+            '"/**/*":\n  ros__parameters:\n    retries: 5\n'
+            '"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n',
+            '/cell2',
+            (8, 5),
+        ),
+        ('"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n', '/', (8, 2)),
+        # a bare node-name key does not reach a namespaced node
+        ('optimize:\n  ros__parameters:\n    max_trials: 150\n    retries: 5\n', '/cell2', (8, 2)),
+        # a literal /** block takes -p in, and the node's block after it wins over -p
+        (
+            '/**:\n  ros__parameters:\n    retries: 5\n'
+            'optimize:\n  ros__parameters:\n    max_trials: 150\n',
+            '/',
+            (150, 5),
+        ),
+    ],
+)
+def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, namespace, expected):
     path = tmp_path / 'p.yaml'
     path.write_text(layout)
-    node, context = _node(['--params-file', str(path), '-p', 'max_trials:=8',
-                           '-r', f'__ns:={namespace}'])
+    node, context = _node(
+        ['--params-file', str(path), '-p', 'max_trials:=8', '-r', f'__ns:={namespace}']
+    )
     try:
         cfg = node.parameters.config()
         assert (cfg['max_trials'], cfg['retries']) == expected
@@ -88,14 +103,21 @@ def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, nam
         context.try_shutdown()
 
 
-@pytest.mark.parametrize('args, text', [
-    (['-p', 'max_trials:=ten'], "max_trials must be an integer (like its default 0), got 'ten'"),
-    (['-p', 'retries:=101'], 'retries must be an integer 0..100, got 101'),
-    (['-p', 'max_time_s:=true'], 'max_time_s must be a number'),
-    (['-p', 'domain.velocity_max:=3.0'], "unknown parameter(s) ['domain.velocity_max']"),
-])
+@pytest.mark.parametrize(
+    'args, text',
+    [
+        (
+            ['-p', 'max_trials:=ten'],
+            "max_trials must be an integer (like its default 0), got 'ten'",
+        ),
+        (['-p', 'retries:=101'], 'retries must be an integer 0..100, got 101'),
+        (['-p', 'max_time_s:=true'], 'max_time_s must be a number'),
+        (['-p', 'domain.velocity_max:=3.0'], "unknown parameter(s) ['domain.velocity_max']"),
+    ],
+)
 def test_bad_values_are_one_line_from_config(args, text):
     from softbo_optimizer.node.parameters import ConfigError
+
     node, context = _node(args)
     try:
         with pytest.raises(ConfigError) as error:
@@ -126,13 +148,17 @@ class ParamClient:
 
     def get_value(self, name):
         value = self._call(self.get, GetParameters.Request(names=[name])).values[0]
-        return {ParameterType.PARAMETER_INTEGER: value.integer_value,
-                ParameterType.PARAMETER_DOUBLE: value.double_value,
-                ParameterType.PARAMETER_STRING: value.string_value}.get(value.type)
+        return {
+            ParameterType.PARAMETER_INTEGER: value.integer_value,
+            ParameterType.PARAMETER_DOUBLE: value.double_value,
+            ParameterType.PARAMETER_STRING: value.string_value,
+        }.get(value.type)
 
     def set_integer(self, name, value):
-        msg = ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_INTEGER,
-                                                           integer_value=value))
+        msg = ParameterMsg(
+            name=name,
+            value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value),
+        )
         return self._call(self.set, SetParameters.Request(parameters=[msg])).results[0]
 
     def close(self):
@@ -142,11 +168,22 @@ class ParamClient:
 
 @pytest.mark.slow
 def test_ros2_param_set_is_honoured_for_the_running_campaign_or_refused(
-        tmp_path, spawn, trial_server, optimize_exe, ros_context):
+    tmp_path, spawn, trial_server, optimize_exe, ros_context
+):
     trial_server('--delay-s', '0.4')
     bag = str(tmp_path / 'campaign')
-    opt = spawn([optimize_exe, '--ros-args', '-p', f'bag_path:={bag}', '-p', 'max_trials:=50',
-                 *SMALL_DOMAIN], name='optimize')
+    opt = spawn(
+        [
+            optimize_exe,
+            '--ros-args',
+            '-p',
+            f'bag_path:={bag}',
+            '-p',
+            'max_trials:=50',
+            *SMALL_DOMAIN,
+        ],
+        name='optimize',
+    )
     client = ParamClient(ros_context)
     try:
         assert opt.wait_for_output('trial n=1 ', 60), opt.output()
@@ -174,22 +211,44 @@ def _params_file(path, text):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('layout, expected', [
-    # No literal `/**` block: rcl appends -p's `/**` entry after the file's, so it wins.
-    ('"/**/*":\n  ros__parameters:\n    max_trials: 150\n'
-     '"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n', 3),
-    ('optimize:\n  ros__parameters:\n    max_trials: 150\n', 3),
-    # A literal `/**` block first: rcl merges -p INTO it, at its place, and the node's own
-    # block after it overrides -p (issue 11). The node uses what rcl gave it, either way.
-    ('/**:\n  ros__parameters:\n    seed: 0\n'
-     'optimize:\n  ros__parameters:\n    max_trials: 4\n', 4),
-])
+@pytest.mark.parametrize(
+    'layout, expected',
+    [
+        # No literal `/**` block: rcl appends -p's `/**` entry after the file's, so it wins.
+        (
+            '"/**/*":\n  ros__parameters:\n    max_trials: 150\n'
+            '"/**/optimize":\n  ros__parameters:\n    max_trials: 150\n',
+            3,
+        ),
+        ('optimize:\n  ros__parameters:\n    max_trials: 150\n', 3),
+        # A literal `/**` block first: rcl merges -p INTO it, at its place, and the node's own
+        # block after it overrides -p (issue 11). The node uses what rcl gave it, either way.
+        (
+            '/**:\n  ros__parameters:\n    seed: 0\n'
+            'optimize:\n  ros__parameters:\n    max_trials: 4\n',
+            4,
+        ),
+    ],
+)
 def test_the_running_node_uses_what_rcl_merged_from_the_file_and_p(
-        tmp_path, spawn, trial_server, optimize_exe, ros_context, layout, expected):
-    trial_server('--delay-s', '1.5')   # the node must still run when it is asked
+    tmp_path, spawn, trial_server, optimize_exe, ros_context, layout, expected
+):
+    trial_server('--delay-s', '1.5')  # the node must still run when it is asked
     params = _params_file(tmp_path / 'p.yaml', layout)
-    opt = spawn([optimize_exe, '--ros-args', '--params-file', params, '-p', 'max_trials:=3',
-                 '-p', f'bag_path:={tmp_path / "campaign"}', *SMALL_DOMAIN], name='optimize')
+    opt = spawn(
+        [
+            optimize_exe,
+            '--ros-args',
+            '--params-file',
+            params,
+            '-p',
+            'max_trials:=3',
+            '-p',
+            f'bag_path:={tmp_path / "campaign"}',
+            *SMALL_DOMAIN,
+        ],
+        name='optimize',
+    )
     client = ParamClient(ros_context)
     try:
         assert client.get_value('max_trials') == expected

@@ -1,9 +1,15 @@
 """The wait before each trial until the bag's subscriptions have matched (recording_gate.py).
 In-process: the graph is a script of what the recorder's query answers, poll by poll."""
+
 import pytest
 
 from softbo_optimizer.node.recording_gate import (
-    ABSENT, UNMATCHED, RecordingGate, StoppedWaiting, not_ready)
+    ABSENT,
+    UNMATCHED,
+    RecordingGate,
+    StoppedWaiting,
+    not_ready,
+)
 
 
 class Script:
@@ -26,8 +32,9 @@ class Script:
         return self.stop_after_sleeps is not None and self.sleeps >= self.stop_after_sleeps
 
     def gate(self, wait_s=1.0):
-        return RecordingGate(self.sources, lambda: wait_s, self.sleep, self.warnings.append,
-                             clock=lambda: self.now_s)
+        return RecordingGate(
+            self.sources, lambda: wait_s, self.sleep, self.warnings.append, clock=lambda: self.now_s
+        )
 
 
 def test_ready_at_once_does_not_wait():
@@ -37,8 +44,14 @@ def test_ready_at_once_does_not_wait():
 
 
 def test_waits_until_the_publishers_match_then_goes_on_without_a_warning():
-    script = Script([{'/softbo/energy': ABSENT}, {'/softbo/energy': UNMATCHED},
-                     {'/softbo/energy': UNMATCHED}, {}])
+    script = Script(
+        [
+            {'/softbo/energy': ABSENT},
+            {'/softbo/energy': UNMATCHED},
+            {'/softbo/energy': UNMATCHED},
+            {},
+        ]
+    )
     assert script.gate().wait() == {}
     assert script.sleeps == 3 and script.warnings == []
 
@@ -52,7 +65,7 @@ def test_a_topic_missing_at_the_deadline_is_named_once_and_not_waited_for_again(
     assert '/softbo/energy (no publisher)' in script.warnings[0]
     assert '/softbo/settled (no publisher)' in script.warnings[0]
     sleeps = script.sleeps
-    gate.wait()                         # the next trial: no wait, no second warning
+    gate.wait()  # the next trial: no wait, no second warning
     assert script.sleeps == sleeps and len(script.warnings) == 1
 
 
@@ -60,9 +73,9 @@ def test_a_topic_given_up_on_is_waited_for_again_once_it_has_matched():
     script = Script([{'/softbo/energy': ABSENT}])
     gate = script.gate(wait_s=0.5)
     gate.wait()
-    script.answers = [{}]               # the camera came, and matched
+    script.answers = [{}]  # the camera came, and matched
     assert gate.wait() == {}
-    script.answers = [{'/softbo/energy': UNMATCHED}, {}]   # it restarted: wait for it again
+    script.answers = [{'/softbo/energy': UNMATCHED}, {}]  # it restarted: wait for it again
     sleeps = script.sleeps
     assert gate.wait() == {}
     assert script.sleeps == sleeps + 1 and len(script.warnings) == 1
@@ -74,13 +87,16 @@ def test_a_stop_while_waiting_starts_no_trial():
         script.gate(wait_s=10.0).wait()
 
 
-@pytest.mark.parametrize('matched, known, expected', [
-    (1, 1, None),          # ready
-    (2, 1, None),          # matched one the graph cache has not listed yet
-    (0, 0, ABSENT),        # nothing publishes it (yet)
-    (0, 1, UNMATCHED),     # discovered, not matched: the race the gate exists for
-    (1, 2, UNMATCHED),     # a second publisher (a restarted camera) not matched yet
-])
+@pytest.mark.parametrize(
+    'matched, known, expected',
+    [
+        (1, 1, None),  # ready
+        (2, 1, None),  # matched one the graph cache has not listed yet
+        (0, 0, ABSENT),  # nothing publishes it (yet)
+        (0, 1, UNMATCHED),  # discovered, not matched: the race the gate exists for
+        (1, 2, UNMATCHED),  # a second publisher (a restarted camera) not matched yet
+    ],
+)
 def test_not_ready_from_the_two_counts(matched, known, expected):
     got = not_ready(['/t'], lambda _t: matched, lambda _t: known)
     assert got == ({} if expected is None else {'/t': expected})

@@ -1,5 +1,6 @@
 """`replay`: the recorded topics come back in order with their recorded spacing; --offline
 catches a campaign whose decisions do not follow from its results."""
+
 import signal
 import time
 
@@ -8,17 +9,17 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
-from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
 
+from softbo_msgs.msg import Settled, TrialRecord, VibrationEnergy
 from softbo_optimizer.bag import BagWriter, qos
-from softbo_optimizer.campaign.loop import Campaign
-from softbo_optimizer.campaign.outcome import RunTrialAnswer
 from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.campaign.ids import TrialIds, new_campaign_id
+from softbo_optimizer.campaign.loop import Campaign
+from softbo_optimizer.campaign.outcome import RunTrialAnswer
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
 
-pytestmark = pytest.mark.slow   # separate processes, real DDS
+pytestmark = pytest.mark.slow  # separate processes, real DDS
 
 ENERGY_OFFSETS_S = [0.0, 0.1, 0.35, 0.4, 0.9, 1.3]
 SETTLED_OFFSET_S = 0.6
@@ -44,13 +45,22 @@ def _recorded_bag(path):
 def _listen(context, spawn, args, expect_energy, expect_settled, interrupt=False):
     node = Node('replay_listener', context=context)
     got = []
-    node.create_subscription(VibrationEnergy, '/softbo/energy',
-                             lambda m: got.append(('e', m.frame_index, time.monotonic())),
-                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_subscription(Settled, '/softbo/settled',
-                             lambda m: got.append(('s', m.trial_id, time.monotonic())),
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    node.create_subscription(
+        VibrationEnergy,
+        '/softbo/energy',
+        lambda m: got.append(('e', m.frame_index, time.monotonic())),
+        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+    )
+    node.create_subscription(
+        Settled,
+        '/softbo/settled',
+        lambda m: got.append(('s', m.trial_id, time.monotonic())),
+        QoSProfile(
+            depth=10,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        ),
+    )
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     proc = spawn(args, name='replay')
@@ -69,17 +79,21 @@ def _listen(context, spawn, args, expect_energy, expect_settled, interrupt=False
     return got, proc.output()
 
 
-@pytest.mark.alone   # spacing measured on the wall clock within 0.1 s
+@pytest.mark.alone  # spacing measured on the wall clock within 0.1 s
 def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context):
     _recorded_bag(str(tmp_path / 'bag'))
-    got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'),
-                                            '--wait-for-subscribers', '20', '--delay-s', '0.5'],
-                       len(ENERGY_OFFSETS_S), 1)
+    got, out = _listen(
+        ros_context,
+        spawn,
+        [replay_exe, str(tmp_path / 'bag'), '--wait-for-subscribers', '20', '--delay-s', '0.5'],
+        len(ENERGY_OFFSETS_S),
+        1,
+    )
     assert 'replay: 7 messages on 2 topics' in out
     energy = [g for g in got if g[0] == 'e']
     assert [g[1] for g in energy] == list(range(len(ENERGY_OFFSETS_S)))
     t0 = energy[0][2]
-    for (_k, i, t), offset in zip(energy, ENERGY_OFFSETS_S):
+    for (_k, i, t), offset in zip(energy, ENERGY_OFFSETS_S, strict=False):
         assert t - t0 == pytest.approx(offset, abs=0.1), (i, t - t0, offset)
     settled = [g for g in got if g[0] == 's']
     assert len(settled) == 1
@@ -91,24 +105,42 @@ def test_replay_keeps_order_and_spacing(tmp_path, spawn, replay_exe, ros_context
 def test_replay_rate_topic_filter_and_loop(tmp_path, spawn, replay_exe, ros_context):
     _recorded_bag(str(tmp_path / 'bag'))
     n = len(ENERGY_OFFSETS_S)
-    got, out = _listen(ros_context, spawn, [replay_exe, str(tmp_path / 'bag'), '--rate', '2',
-                                            '--topics', 'softbo/energy', '--loop',
-                                            '--wait-for-subscribers', '20', '--delay-s', '0.5'],
-                       2 * n, 0, interrupt=True)
+    got, out = _listen(
+        ros_context,
+        spawn,
+        [
+            replay_exe,
+            str(tmp_path / 'bag'),
+            '--rate',
+            '2',
+            '--topics',
+            'softbo/energy',
+            '--loop',
+            '--wait-for-subscribers',
+            '20',
+            '--delay-s',
+            '0.5',
+        ],
+        2 * n,
+        0,
+        interrupt=True,
+    )
     assert all(g[0] == 'e' for g in got)
-    assert [g[1] for g in got[:2 * n]] == list(range(n)) * 2  # played twice, in order
+    assert [g[1] for g in got[: 2 * n]] == list(range(n)) * 2  # played twice, in order
     t0 = got[0][2]
-    for (_k, _i, t), offset in zip(got, ENERGY_OFFSETS_S):
+    for (_k, _i, t), offset in zip(got, ENERGY_OFFSETS_S, strict=False):
         assert t - t0 == pytest.approx(offset / 2, abs=0.1)
     assert 'interrupted' in out
 
 
 def test_replay_refuses_bad_input(tmp_path, spawn, replay_exe):
     _recorded_bag(str(tmp_path / 'bag'))
-    cases = [([str(tmp_path / 'none')], 'does not exist'),
-             ([str(tmp_path / 'bag'), '--topics', '/camera/image_raw'], 'not in'),
-             ([str(tmp_path / 'bag'), '--rate', '0'], '--rate must be a number > 0'),
-             ([str(tmp_path / 'bag'), '--offline'], 'not a softbo campaign')]
+    cases = [
+        ([str(tmp_path / 'none')], 'does not exist'),
+        ([str(tmp_path / 'bag'), '--topics', '/camera/image_raw'], 'not in'),
+        ([str(tmp_path / 'bag'), '--rate', '0'], '--rate must be a number > 0'),
+        ([str(tmp_path / 'bag'), '--offline'], 'not a softbo campaign'),
+    ]
     procs = [(spawn([replay_exe, *args], name='replay'), text) for args, text in cases]
     for proc, text in procs:
         assert proc.wait(30) == 2, proc.output()
@@ -119,25 +151,37 @@ def _campaign_bag(path, tamper=None):
     """A campaign recorded through the real loop and writer, optionally tampered with."""
     domain = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
     opt = make_optimizer('proposed', domain, seed=11)
-    w = BagWriter(path, custom_data={CAMPAIGN_KEY: describe('proposed', 11, {},
-                                                            opt.state_dict())})
+    w = BagWriter(path, custom_data={CAMPAIGN_KEY: describe('proposed', 11, {}, opt.state_dict())})
     w.add_topic('/softbo/trials', 'softbo_msgs/msg/TrialRecord', [qos.TRIALS])
 
     def record(o):
         if tamper:
             tamper(o)
         msg = TrialRecord()
-        for name in ('n', 'trial_id', 'method', 'velocity_mm_s', 'acceleration_mm_s2', 't_cy_s',
-                     'status', 'reason', 'acquisition_value', 'done', 'optimizer_state_json',
-                     'count_at_setting'):
+        for name in (
+            'n',
+            'trial_id',
+            'method',
+            'velocity_mm_s',
+            'acceleration_mm_s2',
+            't_cy_s',
+            'status',
+            'reason',
+            'acquisition_value',
+            'done',
+            'optimizer_state_json',
+            'count_at_setting',
+        ):
             setattr(msg, name, getattr(o, name))
         w.write('/softbo/trials', serialize_message(msg), o.stamp_ns)
         w.flush()
 
     def run(trial_id, s):
         return RunTrialAnswer.ok(t_cy_s=1500.0 / s[0] + s[1] / 1000.0)
-    Campaign(opt, run, record, method='proposed', trial_ids=TrialIds(new_campaign_id()),
-             max_trials=8).run()
+
+    Campaign(
+        opt, run, record, method='proposed', trial_ids=TrialIds(new_campaign_id()), max_trials=8
+    ).run()
     w.close()
 
 
@@ -151,6 +195,7 @@ def test_offline_replay_verifies_decisions(tmp_path, spawn, replay_exe):
     def other_result_at_3(o):
         if o.n == 3:
             o.t_cy_s += 5.0  # decisions after it then do not follow from the recorded results
+
     _campaign_bag(str(tmp_path / 'moved'), other_setting_at_5)
     _campaign_bag(str(tmp_path / 'result'), other_result_at_3)
     good = spawn([replay_exe, str(tmp_path / 'good'), '--offline'], name='good')

@@ -1,20 +1,21 @@
 """`report` on campaign bags recorded through the real loop and writer."""
+
 import itertools
 import time
 
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
-from softbo_msgs.msg import Settled, VibrationEnergy
 
-from softbo_optimizer.tools import report
+from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_optimizer.bag import BagWriter, qos
+from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.campaign.loop import Campaign
 from softbo_optimizer.campaign.outcome import RunTrialAnswer
-from softbo_optimizer.campaign.bag_contents import CAMPAIGN_KEY, describe
 from softbo_optimizer.core.domain import Domain
 from softbo_optimizer.core.methods import make_optimizer
 from softbo_optimizer.node.recorder import to_trial_record
+from softbo_optimizer.tools import report
 
 DOMAIN = Domain([700.0, 800.0, 900.0], [2300.0, 2700.0, 3100.0])
 
@@ -30,19 +31,29 @@ def _bag(path, method, trials):
     def run(trial_id, s):
         t_vib = s[1] / 1000.0
         for i in range(20):  # a decaying E_t trace, settling below E_th = 5 at frame 12
-            e = VibrationEnergy(trial_id=trial_id, energy=100.0 * 0.78 ** i, frame_index=i,
-                                time_since_arrival_s=i * t_vib / 12)
+            e = VibrationEnergy(
+                trial_id=trial_id,
+                energy=100.0 * 0.78**i,
+                frame_index=i,
+                time_since_arrival_s=i * t_vib / 12,
+            )
             w.write('/softbo/energy', serialize_message(e), time.time_ns())
-        w.write('/softbo/settled', serialize_message(Settled(
-            trial_id=trial_id, t_vib_s=t_vib, energy=4.0, energy_threshold=5.0)), time.time_ns())
-        return RunTrialAnswer.ok(t_op_s=1500.0 / s[0], t_vib_s=t_vib,
-                              t_cy_s=1500.0 / s[0] + t_vib + rng.normal(0, 0.05))
+        w.write(
+            '/softbo/settled',
+            serialize_message(
+                Settled(trial_id=trial_id, t_vib_s=t_vib, energy=4.0, energy_threshold=5.0)
+            ),
+            time.time_ns(),
+        )
+        return RunTrialAnswer.ok(
+            t_op_s=1500.0 / s[0], t_vib_s=t_vib, t_cy_s=1500.0 / s[0] + t_vib + rng.normal(0, 0.05)
+        )
 
     def record(o):
         w.write('/softbo/trials', serialize_message(to_trial_record(o)), o.stamp_ns)
         w.flush()
-    Campaign(opt, run, record, method=method, trial_ids=itertools.count(1),
-             max_trials=trials).run()
+
+    Campaign(opt, run, record, method=method, trial_ids=itertools.count(1), max_trials=trials).run()
     w.close()
     return opt
 
@@ -56,8 +67,10 @@ def test_report_writes_figures_and_summary(tmp_path, method):
         assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 10_000
     md = (tmp_path / 'out' / 'report.md').read_text()
     best = opt.best()
-    assert f'- s_opt: v = {best.setting[0]:g} mm/s, a = {best.setting[1]:g} mm/s^2; ' \
-           f'mean t_cy {best.mean_s:.3f} s' in md
+    assert (
+        f'- s_opt: v = {best.setting[0]:g} mm/s, a = {best.setting[1]:g} mm/s^2; '
+        f'mean t_cy {best.mean_s:.3f} s' in md
+    )
     rows = [line for line in md.splitlines() if line.startswith('| ') and line[2].isdigit()]
     assert len(rows) == 9
     assert f'cycles per day at s_opt (eq. 32): {86400 / best.mean_s:,.0f}' in md
@@ -73,7 +86,9 @@ def test_report_refuses_bad_input(tmp_path, capsys):
     assert report.main([str(tmp_path / 'foreign')]) == 2
     assert 'not a softbo campaign' in capsys.readouterr().err
     opt = make_optimizer('proposed', DOMAIN, seed=1)
-    BagWriter(str(tmp_path / 'empty'), custom_data={
-        CAMPAIGN_KEY: describe('proposed', 1, {}, opt.state_dict())}).close()
+    BagWriter(
+        str(tmp_path / 'empty'),
+        custom_data={CAMPAIGN_KEY: describe('proposed', 1, {}, opt.state_dict())},
+    ).close()
     assert report.main([str(tmp_path / 'empty')]) == 2
     assert 'no trial records yet' in capsys.readouterr().err

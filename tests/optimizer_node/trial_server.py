@@ -22,6 +22,7 @@ graph) appear only T s after the service, in a second DDS participant, as when t
 starts after the driver; a request that comes earlier waits for them and publishes at once.
 It prints "serving" when the service is up and one JSON line per request it answered.
 """
+
 import argparse
 import json
 import math
@@ -33,6 +34,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+
 from softbo_common import interfaces as contract
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import RunTrial
@@ -56,23 +58,38 @@ def main(argv=None) -> int:
     p.add_argument('--fail-requests', default='', help='request numbers that time out (1,2,..)')
     p.add_argument('--reject-v-above', type=float, default=math.inf)
     p.add_argument('--invalid-requests', default='', help='request numbers measured invalid')
-    p.add_argument('--not-ready-first', type=int, default=0,
-                   help='answer the first K requests NOT_READY (a protective stop)')
-    p.add_argument('--busy-first', type=int, default=0,
-                   help='answer the first K requests BUSY (another trial running)')
-    p.add_argument('--images', action='store_true',
-                   help='publish a tiny rgb8 image on camera/image_raw at each arrival')
-    p.add_argument('--camera-topics-after-s', type=float, default=0.0,
-                   help='create the energy and Settled publishers only this long after the '
-                   'service')
+    p.add_argument(
+        '--not-ready-first',
+        type=int,
+        default=0,
+        help='answer the first K requests NOT_READY (a protective stop)',
+    )
+    p.add_argument(
+        '--busy-first',
+        type=int,
+        default=0,
+        help='answer the first K requests BUSY (another trial running)',
+    )
+    p.add_argument(
+        '--images',
+        action='store_true',
+        help='publish a tiny rgb8 image on camera/image_raw at each arrival',
+    )
+    p.add_argument(
+        '--camera-topics-after-s',
+        type=float,
+        default=0.0,
+        help='create the energy and Settled publishers only this long after the service',
+    )
     args = p.parse_args(argv)
     fail_ids = {int(x) for x in args.fail_requests.split(',') if x}
     invalid_ids = {int(x) for x in args.invalid_requests.split(',') if x}
 
     rclpy.init()
     node = Node('trial_server')
-    events = node.create_publisher(MotionEvent, contract.MOTION_EVENT_TOPIC,
-                                   contract.MOTION_EVENT_QOS.to_rclpy())
+    events = node.create_publisher(
+        MotionEvent, contract.MOTION_EVENT_TOPIC, contract.MOTION_EVENT_QOS.to_rclpy()
+    )
     camera_topics = {}
     camera_ready = threading.Event()
 
@@ -85,12 +102,16 @@ def main(argv=None) -> int:
             rclpy.init(context=context)
             owner = camera_topics['node'] = Node('late_camera', context=context)
         camera_topics['energy'] = owner.create_publisher(
-            VibrationEnergy, contract.ENERGY_TOPIC, contract.ENERGY_QOS.to_rclpy())
+            VibrationEnergy, contract.ENERGY_TOPIC, contract.ENERGY_QOS.to_rclpy()
+        )
         camera_topics['settled'] = owner.create_publisher(
-            Settled, contract.SETTLED_TOPIC, contract.SETTLED_QOS.to_rclpy())
+            Settled, contract.SETTLED_TOPIC, contract.SETTLED_QOS.to_rclpy()
+        )
         camera_ready.set()
-    images = node.create_publisher(Image, contract.IMAGE_TOPIC,
-                                   contract.IMAGE_QOS['sensor_data'].to_rclpy())
+
+    images = node.create_publisher(
+        Image, contract.IMAGE_TOPIC, contract.IMAGE_QOS['sensor_data'].to_rclpy()
+    )
     requests = {}
     answered = [0]
     frame = [0]
@@ -113,8 +134,13 @@ def main(argv=None) -> int:
         answered[0] += 1
         resp.t_op_s = resp.t_op_measured_s = resp.t_vib_s = resp.t_cy_s = math.nan
         if v > args.reject_v_above:
-            return refuse(resp, Response.STATUS_REJECTED, False,
-                          f'velocity_mm_s={v:g} is above {args.reject_v_above:g}', rejected=True)
+            return refuse(
+                resp,
+                Response.STATUS_REJECTED,
+                False,
+                f'velocity_mm_s={v:g} is above {args.reject_v_above:g}',
+                rejected=True,
+            )
         if answered[0] <= args.not_ready_first:
             return refuse(resp, Response.STATUS_NOT_READY, False, 'protective stop (test)')
         if answered[0] <= args.not_ready_first + args.busy_first:
@@ -131,47 +157,91 @@ def main(argv=None) -> int:
             t_cy = max(0.5, mean + 0.05 * mean * rng.standard_normal())
         t_op = 1500.0 / v + v / a
         t0 = time.time()
-        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_STARTED,
-                                   stamp=stamp_of(t0)))
+        events.publish(
+            MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_STARTED, stamp=stamp_of(t0))
+        )
         if args.delay_s:
             time.sleep(args.delay_s / 2)
-        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_ARRIVED,
-                                   stamp=stamp_of(t0 + t_op)))
+        events.publish(
+            MotionEvent(
+                trial_id=req.trial_id, phase=MotionEvent.PHASE_ARRIVED, stamp=stamp_of(t0 + t_op)
+            )
+        )
         if args.images:
-            img = Image(height=6, width=8, encoding='rgb8', step=24,
-                        data=bytes([req.trial_id % 256]) * 144)
+            img = Image(
+                height=6, width=8, encoding='rgb8', step=24, data=bytes([req.trial_id % 256]) * 144
+            )
             img.header.stamp = stamp_of(t0 + t_op)
             img.header.frame_id = 'camera'
             images.publish(img)
         resp.t_op_s, resp.t_op_measured_s = t_op, t_op
         if answered[0] in fail_ids:
-            settled.publish(Settled(trial_id=req.trial_id, result=Settled.RESULT_TIMED_OUT,
-                                    t_vib_s=math.nan, energy=math.nan, timed_out=True,
-                                    reason='test failure'))
-            return refuse(resp, Response.STATUS_SETTLE_TIMEOUT, True,
-                          'camera timed out: test failure', failed=True)
+            settled.publish(
+                Settled(
+                    trial_id=req.trial_id,
+                    result=Settled.RESULT_TIMED_OUT,
+                    t_vib_s=math.nan,
+                    energy=math.nan,
+                    timed_out=True,
+                    reason='test failure',
+                )
+            )
+            return refuse(
+                resp,
+                Response.STATUS_SETTLE_TIMEOUT,
+                True,
+                'camera timed out: test failure',
+                failed=True,
+            )
         if answered[0] in invalid_ids:
-            settled.publish(Settled(trial_id=req.trial_id, result=Settled.RESULT_INVALID,
-                                    t_vib_s=math.nan, energy=math.nan, max_frame_gap_s=2.0,
-                                    reason='frame gap 2.0 s (test)'))
-            return refuse(resp, Response.STATUS_INVALID_MEASUREMENT, True,
-                          'frame gap 2.0 s in the settle window (test)', invalid=True)
+            settled.publish(
+                Settled(
+                    trial_id=req.trial_id,
+                    result=Settled.RESULT_INVALID,
+                    t_vib_s=math.nan,
+                    energy=math.nan,
+                    max_frame_gap_s=2.0,
+                    reason='frame gap 2.0 s (test)',
+                )
+            )
+            return refuse(
+                resp,
+                Response.STATUS_INVALID_MEASUREMENT,
+                True,
+                'frame gap 2.0 s in the settle window (test)',
+                invalid=True,
+            )
         t_vib = t_cy - t_op
         for i in range(3):
-            e = VibrationEnergy(trial_id=req.trial_id, energy=100.0 / (i + 1),
-                                frame_index=frame[0], time_since_arrival_s=i / 30.0)
+            e = VibrationEnergy(
+                trial_id=req.trial_id,
+                energy=100.0 / (i + 1),
+                frame_index=frame[0],
+                time_since_arrival_s=i / 30.0,
+            )
             e.header.stamp = stamp_of(t0 + t_op + i / 30.0)
             e.header.frame_id = 'camera'
             energy.publish(e)
             frame[0] += 1
-        settled.publish(Settled(trial_id=req.trial_id, result=Settled.RESULT_SETTLED,
-                                t_vib_s=t_vib, energy=1.0, energy_threshold=5.0,
-                                stamp=stamp_of(t0 + t_cy), frames_used=3,
-                                max_frame_gap_s=1 / 30.0))
+        settled.publish(
+            Settled(
+                trial_id=req.trial_id,
+                result=Settled.RESULT_SETTLED,
+                t_vib_s=t_vib,
+                energy=1.0,
+                energy_threshold=5.0,
+                stamp=stamp_of(t0 + t_cy),
+                frames_used=3,
+                max_frame_gap_s=1 / 30.0,
+            )
+        )
         if args.delay_s:
             time.sleep(args.delay_s / 2)
-        events.publish(MotionEvent(trial_id=req.trial_id, phase=MotionEvent.PHASE_HOME,
-                                   stamp=stamp_of(time.time())))
+        events.publish(
+            MotionEvent(
+                trial_id=req.trial_id, phase=MotionEvent.PHASE_HOME, stamp=stamp_of(time.time())
+            )
+        )
         resp.status, resp.success, resp.moved, resp.message = Response.STATUS_OK, True, True, ''
         resp.t_op_s, resp.t_op_measured_s, resp.t_vib_s, resp.t_cy_s = t_op, t_op, t_vib, t_cy
         print(json.dumps({'trial_id': req.trial_id, 'v': v, 'a': a, 't_cy_s': t_cy}), flush=True)
@@ -180,7 +250,7 @@ def main(argv=None) -> int:
     node.create_service(RunTrial, 'softbo/run_trial', handle)
     if args.camera_topics_after_s > 0:
         late = threading.Timer(args.camera_topics_after_s, create_camera_topics, (True,))
-        late.daemon = True   # a camera that never came must not keep the process from exiting
+        late.daemon = True  # a camera that never came must not keep the process from exiting
         late.start()
     else:
         create_camera_topics(False)

@@ -1,4 +1,5 @@
 """The mujoco backend on its own (no ROS): stamps, frames, pacing, the return to P_S, bad input."""
+
 import logging
 import math
 import threading
@@ -13,8 +14,8 @@ from softbo_ur5_driver.geometry import Trajectory, UPath
 from softbo_ur5_driver.sim.backend import MujocoBackend
 from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
 
-LOG = logging.getLogger("test_sim_backend")
-SMALL = {"camera_width_px": 96, "camera_height_px": 54}
+LOG = logging.getLogger('test_sim_backend')
+SMALL = {'camera_width_px': 96, 'camera_height_px': 54}
 
 
 class Camera:
@@ -34,12 +35,15 @@ class Camera:
 
 
 def make(camera, **params):
-    return MujocoBackend({"path": UPath(), **SMALL, "real_time_factor": 0.0, "max_frame_rate_hz": 0.0,
-                          **params}, camera.publish, LOG)
+    return MujocoBackend(
+        {'path': UPath(), **SMALL, 'real_time_factor': 0.0, 'max_frame_rate_hz': 0.0, **params},
+        camera.publish,
+        LOG,
+    )
 
 
 def test_registered_under_its_name():
-    assert load_backend_class("mujoco") is MujocoBackend
+    assert load_backend_class('mujoco') is MujocoBackend
 
 
 @pytest.mark.slow  # about 7 s of rendering
@@ -51,14 +55,18 @@ def test_a_trial_in_simulated_time_and_back_home():
         assert np.allclose(backend.tcp_position_mm(), path.points_mm()[0])
         traj = Trajectory.u_path(path, 900.0, 2700.0)
         events = []
+
         def arrived(stamp):
-            events.append(("arrived", stamp))
+            events.append(('arrived', stamp))
             cam.detector.arm(4, stamp)
-        stamps = backend.run_motion(traj, 4, lambda s: events.append(("started", s)), arrived, 30.0)
-        assert [e[0] for e in events] == ["started", "arrived"]
+
+        stamps = backend.run_motion(traj, 4, lambda s: events.append(('started', s)), arrived, 30.0)
+        assert [e[0] for e in events] == ['started', 'arrived']
         assert events[0][1] == stamps.started_s and events[1][1] == stamps.arrived_s
         assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=1e-9)
-        assert 0.0 <= stamps.started_s < 1.0 / 30.0 + 1e-9  # the start-up delay of this trial's draw
+        assert (
+            0.0 <= stamps.started_s < 1.0 / 30.0 + 1e-9
+        )  # the start-up delay of this trial's draw
         assert all(s < stamps.arrived_s for s, _ in cam.frames)  # nothing after the arrival yet
         assert backend.wait_for_settle(cam.done, 30.0)
         assert cam.result is not None and not cam.result.timed_out
@@ -76,8 +84,13 @@ def test_a_trial_in_simulated_time_and_back_home():
         assert {shape for _, shape in cam.frames} == {(54, 96, 3)}
         # a trajectory that does not start where the TCP is: refused, nothing moves
         with pytest.raises(NotReady):
-            backend.run_motion(traj.__class__(path.points_mm()[::-1], 900.0, 2700.0), 5,
-                               lambda s: None, lambda s: None, 30.0)
+            backend.run_motion(
+                traj.__class__(path.points_mm()[::-1], 900.0, 2700.0),
+                5,
+                lambda s: None,
+                lambda s: None,
+                30.0,
+            )
     finally:
         backend.close()
     assert not backend.status().ready
@@ -109,33 +122,42 @@ def test_max_frame_rate_caps_an_as_fast_as_possible_run():
     assert elapsed >= 29 / 60.0 - 0.02
 
 
-@pytest.mark.parametrize("bad", [
-    {"camera_width_px": 8}, {"real_time_factor": -1.0}, {"real_time_factor": math.inf},
-    {"max_frame_rate_hz": -5.0}, {"seed": -1}, {"variation_scale": -0.5}, {"hand": "rubber"},
-    {"camera_fps": 25.0},
-])
+@pytest.mark.parametrize(
+    'bad',
+    [
+        {'camera_width_px': 8},
+        {'real_time_factor': -1.0},
+        {'real_time_factor': math.inf},
+        {'max_frame_rate_hz': -5.0},
+        {'seed': -1},
+        {'variation_scale': -0.5},
+        {'hand': 'rubber'},
+        {'camera_fps': 25.0},
+    ],
+)
 def test_bad_parameters_are_refused_with_the_reason(bad):
     with pytest.raises(ValueError) as info:
         make(Camera(96, 54), **bad)
     name = next(iter(bad))
-    assert name.split("_")[0] in str(info.value) or "fps" in str(info.value)
+    assert name.split('_')[0] in str(info.value) or 'fps' in str(info.value)
 
 
 def test_stop_aborts_a_motion_in_progress_at_once():
     """Backend.stop (the driver's signal path) freezes the simulated arm mid-motion."""
     from softbo_ur5_driver.backend import MotionAborted
+
     cam = Camera(96, 54)
-    backend = make(cam, real_time_factor=1.0)       # a 6 s motion in real time
+    backend = make(cam, real_time_factor=1.0)  # a 6 s motion in real time
     try:
         traj = Trajectory.u_path(UPath(), 100.0, 1500.0)
         started = threading.Event()
-        threading.Timer(0.5, lambda: backend.stop("shutdown")).start()
+        threading.Timer(0.5, lambda: backend.stop('shutdown')).start()
         t0 = time.monotonic()
-        with pytest.raises(MotionAborted, match="shutdown"):
+        with pytest.raises(MotionAborted, match='shutdown'):
             backend.run_motion(traj, 1, lambda s: started.set(), lambda s: None, 60.0)
         assert time.monotonic() - t0 < 2.0 < traj.t_op_s
         assert started.is_set()
-        assert not np.allclose(backend.tcp_position_mm(), traj.points_mm[-1])   # stopped on the way
+        assert not np.allclose(backend.tcp_position_mm(), traj.points_mm[-1])  # stopped on the way
         done = threading.Event()
         t0 = time.monotonic()
         assert not backend.wait_for_settle(done, 30.0) and time.monotonic() - t0 < 1.0

@@ -14,7 +14,7 @@ THRESHOLD = scaled_threshold(WIDTH, HEIGHT)
 pytestmark = pytest.mark.slow  # seconds of rendered ringing per test
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def soft():
     w = World(width_px=WIDTH, height_px=HEIGHT)
     yield w, FrameClock(w)
@@ -23,8 +23,9 @@ def soft():
 
 def t_vib(world, clock, v, a, variation):
     reset_to(world, world.p_s_mm)
-    timing, m = measure_trial(world, clock, Trajectory(world.path.points_mm(), v, a), variation,
-                              THRESHOLD, timeout_s=25.0)
+    timing, m = measure_trial(
+        world, clock, Trajectory(world.path.points_mm(), v, a), variation, THRESHOLD, timeout_s=25.0
+    )
     assert not m.result.timed_out, m.result.reason
     # the camera code saw the frame before the arrival and then frames every 1/30 s
     assert m.stamps_s[0] < timing.arrived_s <= m.stamps_s[1]
@@ -45,8 +46,14 @@ def test_stiff_damped_hand_settles_at_once():
 def test_soft_hand_rings_longer_after_harder_stops(soft):
     world, clock = soft
     var = Variations()
-    low = [t_vib(world, clock, v, 1500.0, var.draw(trial_rng(11, i)))[0] for i, v in enumerate((700.0, 900.0))]
-    high = [t_vib(world, clock, v, 3700.0, var.draw(trial_rng(11, 10 + i)))[0] for i, v in enumerate((700.0, 900.0))]
+    low = [
+        t_vib(world, clock, v, 1500.0, var.draw(trial_rng(11, i)))[0]
+        for i, v in enumerate((700.0, 900.0))
+    ]
+    high = [
+        t_vib(world, clock, v, 3700.0, var.draw(trial_rng(11, 10 + i)))[0]
+        for i, v in enumerate((700.0, 900.0))
+    ]
     # the soft hand rings for seconds, and on average longer after the harder stops
     assert min(low + high) > 1.0
     assert np.mean(high) > np.mean(low) + 1.0, (low, high)
@@ -66,7 +73,9 @@ def test_same_seed_same_t_vib_other_seed_other_t_vib(soft):
 def test_run_setting_gives_one_result_per_trial_with_t_cy(soft):
     world, clock = soft
     reset_to(world, world.p_s_mm)
-    results = run_setting(world, clock, 900.0, 2700.0, 2, [0, 1], Variations(), THRESHOLD, timeout_s=25.0)
+    results = run_setting(
+        world, clock, 900.0, 2700.0, 2, [0, 1], Variations(), THRESHOLD, timeout_s=25.0
+    )
     assert [r.trial_index for r in results] == [0, 1]
     for r in results:
         assert not r.timed_out
@@ -77,7 +86,7 @@ def test_run_setting_gives_one_result_per_trial_with_t_cy(soft):
 
 def test_threshold_scaling_rule():
     assert scaled_threshold(640, 360) == 150.0
-    assert scaled_threshold(160, 90) == pytest.approx(150.0 * 0.25 ** 1.2)
+    assert scaled_threshold(160, 90) == pytest.approx(150.0 * 0.25**1.2)
     with pytest.raises(ValueError):
         scaled_threshold(0, 90)
 
@@ -87,7 +96,11 @@ def test_run_setting_is_the_sequencer_and_measures_what_measure_trial_measures(s
     the one softbo_camera's offline measurement gives for the same variation from rest."""
     world, clock = soft
     reset_to(world, world.p_s_mm)
-    results = run_setting(world, clock, 700.0, 3000.0, 5, [0, 3], Variations(), THRESHOLD, timeout_s=25.0)
+    results = run_setting(
+        world, clock, 700.0, 3000.0, 5, [0, 3], Variations(), THRESHOLD, timeout_s=25.0
+    )
     for r in results:
-        expected, _ = t_vib(world, clock, 700.0, 3000.0, Variations().draw(trial_rng(5, r.trial_index)))
+        expected, _ = t_vib(
+            world, clock, 700.0, 3000.0, Variations().draw(trial_rng(5, r.trial_index))
+        )
         assert r.t_vib_s == pytest.approx(expected, abs=1e-9)

@@ -1,22 +1,29 @@
 """The simulated flange follows the exact U-path profile of the driver's core, and the hand
 really feels the motion (the cylinder lags while accelerating and rings after the stop)."""
+
 import numpy as np
 import pytest
 
 from softbo_ur5_driver.geometry import Trajectory, UPath
 from softbo_ur5_driver.sim.trial import reset_to, start_trial
-from softbo_ur5_driver.sim.world import (PHYSICS_RATE_HZ, TrialVariation, Variations, World,
-                                         sample_trajectory, trial_rng)
+from softbo_ur5_driver.sim.world import (
+    PHYSICS_RATE_HZ,
+    TrialVariation,
+    Variations,
+    World,
+    sample_trajectory,
+    trial_rng,
+)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def world():
     w = World(render=False)
     yield w
     w.close()
 
 
-@pytest.mark.parametrize("v, a", [(900.0, 3700.0), (300.0, 1500.0), (100.0, 2900.0)])
+@pytest.mark.parametrize('v, a', [(900.0, 3700.0), (300.0, 1500.0), (100.0, 2900.0)])
 def test_vectorised_sampling_matches_the_core(v, a):
     traj = Trajectory.u_path(UPath(), v, a)
     t = np.linspace(-0.2, traj.t_op_s + 0.2, 4001)
@@ -26,7 +33,7 @@ def test_vectorised_sampling_matches_the_core(v, a):
     assert np.abs(vel - np.array([traj.velocity_mm_s_at(x) for x in t])).max() < 1e-9
 
 
-@pytest.mark.parametrize("v, a", [(900.0, 3700.0), (300.0, 1500.0)])
+@pytest.mark.parametrize('v, a', [(900.0, 3700.0), (300.0, 1500.0)])
 def test_flange_follows_the_exact_profile(world, v, a):
     reset_to(world, world.p_s_mm)
     traj = Trajectory.u_path(world.path, v, a)

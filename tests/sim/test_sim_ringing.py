@@ -1,4 +1,5 @@
 """The camera's ringing estimate from rendered E_t against the simulated hand's true motion."""
+
 import math
 
 import numpy as np
@@ -31,13 +32,15 @@ def true_swing(traj, variation):
     x = np.asarray(x) - np.mean(x[-300:])
     up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
     f = (len(up) - 1) / ((up[-1] - up[0]) / PHYSICS_RATE_HZ)
-    peaks = [i for i in range(1, len(x) - 1) if abs(x[i]) >= abs(x[i - 1]) and abs(x[i]) > abs(x[i + 1])]
+    peaks = [
+        i for i in range(1, len(x) - 1) if abs(x[i]) >= abs(x[i - 1]) and abs(x[i]) > abs(x[i + 1])
+    ]
     peaks = [p for p in peaks if abs(x[p]) > 0.05]
     sigma = -np.polyfit(np.asarray(peaks) / PHYSICS_RATE_HZ, np.log(np.abs(x[peaks])), 1)[0]
     return f, sigma
 
 
-@pytest.mark.parametrize("index", [0, 1])
+@pytest.mark.parametrize('index', [0, 1])
 def test_camera_estimate_matches_the_hands_true_swing(index):
     traj = Trajectory.u_path(UPath(), 900.0, 3700.0)
     variation = Variations().draw(trial_rng(0, index))

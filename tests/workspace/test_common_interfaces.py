@@ -1,27 +1,39 @@
 """softbo_common: the contract module and the code enums are derived from the messages."""
+
 import pytest
-from softbo_msgs.msg import MotionEvent, Settled, TrialRecord
-from softbo_msgs.srv import RunTrial
 
 from softbo_common import interfaces, status
 from softbo_common.status import MotionPhase, RecordStatus, RunTrialStatus, SettledResult, code_name
+from softbo_msgs.msg import MotionEvent, Settled, TrialRecord
+from softbo_msgs.srv import RunTrial
 
 
 def test_run_trial_status_codes_are_distinct_and_complete():
     assert len({int(s) for s in RunTrialStatus}) == len(RunTrialStatus)
-    for name in ('OK', 'REJECTED', 'BUSY', 'NOT_READY', 'PROTECTIVE_STOP', 'SETTLE_TIMEOUT',
-                 'ABORTED', 'INTERNAL', 'INVALID_MEASUREMENT'):
+    for name in (
+        'OK',
+        'REJECTED',
+        'BUSY',
+        'NOT_READY',
+        'PROTECTIVE_STOP',
+        'SETTLE_TIMEOUT',
+        'ABORTED',
+        'INTERNAL',
+        'INVALID_MEASUREMENT',
+    ):
         assert RunTrialStatus[name] == getattr(RunTrial.Response, 'STATUS_' + name)
     assert code_name(RunTrialStatus, RunTrial.Response.STATUS_BUSY) == 'BUSY'
     assert code_name(RunTrialStatus, 250) == 'UNKNOWN(250)'
 
 
 def test_every_code_enum_is_its_message_s_constants():
-    for enum_cls, cls, prefix in ((RunTrialStatus, RunTrial.Response, 'STATUS_'),
-                                  (MotionPhase, MotionEvent, 'PHASE_'),
-                                  (SettledResult, Settled, 'RESULT_'),
-                                  (RecordStatus, TrialRecord, 'STATUS_')):
-        constants = {n[len(prefix):]: getattr(cls, n) for n in dir(cls) if n.startswith(prefix)}
+    for enum_cls, cls, prefix in (
+        (RunTrialStatus, RunTrial.Response, 'STATUS_'),
+        (MotionPhase, MotionEvent, 'PHASE_'),
+        (SettledResult, Settled, 'RESULT_'),
+        (RecordStatus, TrialRecord, 'STATUS_'),
+    ):
+        constants = {n[len(prefix) :]: getattr(cls, n) for n in dir(cls) if n.startswith(prefix)}
         assert {m.name: int(m) for m in enum_cls} == constants
     assert SettledResult.INVALID == Settled.RESULT_INVALID
 
@@ -38,6 +50,9 @@ def test_record_fields_come_from_the_message():
 
 def test_qos_specs_become_rclpy_profiles():
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
     p = interfaces.SETTLED_QOS.to_rclpy()
     assert p.durability == DurabilityPolicy.TRANSIENT_LOCAL and p.depth == 10
-    assert interfaces.IMAGE_QOS['sensor_data'].to_rclpy().reliability == ReliabilityPolicy.BEST_EFFORT
+    assert (
+        interfaces.IMAGE_QOS['sensor_data'].to_rclpy().reliability == ReliabilityPolicy.BEST_EFFORT
+    )

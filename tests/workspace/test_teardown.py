@@ -1,5 +1,6 @@
 """softbo_common.teardown: a process whose node will not be destroyed still ends, with its
 own exit code and a line saying why; a healthy teardown is left alone."""
+
 import sys
 
 import pytest
@@ -34,14 +35,15 @@ def _run(spawn, tmp_path, hang, timeout_s):
 
 
 @pytest.mark.slow
-def test_a_node_that_will_not_be_destroyed_still_ends_the_process_with_its_code(
-        tmp_path, spawn):
+def test_a_node_that_will_not_be_destroyed_still_ends_the_process_with_its_code(tmp_path, spawn):
     probe = _run(spawn, tmp_path, hang=True, timeout_s=1.0)
     assert probe.wait(30) == 5, probe.output()
     out = probe.output()
     assert 'before teardown' in out
-    assert ('probe: the ROS 2 teardown did not finish within 1 s (a middleware hang); '
-            'exiting with code 5 anyway') in out
+    assert (
+        'probe: the ROS 2 teardown did not finish within 1 s (a middleware hang); '
+        'exiting with code 5 anyway'
+    ) in out
     assert 'after teardown' not in out
 
 

@@ -8,35 +8,57 @@ campaign (optimize exiting non-zero, or a node dying more often than max_restart
 restart_window_s) makes `ros2 launch` exit 1 with a last log line saying why (docs/launch.md).
 `ros2 launch softbo_bringup softbo.launch.py --show-args` lists every argument.
 """
+
 import os
 import time
 
 from launch import LaunchDescription
-from launch.actions import (DeclareLaunchArgument, EmitEvent, ExecuteProcess, LogInfo,
-                            OpaqueFunction, RegisterEventHandler, SetEnvironmentVariable)
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    ExecuteProcess,
+    LogInfo,
+    OpaqueFunction,
+    RegisterEventHandler,
+    SetEnvironmentVariable,
+)
 from launch.event_handlers import OnProcessExit, OnProcessIO, OnProcessStart
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from softbo_bringup.graph import (BACKENDS, build_graph, default_params_file, graph_env,
-                                  new_run_dir, normalize_namespace, override_yaml,
-                                  params_file_problems)
+from softbo_bringup.graph import (
+    BACKENDS,
+    build_graph,
+    default_params_file,
+    graph_env,
+    new_run_dir,
+    normalize_namespace,
+    override_yaml,
+    params_file_problems,
+)
 from softbo_bringup.restarts import DEFAULT_MAX_RESTARTS, DEFAULT_WINDOW_S, RestartBudget
 
 ARGUMENTS = [
-    ("backend", "mujoco", "mujoco: simulated lab; urscript: a real UR5 (or the fake controller)"),
-    ("params_file", None, "the shared ROS parameter file of all nodes"),
-    ("run_dir", "", "campaign folder for the bag, result.json and the nodes' override files "
-                    "(default: a new folder under runs/)"),
-    ("fake_controller", "false", "with backend:=urscript, also start the fake UR controller"),
-    ("namespace", "", "namespace of the whole graph (/cell2): a second cell beside the first"),
-    ("max_trials", "", "cap on trials (overrides the parameter file; empty: the file's)"),
-    ("method", "", "optimisation method (overrides the parameter file; empty: the file's)"),
-    ("seed", "", "optimiser seed (overrides the parameter file; empty: the file's)"),
-    ("max_restarts", str(DEFAULT_MAX_RESTARTS),
-     "a driver or camera dying more often than this within restart_window_s stops the campaign"),
-    ("restart_window_s", str(DEFAULT_WINDOW_S), "the window of max_restarts, s"),
+    ('backend', 'mujoco', 'mujoco: simulated lab; urscript: a real UR5 (or the fake controller)'),
+    ('params_file', None, 'the shared ROS parameter file of all nodes'),
+    (
+        'run_dir',
+        '',
+        "campaign folder for the bag, result.json and the nodes' override files "
+        '(default: a new folder under runs/)',
+    ),
+    ('fake_controller', 'false', 'with backend:=urscript, also start the fake UR controller'),
+    ('namespace', '', 'namespace of the whole graph (/cell2): a second cell beside the first'),
+    ('max_trials', '', "cap on trials (overrides the parameter file; empty: the file's)"),
+    ('method', '', "optimisation method (overrides the parameter file; empty: the file's)"),
+    ('seed', '', "optimiser seed (overrides the parameter file; empty: the file's)"),
+    (
+        'max_restarts',
+        str(DEFAULT_MAX_RESTARTS),
+        'a driver or camera dying more often than this within restart_window_s stops the campaign',
+    ),
+    ('restart_window_s', str(DEFAULT_WINDOW_S), 'the window of max_restarts, s'),
 ]
 
 
@@ -51,7 +73,7 @@ class Verdict:
 
     def __init__(self):
         self.alive = set()
-        self.text = ""
+        self.text = ''
 
     def started(self, event, context):
         self.alive.add(event.pid)
@@ -59,7 +81,7 @@ class Verdict:
     def exited(self, event, context):
         self.alive.discard(event.pid)
         if not self.alive and self.text and context.is_shutdown:
-            return LogInfo(msg=f"[softbo] {self.text}")
+            return LogInfo(msg=f'[softbo] {self.text}')
         return None
 
     def fail(self, text):
@@ -73,95 +95,134 @@ def _arg(context, name):
 
 def _typed(context, name, kind):
     text = _arg(context, name)
-    if text == "":
+    if text == '':
         return None
     try:
         return kind(text)
     except ValueError:
-        raise CampaignFailed(f"launch argument {name}:={text!r} is not a {kind.__name__}")
+        raise CampaignFailed(f'launch argument {name}:={text!r} is not a {kind.__name__}') from None
 
 
 def _overrides(context):
     params = {}
-    for name, kind in (("max_trials", int), ("seed", int), ("method", str)):
+    for name, kind in (('max_trials', int), ('seed', int), ('method', str)):
         value = _typed(context, name, kind)
         if value is not None:
             params[name] = value
-    if params.get("max_trials", 1) < 1:
-        raise CampaignFailed(f"max_trials:= must be >= 1, got {params['max_trials']}")
+    if params.get('max_trials', 1) < 1:
+        raise CampaignFailed(f'max_trials:= must be >= 1, got {params["max_trials"]}')
     return params
 
 
 def _graph(context):
-    backend = _arg(context, "backend")
-    params_file = os.path.abspath(_arg(context, "params_file"))
+    backend = _arg(context, 'backend')
+    params_file = os.path.abspath(_arg(context, 'params_file'))
     if not os.path.isfile(params_file):
-        raise CampaignFailed(f"params_file:={params_file} not found")
-    fake = _arg(context, "fake_controller").lower() in ("1", "true", "yes")
-    run_dir = _arg(context, "run_dir")
+        raise CampaignFailed(f'params_file:={params_file} not found')
+    fake = _arg(context, 'fake_controller').lower() in ('1', 'true', 'yes')
+    run_dir = _arg(context, 'run_dir')
     try:
-        max_restarts = _typed(context, "max_restarts", int)
-        window_s = _typed(context, "restart_window_s", float)
-        RestartBudget("check", max_restarts, window_s)
-        ns = normalize_namespace(_arg(context, "namespace"))
-        graph = build_graph(backend, fake_controller=fake, namespace=ns,
-                            optimize_parameters=_overrides(context))
+        max_restarts = _typed(context, 'max_restarts', int)
+        window_s = _typed(context, 'restart_window_s', float)
+        RestartBudget('check', max_restarts, window_s)
+        ns = normalize_namespace(_arg(context, 'namespace'))
+        graph = build_graph(
+            backend, fake_controller=fake, namespace=ns, optimize_parameters=_overrides(context)
+        )
     except ValueError as e:
-        raise CampaignFailed(str(e))
+        raise CampaignFailed(str(e)) from None
     problems = params_file_problems(params_file, graph)
     if problems:
         raise CampaignFailed(problems[0])
-    run_dir = os.path.abspath(run_dir) if run_dir else new_run_dir(
-        "runs", suffix=ns.strip("/").replace("/", "-"))
-    graph = build_graph(backend, run_dir=run_dir, fake_controller=fake, namespace=ns,
-                        optimize_parameters=_overrides(context))
+    run_dir = (
+        os.path.abspath(run_dir)
+        if run_dir
+        else new_run_dir('runs', suffix=ns.strip('/').replace('/', '-'))
+    )
+    graph = build_graph(
+        backend,
+        run_dir=run_dir,
+        fake_controller=fake,
+        namespace=ns,
+        optimize_parameters=_overrides(context),
+    )
 
     verdict = Verdict()
     actions = [SetEnvironmentVariable(k, v) for k, v in graph_env(os.environ).items()]
-    actions.append(LogInfo(msg=f"[softbo] campaign folder: {run_dir}; parameters: {params_file}"))
+    actions.append(LogInfo(msg=f'[softbo] campaign folder: {run_dir}; parameters: {params_file}'))
     for spec in graph:
         action = _process(spec, params_file, run_dir)
         actions.append(action)
-        actions.append(RegisterEventHandler(OnProcessStart(target_action=action,
-                                                           on_start=verdict.started)))
+        actions.append(
+            RegisterEventHandler(OnProcessStart(target_action=action, on_start=verdict.started))
+        )
         if spec.main:
-            actions.append(RegisterEventHandler(OnProcessExit(
-                target_action=action, on_exit=_campaign_over(spec, run_dir, verdict))))
+            actions.append(
+                RegisterEventHandler(
+                    OnProcessExit(
+                        target_action=action, on_exit=_campaign_over(spec, run_dir, verdict)
+                    )
+                )
+            )
         elif spec.respawn:
             budget = RestartBudget(spec.name, max_restarts, window_s)
-            actions.append(RegisterEventHandler(OnProcessIO(
-                target_action=action, on_stderr=lambda ev, b=budget: _note(b, ev.text))))
-            actions.append(RegisterEventHandler(OnProcessExit(
-                target_action=action, on_exit=_restart_or_stop(budget, verdict))))
+            actions.append(
+                RegisterEventHandler(
+                    OnProcessIO(
+                        target_action=action, on_stderr=lambda ev, b=budget: _note(b, ev.text)
+                    )
+                )
+            )
+            actions.append(
+                RegisterEventHandler(
+                    OnProcessExit(target_action=action, on_exit=_restart_or_stop(budget, verdict))
+                )
+            )
         else:
-            actions.append(RegisterEventHandler(OnProcessExit(target_action=action,
-                                                              on_exit=verdict.exited)))
+            actions.append(
+                RegisterEventHandler(OnProcessExit(target_action=action, on_exit=verdict.exited))
+            )
     return actions
 
 
 def _process(spec, params_file, run_dir):
-    timeouts = dict(sigterm_timeout=str(spec.stop_grace_s), sigkill_timeout="5.0")
+    timeouts = dict(sigterm_timeout=str(spec.stop_grace_s), sigkill_timeout='5.0')
     if not spec.ros_node:
         from ament_index_python.packages import get_package_prefix
-        exe = os.path.join(get_package_prefix(spec.package), "lib", spec.package, spec.executable)
-        return ExecuteProcess(cmd=[exe, *spec.args], name=spec.name, output="screen",
-                              respawn=spec.respawn, respawn_delay=2.0, **timeouts)
+
+        exe = os.path.join(get_package_prefix(spec.package), 'lib', spec.package, spec.executable)
+        return ExecuteProcess(
+            cmd=[exe, *spec.args],
+            name=spec.name,
+            output='screen',
+            respawn=spec.respawn,
+            respawn_delay=2.0,
+            **timeouts,
+        )
     params = [params_file]
     if spec.parameters:
         # Keyed by the node's full name: wins over anything the shared file says.
-        path = os.path.join(run_dir, "params", f"{spec.name}.yaml")
+        path = os.path.join(run_dir, 'params', f'{spec.name}.yaml')
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(path, "w") as f:
+        with open(path, 'w') as f:
             f.write(override_yaml(spec))
         params.append(path)
-    return Node(package=spec.package, executable=spec.executable, name=spec.name,
-                namespace=spec.namespace or None, output="screen", parameters=params,
-                ros_arguments=["--enclave", spec.enclave] if spec.enclave else None,
-                respawn=spec.respawn, respawn_delay=2.0, **timeouts)
+    return Node(
+        package=spec.package,
+        executable=spec.executable,
+        name=spec.name,
+        namespace=spec.namespace or None,
+        output='screen',
+        parameters=params,
+        ros_arguments=['--enclave', spec.enclave] if spec.enclave else None,
+        respawn=spec.respawn,
+        respawn_delay=2.0,
+        **timeouts,
+    )
 
 
 def _note(budget, text):
-    for line in text.decode(errors="replace").splitlines():
+    for line in text.decode(errors='replace').splitlines():
         budget.note_output(line)
 
 
@@ -171,36 +232,48 @@ def _restart_or_stop(budget, verdict):
             return verdict.exited(event, context)
         verdict.alive.discard(event.pid)
         if budget.exited(time.monotonic()):
-            return LogInfo(msg=f"[softbo] {budget.restart_message(event.returncode)}")
+            return LogInfo(msg=f'[softbo] {budget.restart_message(event.returncode)}')
         verdict.fail(budget.stop_message(event.returncode))
+
     return on_exit
 
 
 def _campaign_over(spec, run_dir, verdict):
-    result = os.path.join(run_dir, "result.json")
+    result = os.path.join(run_dir, 'result.json')
 
     def on_exit(event, context):
-        saved = f"result: {result}" if os.path.isfile(result) else "no result.json was written"
+        saved = f'result: {result}' if os.path.isfile(result) else 'no result.json was written'
         if event.returncode != 0:
             verdict.alive.discard(event.pid)
-            verdict.fail(f"campaign failed: {spec.name} exited with code {event.returncode} "
-                         f"({saved}); see its output above")
+            verdict.fail(
+                f'campaign failed: {spec.name} exited with code {event.returncode} '
+                f'({saved}); see its output above'
+            )
         if context.is_shutdown:  # Ctrl-C or SIGTERM (a node that died too often already said so)
-            verdict.text = verdict.text or (f"campaign stopped by a shutdown request: {spec.name} "
-                                            f"exited with code 0 ({saved})")
+            verdict.text = verdict.text or (
+                f'campaign stopped by a shutdown request: {spec.name} exited with code 0 ({saved})'
+            )
             return verdict.exited(event, context)
         verdict.alive.discard(event.pid)
-        verdict.text = f"campaign finished: {spec.name} exited with code 0 ({saved})"
-        return [LogInfo(msg=f"[softbo] {verdict.text}; stopping the other nodes"),
-                EmitEvent(event=Shutdown(reason="campaign finished"))]
+        verdict.text = f'campaign finished: {spec.name} exited with code 0 ({saved})'
+        return [
+            LogInfo(msg=f'[softbo] {verdict.text}; stopping the other nodes'),
+            EmitEvent(event=Shutdown(reason='campaign finished')),
+        ]
+
     return on_exit
 
 
 def generate_launch_description():
     declared = []
     for name, default, text in ARGUMENTS:
-        kwargs = {"choices": list(BACKENDS)} if name == "backend" else {}
-        declared.append(DeclareLaunchArgument(
-            name, default_value=default_params_file() if default is None else default,
-            description=text, **kwargs))
+        kwargs = {'choices': list(BACKENDS)} if name == 'backend' else {}
+        declared.append(
+            DeclareLaunchArgument(
+                name,
+                default_value=default_params_file() if default is None else default,
+                description=text,
+                **kwargs,
+            )
+        )
     return LaunchDescription([*declared, OpaqueFunction(function=_graph)])

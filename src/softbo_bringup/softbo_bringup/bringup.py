@@ -8,6 +8,7 @@ SIGTERM: now), and then writes the report. Each campaign gets a new folder under
 (RUNS/<time>-<namespace> with --namespace). DDS discovery stays on this machine unless
 ROS_AUTOMATIC_DISCOVERY_RANGE is set (docs/security.md).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,8 +20,17 @@ from typing import List, Optional
 
 from softbo_common.interfaces import CAMERA_NODE, DRIVER_NODE, OPTIMIZE_NODE
 
-from .graph import (BACKENDS, build_graph, default_params_file, graph_env, new_run_dir,
-                    normalize_namespace, override_yaml, params_file_problems, ros_args)
+from .graph import (
+    BACKENDS,
+    build_graph,
+    default_params_file,
+    graph_env,
+    new_run_dir,
+    normalize_namespace,
+    override_yaml,
+    params_file_problems,
+    ros_args,
+)
 from .restarts import DEFAULT_MAX_RESTARTS, DEFAULT_WINDOW_S
 from .supervisor import Child, Supervisor
 
@@ -28,14 +38,17 @@ from .supervisor import Child, Supervisor
 def executable(package: str, name: str) -> str:
     """Where `ros2 run package name` finds the executable."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
     try:
         prefix = get_package_prefix(package)
     except PackageNotFoundError:
-        raise SystemExit(f"bringup: package {package!r} is not installed: run scripts/setup.sh "
-                         f"and source scripts/env.sh")
-    path = os.path.join(prefix, "lib", package, name)
+        raise SystemExit(
+            f'bringup: package {package!r} is not installed: run scripts/setup.sh '
+            f'and source scripts/env.sh'
+        ) from None
+    path = os.path.join(prefix, 'lib', package, name)
     if not os.access(path, os.X_OK):
-        raise SystemExit(f"bringup: {path} is missing: run scripts/setup.sh")
+        raise SystemExit(f'bringup: {path} is missing: run scripts/setup.sh')
     return path
 
 
@@ -49,14 +62,16 @@ def parse_set(values: List[str]) -> dict:
     """
     out: dict = {}
     for item in values:
-        if "=" not in item:
-            raise SystemExit(f"bringup: --set takes [NODE:]name=value, got {item!r}")
-        key, value = item.split("=", 1)
-        node, _, name = key.strip().rpartition(":")
+        if '=' not in item:
+            raise SystemExit(f'bringup: --set takes [NODE:]name=value, got {item!r}')
+        key, value = item.split('=', 1)
+        node, _, name = key.strip().rpartition(':')
         node = node or OPTIMIZE_NODE
         if node not in NODES or not name:
-            raise SystemExit(f"bringup: --set {item!r}: the node must be one of "
-                             f"{', '.join(NODES)} (NODE:name=value), and the name not empty")
+            raise SystemExit(
+                f'bringup: --set {item!r}: the node must be one of '
+                f'{", ".join(NODES)} (NODE:name=value), and the name not empty'
+            )
         out.setdefault(node, {})[name] = _yaml_scalar(value)
     return out
 
@@ -64,6 +79,7 @@ def parse_set(values: List[str]) -> dict:
 def _yaml_scalar(text: str):
     """'5' -> 5, '0.5' -> 0.5, 'true' -> True, anything else stays a string."""
     import yaml
+
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -72,30 +88,65 @@ def _yaml_scalar(text: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bringup", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--params", default=None,
-                   help="the shared ROS parameter file (default: softbo_bringup's config/sim_campaign.yaml)")
-    p.add_argument("--backend", choices=BACKENDS, default="mujoco",
-                   help="mujoco: the simulated lab; urscript: a real UR5 (default: %(default)s)")
-    p.add_argument("--fake-controller", action="store_true",
-                   help="with --backend urscript: also start the fake UR controller on 127.0.0.1")
-    p.add_argument("--runs", default="runs", help="folder that gets one new sub-folder per campaign")
-    p.add_argument("--max-trials", type=int, default=None, help="cap on trials (overrides the file)")
-    p.add_argument("--set", action="append", default=[], metavar="[NODE:]NAME=VALUE",
-                   help="a parameter on top of the file, the optimiser's or NODE's (driver, "
-                        "camera, optimize); repeatable; it wins over the file")
-    p.add_argument("--namespace", default="",
-                   help="namespace of the whole graph (/cell2): a second cell beside the first, "
-                        "with its own topics, services and bag")
-    p.add_argument("--max-restarts", type=int, default=DEFAULT_MAX_RESTARTS,
-                   help="a driver or camera dying more often than this within --restart-window-s "
-                        "stops the campaign (default: %(default)s)")
-    p.add_argument("--restart-window-s", type=float, default=DEFAULT_WINDOW_S,
-                   help="the window of --max-restarts, s (default: %(default)s)")
-    p.add_argument("--timeout-s", type=float, default=None,
-                   help="stop the campaign after this many wall-clock seconds")
-    p.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    p = argparse.ArgumentParser(
+        prog='bringup', description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        '--params',
+        default=None,
+        help="the shared ROS parameter file (default: softbo_bringup's config/sim_campaign.yaml)",
+    )
+    p.add_argument(
+        '--backend',
+        choices=BACKENDS,
+        default='mujoco',
+        help='mujoco: the simulated lab; urscript: a real UR5 (default: %(default)s)',
+    )
+    p.add_argument(
+        '--fake-controller',
+        action='store_true',
+        help='with --backend urscript: also start the fake UR controller on 127.0.0.1',
+    )
+    p.add_argument(
+        '--runs', default='runs', help='folder that gets one new sub-folder per campaign'
+    )
+    p.add_argument(
+        '--max-trials', type=int, default=None, help='cap on trials (overrides the file)'
+    )
+    p.add_argument(
+        '--set',
+        action='append',
+        default=[],
+        metavar='[NODE:]NAME=VALUE',
+        help="a parameter on top of the file, the optimiser's or NODE's (driver, "
+        'camera, optimize); repeatable; it wins over the file',
+    )
+    p.add_argument(
+        '--namespace',
+        default='',
+        help='namespace of the whole graph (/cell2): a second cell beside the first, '
+        'with its own topics, services and bag',
+    )
+    p.add_argument(
+        '--max-restarts',
+        type=int,
+        default=DEFAULT_MAX_RESTARTS,
+        help='a driver or camera dying more often than this within --restart-window-s '
+        'stops the campaign (default: %(default)s)',
+    )
+    p.add_argument(
+        '--restart-window-s',
+        type=float,
+        default=DEFAULT_WINDOW_S,
+        help='the window of --max-restarts, s (default: %(default)s)',
+    )
+    p.add_argument(
+        '--timeout-s',
+        type=float,
+        default=None,
+        help='stop the campaign after this many wall-clock seconds',
+    )
+    p.add_argument('--no-report', action='store_true', help='skip the report at the end')
     return p
 
 
@@ -103,61 +154,86 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     params_file = os.path.abspath(args.params) if args.params else default_params_file()
     if not os.path.isfile(params_file):
-        print(f"bringup: parameter file {params_file} not found", file=sys.stderr)
+        print(f'bringup: parameter file {params_file} not found', file=sys.stderr)
         return 2
     if args.max_trials is not None and args.max_trials < 1:
-        print(f"bringup: --max-trials must be >= 1, got {args.max_trials}", file=sys.stderr)
+        print(f'bringup: --max-trials must be >= 1, got {args.max_trials}', file=sys.stderr)
         return 2
     overrides = parse_set(args.set)
     if args.max_trials is not None:
-        overrides.setdefault(OPTIMIZE_NODE, {})["max_trials"] = args.max_trials
+        overrides.setdefault(OPTIMIZE_NODE, {})['max_trials'] = args.max_trials
     try:
         namespace = normalize_namespace(args.namespace)
-        graph = build_graph(args.backend, fake_controller=args.fake_controller,
-                            node_parameters=overrides, namespace=namespace)
+        graph = build_graph(
+            args.backend,
+            fake_controller=args.fake_controller,
+            node_parameters=overrides,
+            namespace=namespace,
+        )
         problems = params_file_problems(params_file, graph)
         if problems:
             raise ValueError(problems[0])
         if args.max_restarts < 0 or not args.restart_window_s > 0:
-            raise ValueError("--max-restarts must be >= 0 and --restart-window-s > 0")
+            raise ValueError('--max-restarts must be >= 0 and --restart-window-s > 0')
     except ValueError as e:
-        print(f"bringup: {e}", file=sys.stderr)
+        print(f'bringup: {e}', file=sys.stderr)
         return 2
     try:
-        run_dir = new_run_dir(args.runs, suffix=namespace.strip("/").replace("/", "-"))
+        run_dir = new_run_dir(args.runs, suffix=namespace.strip('/').replace('/', '-'))
     except OSError as e:
-        print(f"bringup: cannot create a campaign folder under --runs {args.runs}: {e.strerror} "
-              f"({e.filename}); give a folder this user can write to", file=sys.stderr)
+        print(
+            f'bringup: cannot create a campaign folder under --runs {args.runs}: {e.strerror} '
+            f'({e.filename}); give a folder this user can write to',
+            file=sys.stderr,
+        )
         return 2
-    graph = build_graph(args.backend, run_dir=run_dir, fake_controller=args.fake_controller,
-                        node_parameters=overrides, namespace=namespace)
+    graph = build_graph(
+        args.backend,
+        run_dir=run_dir,
+        fake_controller=args.fake_controller,
+        node_parameters=overrides,
+        namespace=namespace,
+    )
     children = []
     for spec in graph:
         override = None
         if spec.ros_node and spec.parameters:
-            override = os.path.join(run_dir, "params", f"{spec.name}.yaml")
+            override = os.path.join(run_dir, 'params', f'{spec.name}.yaml')
             os.makedirs(os.path.dirname(override), exist_ok=True)
-            with open(override, "w") as f:
+            with open(override, 'w') as f:
                 f.write(override_yaml(spec))
         argv = [executable(spec.package, spec.executable)] + ros_args(spec, params_file, override)
-        children.append(Child(spec.name, argv, os.path.join(run_dir, "logs", f"{spec.name}.log"),
-                              respawn=spec.respawn, main=spec.main, echo=spec.main))
-    sup = Supervisor(children, env={**os.environ, **graph_env(os.environ)},
-                     max_restarts=args.max_restarts, restart_window_s=args.restart_window_s)
-    sup.say(f"campaign folder: {run_dir}")
-    sup.say(f"parameters: {params_file}")
+        children.append(
+            Child(
+                spec.name,
+                argv,
+                os.path.join(run_dir, 'logs', f'{spec.name}.log'),
+                respawn=spec.respawn,
+                main=spec.main,
+                echo=spec.main,
+            )
+        )
+    sup = Supervisor(
+        children,
+        env={**os.environ, **graph_env(os.environ)},
+        max_restarts=args.max_restarts,
+        restart_window_s=args.restart_window_s,
+    )
+    sup.say(f'campaign folder: {run_dir}')
+    sup.say(f'parameters: {params_file}')
     code = sup.run(main_timeout_s=args.timeout_s)
-    bag = os.path.join(run_dir, "bag")
-    report_dir = os.path.join(run_dir, "report")
+    bag = os.path.join(run_dir, 'bag')
+    report_dir = os.path.join(run_dir, 'report')
     if not args.no_report and os.path.isdir(bag):
-        rc = subprocess.call([executable("softbo_optimizer", "report"), bag, "--out", report_dir])
+        rc = subprocess.call([executable('softbo_optimizer', 'report'), bag, '--out', report_dir])
         if rc != 0:
-            sup.say(f"report failed with code {rc}")
+            sup.say(f'report failed with code {rc}')
     world = None
-    if args.backend == "mujoco":
+    if args.backend == 'mujoco':
         try:
             from softbo_optimizer.benchmark.landscape import landscape_path
-            world = landscape_path("mujoco_world")
+
+            world = landscape_path('mujoco_world')
         except (ImportError, OSError, ValueError, KeyError):
             world = None
     print_summary(run_dir, bag, report_dir, code, world)
@@ -168,44 +244,50 @@ def world_comparison(landscape_csv: str, v: float, a: float) -> str:
     """How the chosen setting ranks on the simulated world's own measured landscape."""
     try:
         from softbo_optimizer.benchmark.landscape import Landscape
+
         land = Landscape.from_csv(landscape_csv)
         i = land.domain.index_of((v, a))
     except (ImportError, OSError, ValueError) as e:
-        return f"world landscape: not compared ({e})"
+        return f'world landscape: not compared ({e})'
     best = int(land.mean_s.argmin())
     bv, ba = land.domain.settings[best]
     rank = int((land.mean_s < land.mean_s[i]).sum()) + 1
-    return (f"world landscape: the chosen setting measured {land.mean_s[i]:.3f} s mean there "
-            f"(rank {rank} of {land.domain.size}); the best is {land.mean_s[best]:.3f} s at "
-            f"v = {bv:g}, a = {ba:g} (regret {land.mean_s[i] - land.mean_s[best]:+.3f} s)")
+    return (
+        f'world landscape: the chosen setting measured {land.mean_s[i]:.3f} s mean there '
+        f'(rank {rank} of {land.domain.size}); the best is {land.mean_s[best]:.3f} s at '
+        f'v = {bv:g}, a = {ba:g} (regret {land.mean_s[i] - land.mean_s[best]:+.3f} s)'
+    )
 
 
-def print_summary(run_dir: str, bag: str, report_dir: str, code: int,
-                  world: Optional[str] = None) -> None:
-    result_path = os.path.join(run_dir, "result.json")
-    print("", flush=True)
-    print("=== softbo campaign ===")
+def print_summary(
+    run_dir: str, bag: str, report_dir: str, code: int, world: Optional[str] = None
+) -> None:
+    result_path = os.path.join(run_dir, 'result.json')
+    print('', flush=True)
+    print('=== softbo campaign ===')
     if os.path.isfile(result_path):
         with open(result_path) as f:
             result = json.load(f)
-        v, a = result.get("best_velocity_mm_s"), result.get("best_acceleration_mm_s2")
-        mean = result.get("best_mean_t_cy_s")
+        v, a = result.get('best_velocity_mm_s'), result.get('best_acceleration_mm_s2')
+        mean = result.get('best_mean_t_cy_s')
         if mean is not None:
-            print(f"chosen setting : v = {v:g} mm/s, a = {a:g} mm/s^2")
-            print(f"mean cycle time: {mean:.3f} s over {result.get('best_count')} trials of it")
+            print(f'chosen setting : v = {v:g} mm/s, a = {a:g} mm/s^2')
+            print(f'mean cycle time: {mean:.3f} s over {result.get("best_count")} trials of it')
         else:
-            print("chosen setting : none (no trial gave a cycle time)")
-        print(f"trials used    : {result.get('trials')} ({result.get('successful_trials')} with a cycle time)")
-        print(f"stopped because: {result.get('stop_reason')}")
+            print('chosen setting : none (no trial gave a cycle time)')
+        print(
+            f'trials used    : {result.get("trials")} ({result.get("successful_trials")} with a cycle time)'
+        )
+        print(f'stopped because: {result.get("stop_reason")}')
         if mean is not None and world is not None:
             print(world_comparison(world, v, a))
     else:
-        print("no result was written (the campaign did not finish a trial)")
-    print(f"exit code      : {code}")
-    print(f"bag            : {bag if os.path.isdir(bag) else '(none)'}")
-    print(f"report         : {report_dir if os.path.isdir(report_dir) else '(none)'}")
-    print(f"logs           : {os.path.join(run_dir, 'logs')}")
+        print('no result was written (the campaign did not finish a trial)')
+    print(f'exit code      : {code}')
+    print(f'bag            : {bag if os.path.isdir(bag) else "(none)"}')
+    print(f'report         : {report_dir if os.path.isdir(report_dir) else "(none)"}')
+    print(f'logs           : {os.path.join(run_dir, "logs")}')
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

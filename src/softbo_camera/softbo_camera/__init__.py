@@ -8,12 +8,24 @@ The core (this package's plain modules, no rclpy):
     camera_core.CameraCore (the camera node's behaviour without ROS)
     offline.measure_frames, offline.measure_video
 """
+
 from .energy import EnergyMeter, FrameError, PreprocessConfig, frame_energy, preprocess
 from .offline import Measurement, measure_frames, measure_video
 from .quality import QualityLimits
 from .settle import SettleDetector, SettleResult
 from .trials import TrialBook
 
-__all__ = ['EnergyMeter', 'FrameError', 'PreprocessConfig', 'frame_energy', 'preprocess',
-           'Measurement', 'measure_frames', 'measure_video', 'QualityLimits', 'SettleDetector',
-           'SettleResult', 'TrialBook']
+__all__ = [
+    'EnergyMeter',
+    'FrameError',
+    'PreprocessConfig',
+    'frame_energy',
+    'preprocess',
+    'Measurement',
+    'measure_frames',
+    'measure_video',
+    'QualityLimits',
+    'SettleDetector',
+    'SettleResult',
+    'TrialBook',
+]

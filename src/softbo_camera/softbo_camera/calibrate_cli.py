@@ -7,6 +7,7 @@ Prints the statistics and the proposed E_th (a JSON line on stdout, a summary on
 writes a ROS 2 parameter file for the camera node: `--params-file` it, or set the node's
 `calibration_file` parameter to it. Exit status 2 on bad input.
 """
+
 import argparse
 import json
 import os
@@ -21,18 +22,43 @@ from .offline import VideoError, video_frames
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
-        prog='calibrate', description='Measure the noise floor of E_t with the hand standing still and '
-                                      'propose E_th = quantile x margin; save it as a camera parameter file.')
+        prog='calibrate',
+        description='Measure the noise floor of E_t with the hand standing still and '
+        'propose E_th = quantile x margin; save it as a camera parameter file.',
+    )
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument('video', nargs='?', help='video file of the still hand')
-    src.add_argument('--topic', help='read sensor_msgs/Image frames from this topic instead (e.g. camera/image_raw)')
-    ap.add_argument('--duration-s', type=finite_positive, default=10.0, help='with --topic: how long to record, s (10)')
-    ap.add_argument('--image-qos', choices=('sensor_data', 'reliable'), default='sensor_data',
-                    help='with --topic: QoS of the image subscription')
-    ap.add_argument('--quantile', type=fraction, default=0.99, help='quantile of still E_t (default 0.99)')
-    ap.add_argument('--margin', type=finite_positive, default=1.5, help='factor >= 1 on the quantile (default 1.5)')
-    ap.add_argument('--output', '-o', default='camera_calibration.yaml', help='parameter file to write')
-    ap.add_argument('--node-name', default='camera', help='node name key in the parameter file (camera)')
+    src.add_argument(
+        '--topic',
+        help='read sensor_msgs/Image frames from this topic instead (e.g. camera/image_raw)',
+    )
+    ap.add_argument(
+        '--duration-s',
+        type=finite_positive,
+        default=10.0,
+        help='with --topic: how long to record, s (10)',
+    )
+    ap.add_argument(
+        '--image-qos',
+        choices=('sensor_data', 'reliable'),
+        default='sensor_data',
+        help='with --topic: QoS of the image subscription',
+    )
+    ap.add_argument(
+        '--quantile', type=fraction, default=0.99, help='quantile of still E_t (default 0.99)'
+    )
+    ap.add_argument(
+        '--margin',
+        type=finite_positive,
+        default=1.5,
+        help='factor >= 1 on the quantile (default 1.5)',
+    )
+    ap.add_argument(
+        '--output', '-o', default='camera_calibration.yaml', help='parameter file to write'
+    )
+    ap.add_argument(
+        '--node-name', default='camera', help='node name key in the parameter file (camera)'
+    )
     add_preprocess_options(ap)
     return ap
 
@@ -53,6 +79,7 @@ def energies_from_topic(topic, duration_s, qos_name, config):
     from sensor_msgs.msg import Image
 
     from softbo_common.interfaces import IMAGE_QOS
+
     from .image_msg import image_to_array
 
     rclpy.init()
@@ -86,7 +113,9 @@ def main(argv=None) -> int:
     try:
         config = preprocess_config(args)
         if args.topic:
-            energies, size = energies_from_topic(args.topic, args.duration_s, args.image_qos, config)
+            energies, size = energies_from_topic(
+                args.topic, args.duration_s, args.image_qos, config
+            )
             source = f'topic {args.topic}'
         else:
             energies, size = energies_from_video(args.video, config)
@@ -101,11 +130,22 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f'calibrate: cannot write {args.output}: {exc.strerror}', file=sys.stderr)
         return 2
-    print(f'calibrate: {floor.frames} still frames from {source}: E_t median {floor.median:.2f}, '
-          f'q{args.quantile:g} {floor.quantile_value:.2f}, max {floor.max:.2f} -> proposed E_th = '
-          f'{floor.threshold:.2f} (x{args.margin:g}); written to {args.output}', file=sys.stderr)
-    print(json.dumps({**floor.as_dict(), 'frame_size': list(size) if size else None,
-                      'preprocessing': config.as_dict(), 'output': os.path.abspath(args.output)}))
+    print(
+        f'calibrate: {floor.frames} still frames from {source}: E_t median {floor.median:.2f}, '
+        f'q{args.quantile:g} {floor.quantile_value:.2f}, max {floor.max:.2f} -> proposed E_th = '
+        f'{floor.threshold:.2f} (x{args.margin:g}); written to {args.output}',
+        file=sys.stderr,
+    )
+    print(
+        json.dumps(
+            {
+                **floor.as_dict(),
+                'frame_size': list(size) if size else None,
+                'preprocessing': config.as_dict(),
+                'output': os.path.abspath(args.output),
+            }
+        )
+    )
     return 0
 
 

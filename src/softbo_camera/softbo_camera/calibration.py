@@ -10,9 +10,10 @@ The file written is a ROS 2 parameter YAML for the camera node (`--params-file`,
 with, so that preprocessing is written beside it and the node refuses a calibration whose
 preprocessing differs from its own.
 """
-from dataclasses import dataclass
+
 import datetime
 import math
+from dataclasses import dataclass
 from typing import Dict, Optional, Sequence
 
 import numpy as np
@@ -44,7 +45,9 @@ class NoiseFloor:
         return dict(self.__dict__)
 
 
-def noise_floor(energies: Sequence[Optional[float]], quantile: float = 0.99, margin: float = 1.5) -> NoiseFloor:
+def noise_floor(
+    energies: Sequence[Optional[float]], quantile: float = 0.99, margin: float = 1.5
+) -> NoiseFloor:
     """Statistics of E_t over still frames and the proposed E_th = quantile x margin."""
     if not 0.0 < quantile <= 1.0:
         raise CalibrationError(f'quantile must be in (0, 1], got {quantile!r}')
@@ -52,34 +55,56 @@ def noise_floor(energies: Sequence[Optional[float]], quantile: float = 0.99, mar
         raise CalibrationError(f'margin must be a finite factor >= 1, got {margin!r}')
     e = np.array([v for v in energies if v is not None], dtype=np.float64)
     if e.size < MIN_FRAMES:
-        raise CalibrationError(f'{e.size} frame differences are too few to measure a noise floor '
-                               f'(need at least {MIN_FRAMES}; record a longer still clip)')
+        raise CalibrationError(
+            f'{e.size} frame differences are too few to measure a noise floor '
+            f'(need at least {MIN_FRAMES}; record a longer still clip)'
+        )
     q = float(np.quantile(e, quantile))
     threshold = q * margin
     if threshold <= 0.0:
         # A perfectly still synthetic source: any change is motion. Keep E_th > 0 (eq. 11 is strict).
         threshold = 1.0
-    return NoiseFloor(int(e.size), float(e.min()), float(np.median(e)), float(e.mean()), quantile, q,
-                      float(e.max()), margin, threshold)
+    return NoiseFloor(
+        int(e.size),
+        float(e.min()),
+        float(np.median(e)),
+        float(e.mean()),
+        quantile,
+        q,
+        float(e.max()),
+        margin,
+        threshold,
+    )
 
 
-def params_yaml(floor: NoiseFloor, config: PreprocessConfig, node_name: str = 'camera',
-                frame_size: Optional[tuple] = None, source: str = '') -> str:
+def params_yaml(
+    floor: NoiseFloor,
+    config: PreprocessConfig,
+    node_name: str = 'camera',
+    frame_size: Optional[tuple] = None,
+    source: str = '',
+) -> str:
     """The ROS 2 parameter file text: energy_threshold plus the preprocessing it is valid for."""
     # A still hand that never gave E_t = 0 means the sensor has noise: an exact repeat of a frame
     # during a trial is then a camera fault (quality.py), not a settle.
-    params = {'energy_threshold': round(floor.threshold, 6), **config.as_dict(),
-              'repeated_frames': 'on' if floor.min > 0 else 'off'}
+    params = {
+        'energy_threshold': round(floor.threshold, 6),
+        **config.as_dict(),
+        'repeated_frames': 'on' if floor.min > 0 else 'off',
+    }
     header = [
         '# softbo camera calibration (written by `calibrate`): E_th = quantile x margin of E_t',
         f'# measured {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}'
         + (f' from {source}' if source else ''),
-        f'# frames {floor.frames}' + (f', frame size {frame_size[0]}x{frame_size[1]} px' if frame_size else ''),
+        f'# frames {floor.frames}'
+        + (f', frame size {frame_size[0]}x{frame_size[1]} px' if frame_size else ''),
         f'# E_t still hand: min {floor.min:.3f}, median {floor.median:.3f}, mean {floor.mean:.3f}, '
         f'q{floor.quantile:g} {floor.quantile_value:.3f}, max {floor.max:.3f}; margin {floor.margin:g}',
         '# E_th is only valid for this roi/grayscale/blur/downscale and this camera resolution.',
     ]
-    body = yaml.safe_dump({node_name: {'ros__parameters': params}}, default_flow_style=None, sort_keys=False)
+    body = yaml.safe_dump(
+        {node_name: {'ros__parameters': params}}, default_flow_style=None, sort_keys=False
+    )
     return '\n'.join(header) + '\n' + body
 
 
@@ -100,10 +125,14 @@ def load_calibration(path: str, node_name: str = 'camera') -> Dict:
         section = next(iter(doc.values()))
     params = section.get('ros__parameters') if isinstance(section, dict) else None
     if not isinstance(params, dict) or 'energy_threshold' not in params:
-        raise CalibrationError(f'calibration file {path} has no {node_name}: ros__parameters: energy_threshold')
+        raise CalibrationError(
+            f'calibration file {path} has no {node_name}: ros__parameters: energy_threshold'
+        )
     threshold = params['energy_threshold']
     if not isinstance(threshold, (int, float)) or not (math.isfinite(threshold) and threshold > 0):
-        raise CalibrationError(f'calibration file {path}: energy_threshold must be a number > 0, got {threshold!r}')
+        raise CalibrationError(
+            f'calibration file {path}: energy_threshold must be a number > 0, got {threshold!r}'
+        )
     return params
 
 

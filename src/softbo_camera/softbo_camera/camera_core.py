@@ -7,10 +7,11 @@ skipped; a frame-size change replaces the reference frame; frames that stop comi
 armed trial out through a wall-clock watchdog (`frame_watchdog_s`). Thread-safe: frames may come
 from a capture thread while events come from the executor.
 """
-from dataclasses import dataclass
+
 import math
 import threading
 import time
+from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
 from .calibration import CalibrationError, load_calibration, preprocessing_mismatch
@@ -19,8 +20,8 @@ from .frame_stats import FrameStats
 from .input_guard import InputGuard
 from .params import BETWEEN, BY_NAME
 from .quality import QualityLimits
-from .source_gate import SourceGate
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
+from .source_gate import SourceGate
 from .throttle import ThrottledLog
 from .trials import TrialBook
 
@@ -38,12 +39,18 @@ class ArmAnswer:
     accepted: bool
     message: str
     frame_rate_hz: float
-    last_frame_stamp_s: float   # NaN when there is no frame
+    last_frame_stamp_s: float  # NaN when there is no frame
 
 
 def quality_limits(v: Dict[str, Any]) -> QualityLimits:
-    return QualityLimits(v['repeated_frames'], v['noise_rms_min'], v['max_brightness_change'],
-                         v['max_changed_fraction'], v['changed_level'], v['max_stray_fraction'])
+    return QualityLimits(
+        v['repeated_frames'],
+        v['noise_rms_min'],
+        v['max_brightness_change'],
+        v['max_changed_fraction'],
+        v['changed_level'],
+        v['max_stray_fraction'],
+    )
 
 
 def min_frame_interval_s(v: Dict[str, Any]) -> float:
@@ -62,17 +69,25 @@ def apply_calibration(values: Dict[str, Any], node_name: str, log) -> Dict[str, 
         params = load_calibration(path, node_name)
     except CalibrationError as exc:
         raise ValueError(str(exc)) from exc
-    config = PreprocessConfig(roi=values['roi'], grayscale=values['grayscale'], blur=values['blur'],
-                              downscale=values['downscale'])
+    config = PreprocessConfig(
+        roi=values['roi'],
+        grayscale=values['grayscale'],
+        blur=values['blur'],
+        downscale=values['downscale'],
+    )
     mismatch = preprocessing_mismatch(params, config)
     if mismatch:
-        raise ValueError(f'calibration file {path} was measured with other preprocessing, its E_th does '
-                         f'not apply ({mismatch}); recalibrate or match the parameters')
+        raise ValueError(
+            f'calibration file {path} was measured with other preprocessing, its E_th does '
+            f'not apply ({mismatch}); recalibrate or match the parameters'
+        )
     out = dict(values, energy_threshold=float(params['energy_threshold']))
     if params.get('repeated_frames') in ('on', 'off', 'auto'):
         out['repeated_frames'] = params['repeated_frames']
-    log.info(f'E_th = {out["energy_threshold"]:g} from calibration file {path} '
-             f'(parameter energy_threshold {values["energy_threshold"]:g} ignored)')
+    log.info(
+        f'E_th = {out["energy_threshold"]:g} from calibration file {path} '
+        f'(parameter energy_threshold {values["energy_threshold"]:g} ignored)'
+    )
     return out
 
 
@@ -80,9 +95,16 @@ class CameraCore:
     """publish_settled(SettleResult); publish_energy(trial_id, stamp_s, E_t, since_s, index, frame_id);
     log: an object with info() and warning() (the node's logger)."""
 
-    def __init__(self, values: Dict[str, Any], log, publish_settled: Callable[[SettleResult], None],
-                 publish_energy: Callable[..., None], best_effort_frames: bool = False,
-                 inputs: Optional[InputGuard] = None, read_graph: Optional[Callable[[], Dict[str, list]]] = None):
+    def __init__(
+        self,
+        values: Dict[str, Any],
+        log,
+        publish_settled: Callable[[SettleResult], None],
+        publish_energy: Callable[..., None],
+        best_effort_frames: bool = False,
+        inputs: Optional[InputGuard] = None,
+        read_graph: Optional[Callable[[], Dict[str, list]]] = None,
+    ):
         """inputs, read_graph: the source checks (input_guard.py); read_graph() -> {topic: [Endpoint]}
         of the publishers on each of inputs.topics now. None: no source checks (offline use)."""
         self.v = dict(values)
@@ -90,25 +112,45 @@ class CameraCore:
         self._publish_settled_cb = publish_settled
         self._publish_energy = publish_energy
         self._best_effort = best_effort_frames
-        self.config = PreprocessConfig(roi=self.v['roi'], grayscale=self.v['grayscale'], blur=self.v['blur'],
-                                       downscale=self.v['downscale'])
+        self.config = PreprocessConfig(
+            roi=self.v['roi'],
+            grayscale=self.v['grayscale'],
+            blur=self.v['blur'],
+            downscale=self.v['downscale'],
+        )
         timeout = self.v['settle_timeout_s'] or math.inf
-        self.detector = SettleDetector(self.v['energy_threshold'], self.v['debounce_frames'], self.v['min_wait_s'],
-                                       timeout, config=self.config, max_frame_gap_s=self.v['max_frame_gap_s'],
-                                       quality=quality_limits(self.v))
+        self.detector = SettleDetector(
+            self.v['energy_threshold'],
+            self.v['debounce_frames'],
+            self.v['min_wait_s'],
+            timeout,
+            config=self.config,
+            max_frame_gap_s=self.v['max_frame_gap_s'],
+            quality=quality_limits(self.v),
+        )
         self.detector.on_sample = self._on_sample
         self.detector.min_interval_s = min_frame_interval_s(self.v)
         self.trials = TrialBook(require_arm=self.v['require_arm'])
         self.stats = FrameStats()
         self.throttled = ThrottledLog(log)
         self.lock = threading.RLock()
-        self.sources = None if inputs is None else SourceGate(
-            inputs, read_graph, log, self._emit, lambda: self.v['source_resolve_s'], self.throttled.warn)
+        self.sources = (
+            None
+            if inputs is None
+            else SourceGate(
+                inputs,
+                read_graph,
+                log,
+                self._emit,
+                lambda: self.v['source_resolve_s'],
+                self.throttled.warn,
+            )
+        )
         self._frame_index = 0
         self._frame_bytes = 0
         self._sample_published = False
         self._sample_frame_id = self.v['frame_id']
-        self._armed_wall = 0.0   # monotonic time of arming or of the last frame counted for it
+        self._armed_wall = 0.0  # monotonic time of arming or of the last frame counted for it
         self._frame_wall = -math.inf  # monotonic time of the newest accepted frame
 
     # -- parameters -------------------------------------------------------------------------
@@ -118,8 +160,10 @@ class CameraCore:
         with self.lock:
             armed = self.detector.armed_trial
         if armed is not None and between:
-            return (f'trial {armed} is being measured; {", ".join(between)} change(s) the measurement and '
-                    'can be set between trials')
+            return (
+                f'trial {armed} is being measured; {", ".join(between)} change(s) the measurement and '
+                'can be set between trials'
+            )
         return None
 
     def apply(self, changes: Dict[str, Any]):
@@ -135,11 +179,19 @@ class CameraCore:
             det.quality = quality_limits(v)
             det.noise.mode, det.noise.noise_rms_min = v['repeated_frames'], v['noise_rms_min']
             self.trials.require_arm = v['require_arm']
-        self.log.info('parameters changed: ' + ', '.join(f'{k} = {val!r}' for k, val in sorted(changes.items())))
+        self.log.info(
+            'parameters changed: '
+            + ', '.join(f'{k} = {val!r}' for k, val in sorted(changes.items()))
+        )
 
     # -- the arm handshake ------------------------------------------------------------------
-    def arm(self, trial_id: int, settle_timeout_s: float, events_matched: bool,
-            events_topic: str = 'softbo/motion_event') -> ArmAnswer:
+    def arm(
+        self,
+        trial_id: int,
+        settle_timeout_s: float,
+        events_matched: bool,
+        events_topic: str = 'softbo/motion_event',
+    ) -> ArmAnswer:
         """softbo/arm_camera: accept only when an ARRIVED can reach this camera and be measured."""
         with self.lock:
             ready = self.stats.readiness(self.v['min_frame_rate_hz'])
@@ -148,15 +200,22 @@ class CameraCore:
             if trial_id == 0:
                 why = 'trial_id must be > 0'
             elif not (math.isfinite(timeout_s) and timeout_s > self.detector.min_wait_s):
-                why = (f'settle_timeout_s must be a finite number of seconds above min_wait_s = '
-                       f'{self.detector.min_wait_s:g} s, got {timeout_s!r}')
+                why = (
+                    f'settle_timeout_s must be a finite number of seconds above min_wait_s = '
+                    f'{self.detector.min_wait_s:g} s, got {timeout_s!r}'
+                )
             elif not events_matched:
                 why = f'no publisher of {events_topic} is matched yet: an ARRIVED sent now would not reach it'
             elif not ready.ok:
                 why = ready.message
-            elif self.v['max_frame_age_s'] > 0 and time.monotonic() - self._frame_wall > self.v['max_frame_age_s']:
-                why = (f'the newest frame came in {time.monotonic() - self._frame_wall:.1f} s ago (wall clock), '
-                       f'longer than max_frame_age_s = {self.v["max_frame_age_s"]:g} s: frames stopped?')
+            elif (
+                self.v['max_frame_age_s'] > 0
+                and time.monotonic() - self._frame_wall > self.v['max_frame_age_s']
+            ):
+                why = (
+                    f'the newest frame came in {time.monotonic() - self._frame_wall:.1f} s ago (wall clock), '
+                    f'longer than max_frame_age_s = {self.v["max_frame_age_s"]:g} s: frames stopped?'
+                )
             elif self.sources is not None:
                 why = self.sources.refusal()
             if why:
@@ -169,9 +228,13 @@ class CameraCore:
                 # trial still measured here is stale (its driver gave up on it or restarted).
                 if busy == trial_id:
                     self.detector.abort(trial_id)
-                    self.log.info(f'trial {trial_id} armed again while measuring: the old attempt is dropped')
+                    self.log.info(
+                        f'trial {trial_id} armed again while measuring: the old attempt is dropped'
+                    )
                 else:
-                    result = self.detector.time_out(f'{REASON_OVERTAKEN}: trial {trial_id} was armed')
+                    result = self.detector.time_out(
+                        f'{REASON_OVERTAKEN}: trial {trial_id} was armed'
+                    )
                     if result is not None:
                         self._publish_settled(result)
             # The shorter of the driver's wait and this camera's own bound (the lab's statement of
@@ -180,8 +243,10 @@ class CameraCore:
             if self.sources is not None:
                 self.sources.open(trial_id, f'trial {trial_id} was armed')
             self.trials.arm(trial_id, timeout_s)
-            self.log.info(f'armed for trial {trial_id} (settle timeout {timeout_s:g} s; frames at '
-                          f'{ready.frame_rate_hz:.1f} Hz, newest stamped {ready.last_frame_stamp_s:.6f} s)')
+            self.log.info(
+                f'armed for trial {trial_id} (settle timeout {timeout_s:g} s; frames at '
+                f'{ready.frame_rate_hz:.1f} Hz, newest stamped {ready.last_frame_stamp_s:.6f} s)'
+            )
             return ArmAnswer(True, '', ready.frame_rate_hz, ready.last_frame_stamp_s)
 
     # -- motion events ----------------------------------------------------------------------
@@ -197,28 +262,53 @@ class CameraCore:
             if arrival_s == 0.0:
                 # An unstamped event would count every buffered frame: refuse it, but answer the
                 # driver, which is waiting for this trial's Settled.
-                self._publish_settled(SettleResult(
-                    trial_id, None, None, self.detector.energy_threshold, False, 0,
-                    'ARRIVED has no stamp (0 s): t_vib cannot be measured', 0.0, 0.0, outcome=INVALID))
+                self._publish_settled(
+                    SettleResult(
+                        trial_id,
+                        None,
+                        None,
+                        self.detector.energy_threshold,
+                        False,
+                        0,
+                        'ARRIVED has no stamp (0 s): t_vib cannot be measured',
+                        0.0,
+                        0.0,
+                        outcome=INVALID,
+                    )
+                )
                 return
             last = self.stats.last_stamp_s
             if math.isfinite(last) and abs(arrival_s - last) > CLOCK_MISMATCH_S:
                 self.log.warning(
                     f'ARRIVED stamp {arrival_s:.3f} s is {arrival_s - last:+.1f} s from the latest frame stamp '
                     f'{last:.3f} s: are the driver and the camera on the same clock (use_sim_time, camera '
-                    'driver time stamps)?')
+                    'driver time stamps)?'
+                )
             if self.sources is not None:
                 self.sources.open(trial_id, f'trial {trial_id} arrived')
                 why = self.sources.intruder()
                 if why:
-                    self._publish_settled(SettleResult(
-                        trial_id, None, None, self.detector.energy_threshold, False, 0, why, arrival_s,
-                        arrival_s, outcome=INVALID))
+                    self._publish_settled(
+                        SettleResult(
+                            trial_id,
+                            None,
+                            None,
+                            self.detector.energy_threshold,
+                            False,
+                            0,
+                            why,
+                            arrival_s,
+                            arrival_s,
+                            outcome=INVALID,
+                        )
+                    )
                     return
             before = self.detector.armed_trial
             self._armed_wall = time.monotonic()
-            self.log.info(f'measuring trial {trial_id} ({decision.why}), arrival at {arrival_s:.6f} s'
-                          + (f' (overtakes trial {before})' if before not in (None, trial_id) else ''))
+            self.log.info(
+                f'measuring trial {trial_id} ({decision.why}), arrival at {arrival_s:.6f} s'
+                + (f' (overtakes trial {before})' if before not in (None, trial_id) else '')
+            )
             for result in self.detector.arm(trial_id, arrival_s, decision.settle_timeout_s):
                 self._publish_settled(result)
 
@@ -226,7 +316,9 @@ class CameraCore:
         with self.lock:
             self.trials.on_aborted(trial_id, stamp_s)
             if self.detector.abort(trial_id):
-                self.log.info(f'trial {trial_id} aborted ({reason or "no reason given"}): disarmed without a Settled')
+                self.log.info(
+                    f'trial {trial_id} aborted ({reason or "no reason given"}): disarmed without a Settled'
+                )
 
     # -- the graph: who publishes the inputs ---------------------------------------------------
     def refresh_sources(self):
@@ -244,7 +336,6 @@ class CameraCore:
                 if result is not None:
                     self._publish_settled(result)
 
-
     def watchdog(self):
         """Call periodically: times the armed trial out when its frames stopped coming (wall clock)."""
         with self.lock:
@@ -255,11 +346,15 @@ class CameraCore:
             if idle <= limit:
                 return
             last = self.stats.last_stamp_s
-            detail = ('no frame received at all' if math.isnan(last) else
-                      f'last frame stamp {last:.6f} s, arrival {self.detector.arrival_s:.6f} s')
+            detail = (
+                'no frame received at all'
+                if math.isnan(last)
+                else f'last frame stamp {last:.6f} s, arrival {self.detector.arrival_s:.6f} s'
+            )
             result = self.detector.time_out(
                 f'no frame stamped at or after the arrival for {idle:.2f} s of wall-clock time '
-                f'(frame_watchdog_s = {limit:g}; {detail}): camera stopped delivering frames?')
+                f'(frame_watchdog_s = {limit:g}; {detail}): camera stopped delivering frames?'
+            )
             if result:
                 self._publish_settled(result)
 
@@ -278,7 +373,9 @@ class CameraCore:
         self._sample_frame_id = frame_id
         arrival_s = self.detector.arrival_s
         try:
-            energy, result = self.detector.push_frame(stamp_s, frame, encoding, index=self._frame_index)
+            energy, result = self.detector.push_frame(
+                stamp_s, frame, encoding, index=self._frame_index
+            )
         except FrameError as exc:
             self.throttled.warn('frame rejected', exc)
             return
@@ -290,7 +387,8 @@ class CameraCore:
                 result = self.detector.invalidate(
                     f'a frame stamped {stamp_s:.6f} s came after one stamped {last:.6f} s, during the '
                     f'trial (t = {stamp_s - arrival_s:.3f} s after the arrival): a second image source '
-                    'is publishing, or the camera driver reorders frames')
+                    'is publishing, or the camera driver reorders frames'
+                )
                 if result is not None:
                     self._publish_settled(result)
             return
@@ -299,7 +397,9 @@ class CameraCore:
         self._check_gap(stamp_s)
         self._frame_wall = time.monotonic()
         if arrival_s is not None and stamp_s >= arrival_s:
-            self._armed_wall = time.monotonic()  # the watchdog counts frames of the armed trial only
+            self._armed_wall = (
+                time.monotonic()
+            )  # the watchdog counts frames of the armed trial only
         if not self._sample_published and self.v['publish_always'] and energy is not None:
             self._publish_energy(0, stamp_s, energy, math.nan, self._frame_index, frame_id)
         self._frame_index += 1
@@ -315,8 +415,10 @@ class CameraCore:
         last = self.stats.last_stamp_s
         if math.isnan(last) or stamp_s >= last - CLOCK_RESTART_S:
             return
-        why = (f'frame stamps went back from {last:.6f} s to {stamp_s:.6f} s: the image source '
-               'restarted; frames of its old clock are forgotten')
+        why = (
+            f'frame stamps went back from {last:.6f} s to {stamp_s:.6f} s: the image source '
+            'restarted; frames of its old clock are forgotten'
+        )
         self.log.warning(why)
         result = self.detector.restart_clock(why)
         self.stats.reset()
@@ -329,28 +431,42 @@ class CameraCore:
         # it; a gap inside a settle window makes that trial INVALID (settle.py), here it is logged.
         gap = self.stats.push(stamp_s)
         if gap is not None:
-            self.throttled.warn('frame gap', f'{gap.interval_s * 1e3:.1f} ms between frame stamps (typical '
-                                f'{gap.typical_s * 1e3:.1f} ms): about {gap.lost} frame(s) lost in transport or '
-                                f'never captured, {self.stats.frames_lost} since start')
+            self.throttled.warn(
+                'frame gap',
+                f'{gap.interval_s * 1e3:.1f} ms between frame stamps (typical '
+                f'{gap.typical_s * 1e3:.1f} ms): about {gap.lost} frame(s) lost in transport or '
+                f'never captured, {self.stats.frames_lost} since start',
+            )
             return
         typical = self.stats.typical_interval_s()
         expected = self.v['expected_fps']
-        if typical is None or not expected > 0 or not typical > 0 or 1.0 / typical >= 0.8 * expected:
+        if (
+            typical is None
+            or not expected > 0
+            or not typical > 0
+            or 1.0 / typical >= 0.8 * expected
+        ):
             return
-        why = (f'frames arrive at about {1.0 / typical:.1f} fps by their stamps, expected '
-               f'{expected:g} (parameter expected_fps): t_vib is resolved only to {typical * 1e3:.0f} ms')
+        why = (
+            f'frames arrive at about {1.0 / typical:.1f} fps by their stamps, expected '
+            f'{expected:g} (parameter expected_fps): t_vib is resolved only to {typical * 1e3:.0f} ms'
+        )
         if self._best_effort and self._frame_bytes > FASTDDS_DEFAULT_SHM_SEGMENT_BYTES:
-            why += (f'. Frames of {self._frame_bytes} bytes over best-effort QoS: Fast DDS drops frames '
-                    f'over its {FASTDDS_DEFAULT_SHM_SEGMENT_BYTES} byte shared-memory segment unless the '
-                    'camera driver runs with FASTRTPS_DEFAULT_PROFILES_FILE=<share of softbo_camera>/'
-                    'config/fastdds_large_frames.xml (see docs/camera.md)')
+            why += (
+                f'. Frames of {self._frame_bytes} bytes over best-effort QoS: Fast DDS drops frames '
+                f'over its {FASTDDS_DEFAULT_SHM_SEGMENT_BYTES} byte shared-memory segment unless the '
+                'camera driver runs with FASTRTPS_DEFAULT_PROFILES_FILE=<share of softbo_camera>/'
+                'config/fastdds_large_frames.xml (see docs/camera.md)'
+            )
         self.throttled.warn('slow frames', why)
 
     # -- outputs ----------------------------------------------------------------------------
     def _on_sample(self, s: EnergySample):
         self._sample_published = True
         index = s.index if s.index is not None else self._frame_index
-        self._publish_energy(s.trial_id, s.stamp_s, s.energy, s.time_since_arrival_s, index, self._sample_frame_id)
+        self._publish_energy(
+            s.trial_id, s.stamp_s, s.energy, s.time_since_arrival_s, index, self._sample_frame_id
+        )
 
     def _publish_settled(self, r: SettleResult):
         # A settle is a number the driver will count: its inputs must have come from the trusted
@@ -364,8 +480,12 @@ class CameraCore:
         self._publish_settled_cb(r)
         self.trials.on_finished(r.trial_id, r.arrival_s)
         if r.outcome == SETTLED:
-            self.log.info(f'trial {r.trial_id} settled: t_vib = {r.t_vib_s:.4f} s '
-                          f'(E_t = {r.energy:.2f} < E_th = {r.threshold:g}, {r.frames_used} frames)')
+            self.log.info(
+                f'trial {r.trial_id} settled: t_vib = {r.t_vib_s:.4f} s '
+                f'(E_t = {r.energy:.2f} < E_th = {r.threshold:g}, {r.frames_used} frames)'
+            )
         else:
-            self.log.warning(f'trial {r.trial_id} {r.outcome.replace("_", " ")} after {r.frames_used} frames: '
-                             f'{r.reason}')
+            self.log.warning(
+                f'trial {r.trial_id} {r.outcome.replace("_", " ")} after {r.frames_used} frames: '
+                f'{r.reason}'
+            )

@@ -6,6 +6,7 @@ sensor_msgs/Image topic (`source: topic`) or straight from OpenCV (`source: open
 opencv_source.py); softbo/arm_camera arms a trial, MotionEvent ARRIVED starts its measurement,
 ABORTED drops it. Names and QoS from softbo_common.interfaces; parameters as params.py declares.
 """
+
 import math
 import os
 
@@ -17,13 +18,14 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+
 from softbo_common import interfaces as ifc
-from softbo_common.graph_sources import TrustedSources, endpoints_from, trusted_node_name
 from softbo_common import node_uniqueness
+from softbo_common.graph_sources import TrustedSources, endpoints_from, trusted_node_name
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
-from std_msgs.msg import Header
 
 from .camera_core import CameraCore, apply_calibration
 from .energy import FrameError
@@ -33,42 +35,66 @@ from .node_params import NodeParameters
 from .opencv_source import OpenCVSource
 from .settle import INVALID, SETTLED, TIMED_OUT, SettleResult
 
-RESULT_CODES = {SETTLED: Settled.RESULT_SETTLED, TIMED_OUT: Settled.RESULT_TIMED_OUT,
-                INVALID: Settled.RESULT_INVALID}
+RESULT_CODES = {
+    SETTLED: Settled.RESULT_SETTLED,
+    TIMED_OUT: Settled.RESULT_TIMED_OUT,
+    INVALID: Settled.RESULT_INVALID,
+}
 
 
 class CameraNode(Node):
-
     def __init__(self, **kwargs):
         super().__init__(ifc.CAMERA_NODE, **kwargs)
         node_uniqueness.watch(self, 'camera')  # a second camera: the driver arms neither
         self.params = NodeParameters(self, guard=self._guard, apply=self._apply)
         v = apply_calibration(self.params.values, self.get_name(), self.get_logger())
-        calibrated = [Parameter(k, value=v[k]) for k in ('energy_threshold', 'repeated_frames')
-                      if v[k] != self.params.values[k]]
+        calibrated = [
+            Parameter(k, value=v[k])
+            for k in ('energy_threshold', 'repeated_frames')
+            if v[k] != self.params.values[k]
+        ]
         if calibrated:  # `ros2 param get` shows what is in force, not the overridden value
             self.set_parameters(calibrated)
         self.frame_id = v['frame_id']
-        self.energy_pub = self.create_publisher(VibrationEnergy, ifc.ENERGY_TOPIC, ifc.ENERGY_QOS.to_rclpy())
-        self.settled_pub = self.create_publisher(Settled, ifc.SETTLED_TOPIC, ifc.SETTLED_QOS.to_rclpy())
+        self.energy_pub = self.create_publisher(
+            VibrationEnergy, ifc.ENERGY_TOPIC, ifc.ENERGY_QOS.to_rclpy()
+        )
+        self.settled_pub = self.create_publisher(
+            Settled, ifc.SETTLED_TOPIC, ifc.SETTLED_QOS.to_rclpy()
+        )
         # Who may feed this camera (input_guard.py): the driver's events, the camera driver's frames.
         events_topic = self.resolve_topic_name(ifc.MOTION_EVENT_TOPIC)
         ns = self.get_namespace()
         sources = [TrustedSources(events_topic, trusted_node_name(v['trusted_event_node'], ns))]
         if v['source'] == 'topic':
-            sources.append(TrustedSources(self.resolve_topic_name(ifc.IMAGE_TOPIC),
-                                          trusted_node_name(v['trusted_image_node'], ns)))
+            sources.append(
+                TrustedSources(
+                    self.resolve_topic_name(ifc.IMAGE_TOPIC),
+                    trusted_node_name(v['trusted_image_node'], ns),
+                )
+            )
         inputs = InputGuard(sources)
-        self.core = CameraCore(v, self.get_logger(), self._publish_settled, self._publish_energy,
-                               best_effort_frames=v['source'] == 'topic' and v['image_qos'] == 'sensor_data',
-                               inputs=inputs, read_graph=lambda: {
-                                   t: endpoints_from(self.get_publishers_info_by_topic(t)) for t in inputs.topics})
+        self.core = CameraCore(
+            v,
+            self.get_logger(),
+            self._publish_settled,
+            self._publish_energy,
+            best_effort_frames=v['source'] == 'topic' and v['image_qos'] == 'sensor_data',
+            inputs=inputs,
+            read_graph=lambda: {
+                t: endpoints_from(self.get_publishers_info_by_topic(t)) for t in inputs.topics
+            },
+        )
         # A publisher that matches is looked up at once: one that sends a few frames and leaves
         # between two timer reads is still seen.
         matched = SubscriptionEventCallbacks(matched=lambda _info: self.core.refresh_sources())
-        self._event_sub = self.create_subscription(MotionEvent, ifc.MOTION_EVENT_TOPIC, self._on_motion_event,
-                                                   ifc.MOTION_EVENT_QOS.live_only().to_rclpy(),
-                                                   event_callbacks=matched)
+        self._event_sub = self.create_subscription(
+            MotionEvent,
+            ifc.MOTION_EVENT_TOPIC,
+            self._on_motion_event,
+            ifc.MOTION_EVENT_QOS.live_only().to_rclpy(),
+            event_callbacks=matched,
+        )
         self.create_service(ArmCamera, ifc.ARM_CAMERA_SERVICE, self._on_arm)
         # The watchdog runs on the steady clock: frames that stop coming stop sim time too.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -76,15 +102,26 @@ class CameraNode(Node):
         self.create_timer(0.1, self.core.refresh_sources, clock=steady)
         self.source = None
         if v['source'] == 'topic':
-            self.create_subscription(Image, ifc.IMAGE_TOPIC, self._on_image, ifc.IMAGE_QOS[v['image_qos']].to_rclpy(),
-                                     event_callbacks=SubscriptionEventCallbacks(
-                                         matched=lambda _info: self.core.refresh_sources()))
-            what = (f'topic {self.resolve_topic_name(ifc.IMAGE_TOPIC)} ({v["image_qos"]} QoS) from '
-                    f'{sources[1].trusted_name} only')
+            self.create_subscription(
+                Image,
+                ifc.IMAGE_TOPIC,
+                self._on_image,
+                ifc.IMAGE_QOS[v['image_qos']].to_rclpy(),
+                event_callbacks=SubscriptionEventCallbacks(
+                    matched=lambda _info: self.core.refresh_sources()
+                ),
+            )
+            what = (
+                f'topic {self.resolve_topic_name(ifc.IMAGE_TOPIC)} ({v["image_qos"]} QoS) from '
+                f'{sources[1].trusted_name} only'
+            )
         else:
-            self.source = OpenCVSource(v, lambda: self.get_clock().now().nanoseconds * 1e-9,
-                                       lambda stamp_s, frame, enc: self.core.frame(stamp_s, frame, enc, self.frame_id),
-                                       self.get_logger())
+            self.source = OpenCVSource(
+                v,
+                lambda: self.get_clock().now().nanoseconds * 1e-9,
+                lambda stamp_s, frame, enc: self.core.frame(stamp_s, frame, enc, self.frame_id),
+                self.get_logger(),
+            )
             self.source.start()
             what = f'OpenCV source {v["device"]!r}'
         what += f'; motion events from {sources[0].trusted_name} only'
@@ -92,7 +129,8 @@ class CameraNode(Node):
             f'camera ready: frames from {what}; E_th = {v["energy_threshold"]:g}, K = {v["debounce_frames"]}, '
             f'min_wait {v["min_wait_s"]:g} s, timeout {v["settle_timeout_s"]:g} s (frame stamps), '
             f'max_frame_gap_s {v["max_frame_gap_s"]:g}, watchdog {v["frame_watchdog_s"]:g} s (wall); '
-            f'require_arm {v["require_arm"]}; preprocessing {self.core.config.as_dict()}')
+            f'require_arm {v["require_arm"]}; preprocessing {self.core.config.as_dict()}'
+        )
 
     def _guard(self, changes):
         return self.core.guard(changes) if hasattr(self, 'core') else None
@@ -103,9 +141,12 @@ class CameraNode(Node):
 
     # -- inputs ----------------------------------------------------------------------------
     def _on_arm(self, request, response):
-        answer = self.core.arm(int(request.trial_id), float(request.settle_timeout_s),
-                               self._event_sub.get_publisher_count() > 0,
-                               self.resolve_topic_name(ifc.MOTION_EVENT_TOPIC))
+        answer = self.core.arm(
+            int(request.trial_id),
+            float(request.settle_timeout_s),
+            self._event_sub.get_publisher_count() > 0,
+            self.resolve_topic_name(ifc.MOTION_EVENT_TOPIC),
+        )
         response.accepted, response.message = answer.accepted, answer.message
         response.frame_rate_hz = float(answer.frame_rate_hz)
         if math.isfinite(answer.last_frame_stamp_s):
@@ -124,22 +165,42 @@ class CameraNode(Node):
         except FrameError as exc:
             self.core.throttled.warn('frame rejected', exc)
             return
-        self.core.frame(stamp_to_s(msg.header.stamp), frame, encoding, msg.header.frame_id or self.frame_id,
-                        len(msg.data))
+        self.core.frame(
+            stamp_to_s(msg.header.stamp),
+            frame,
+            encoding,
+            msg.header.frame_id or self.frame_id,
+            len(msg.data),
+        )
 
     # -- outputs ---------------------------------------------------------------------------
     def _publish_energy(self, trial_id, stamp_s, energy, since_s, index, frame_id):
-        self.energy_pub.publish(VibrationEnergy(
-            header=Header(stamp=s_to_stamp(stamp_s), frame_id=frame_id), trial_id=int(trial_id),
-            energy=float(energy), frame_index=int(index), time_since_arrival_s=float(since_s)))
+        self.energy_pub.publish(
+            VibrationEnergy(
+                header=Header(stamp=s_to_stamp(stamp_s), frame_id=frame_id),
+                trial_id=int(trial_id),
+                energy=float(energy),
+                frame_index=int(index),
+                time_since_arrival_s=float(since_s),
+            )
+        )
 
     def _publish_settled(self, r: SettleResult):
         nan = math.nan
-        self.settled_pub.publish(Settled(
-            trial_id=r.trial_id, result=RESULT_CODES[r.outcome], t_vib_s=nan if r.t_vib_s is None else float(r.t_vib_s),
-            energy=nan if r.energy is None else float(r.energy), energy_threshold=float(r.threshold),
-            timed_out=r.timed_out, stamp=s_to_stamp(r.stamp_s), frames_used=r.frames_used,
-            max_frame_gap_s=float(r.max_frame_gap_s), reason=r.reason))
+        self.settled_pub.publish(
+            Settled(
+                trial_id=r.trial_id,
+                result=RESULT_CODES[r.outcome],
+                t_vib_s=nan if r.t_vib_s is None else float(r.t_vib_s),
+                energy=nan if r.energy is None else float(r.energy),
+                energy_threshold=float(r.threshold),
+                timed_out=r.timed_out,
+                stamp=s_to_stamp(r.stamp_s),
+                frames_used=r.frames_used,
+                max_frame_gap_s=float(r.max_frame_gap_s),
+                reason=r.reason,
+            )
+        )
 
     def destroy_node(self):
         if self.source is not None:
@@ -150,26 +211,34 @@ class CameraNode(Node):
 def _parse_cli(argv):
     """--help for the non-ROS arguments (listing every parameter); ROS arguments pass through."""
     import argparse
+
     from rclpy.utilities import remove_ros_args
+
     epilog = 'parameters: see config/camera.yaml and docs/camera.md'
     try:
         from ament_index_python.packages import get_package_share_directory
+
         path = os.path.join(get_package_share_directory('softbo_camera'), 'config', 'camera.yaml')
         with open(path) as f:
-            epilog = (f'parameters (--ros-args -p name:=value or --params-file FILE), with their '
-                      f'defaults, from {path}:\n' + f.read())
+            epilog = (
+                f'parameters (--ros-args -p name:=value or --params-file FILE), with their '
+                f'defaults, from {path}:\n' + f.read()
+            )
     except (OSError, LookupError):
         pass
     ap = argparse.ArgumentParser(
-        prog='camera', formatter_class=argparse.RawDescriptionHelpFormatter,
+        prog='camera',
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         description="softbo's camera node: E_t (eq. 10) of every frame after a trial's ARRIVED, "
-                    'and one Settled (eq. 11) per armed trial (docs/camera.md).',
-        epilog=epilog)
+        'and one Settled (eq. 11) per armed trial (docs/camera.md).',
+        epilog=epilog,
+    )
     ap.parse_args(remove_ros_args(argv)[1:])
 
 
 def main(args=None):
     import sys
+
     _parse_cli(sys.argv if args is None else args)
     rclpy.init(args=args)
     try:
@@ -177,6 +246,7 @@ def main(args=None):
     except (ValueError, ParameterException) as exc:
         # A configuration error: say what is wrong and exit non-zero instead of a traceback.
         import sys
+
         print(f'camera: {exc}', file=sys.stderr)
         sys.exit(end_process(None, 2, name='camera'))
     try:

@@ -1,4 +1,5 @@
 """Command-line options shared by `measure` and `calibrate` (the core's preprocessing options)."""
+
 import argparse
 import math
 
@@ -39,7 +40,9 @@ def parse_roi(text: str):
     except ValueError:
         values = ()
     if len(values) != 4 or any(v < 0 for v in values):
-        raise argparse.ArgumentTypeError(f"roi must be 'x,y,width,height' in px (integers >= 0), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"roi must be 'x,y,width,height' in px (integers >= 0), got {text!r}"
+        )
     return values
 
 
@@ -54,17 +57,33 @@ def positive_int(text: str) -> int:
 
 
 def add_preprocess_options(parser: argparse.ArgumentParser):
-    g = parser.add_argument_group('preprocessing (defaults: the paper\'s method)')
-    g.add_argument('--roi', type=parse_roi, default=None,
-                   help='region of interest x,y,width,height in px of the original frame '
-                        '(width/height 0 = to the edge; default: whole frame)')
-    g.add_argument('--no-grayscale', dest='grayscale', action='store_false',
-                   help='keep colour channels (E_t sums over them) instead of converting to grey')
-    g.add_argument('--blur', type=int, default=0, help='Gaussian blur kernel in px, odd; 0 = off (default)')
-    g.add_argument('--downscale', type=positive_int, default=1,
-                   help='divide width and height by this integer factor; 1 = off (default)')
+    g = parser.add_argument_group("preprocessing (defaults: the paper's method)")
+    g.add_argument(
+        '--roi',
+        type=parse_roi,
+        default=None,
+        help='region of interest x,y,width,height in px of the original frame '
+        '(width/height 0 = to the edge; default: whole frame)',
+    )
+    g.add_argument(
+        '--no-grayscale',
+        dest='grayscale',
+        action='store_false',
+        help='keep colour channels (E_t sums over them) instead of converting to grey',
+    )
+    g.add_argument(
+        '--blur', type=int, default=0, help='Gaussian blur kernel in px, odd; 0 = off (default)'
+    )
+    g.add_argument(
+        '--downscale',
+        type=positive_int,
+        default=1,
+        help='divide width and height by this integer factor; 1 = off (default)',
+    )
 
 
 def preprocess_config(args) -> PreprocessConfig:
     """PreprocessConfig from parsed options; raises ValueError with the reason."""
-    return PreprocessConfig(roi=args.roi, grayscale=args.grayscale, blur=args.blur, downscale=args.downscale)
+    return PreprocessConfig(
+        roi=args.roi, grayscale=args.grayscale, blur=args.blur, downscale=args.downscale
+    )

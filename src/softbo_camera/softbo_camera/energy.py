@@ -17,6 +17,7 @@ Preprocessing order, chosen so that each step is cheap and means the same at any
 The difference norm is computed by cv2.norm(NORM_L2) on the uint8/uint16 images, which
 accumulates in integers/doubles without overflow and never allocates a float copy of the frame.
 """
+
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -76,13 +77,19 @@ class PreprocessConfig:
         object.__setattr__(self, 'blur', blur)
         downscale = int(self.downscale)
         if downscale < 1:
-            raise ValueError(f'downscale must be an integer factor >= 1 (1 = off), got {self.downscale!r}')
+            raise ValueError(
+                f'downscale must be an integer factor >= 1 (1 = off), got {self.downscale!r}'
+            )
         object.__setattr__(self, 'downscale', downscale)
         object.__setattr__(self, 'grayscale', bool(self.grayscale))
 
     def as_dict(self) -> dict:
-        return {'roi': list(self.roi) if self.roi else [0, 0, 0, 0], 'grayscale': self.grayscale,
-                'blur': self.blur, 'downscale': self.downscale}
+        return {
+            'roi': list(self.roi) if self.roi else [0, 0, 0, 0],
+            'grayscale': self.grayscale,
+            'blur': self.blur,
+            'downscale': self.downscale,
+        }
 
 
 def infer_encoding(frame: np.ndarray) -> str:
@@ -98,8 +105,10 @@ def infer_encoding(frame: np.ndarray) -> str:
             return 'rgb8'
         if frame.shape[2] == 4:
             return 'rgba8'
-    raise FrameError(f'cannot infer the encoding of a {frame.dtype} frame of shape {frame.shape}; '
-                     f'supported: {", ".join(ENCODINGS)}')
+    raise FrameError(
+        f'cannot infer the encoding of a {frame.dtype} frame of shape {frame.shape}; '
+        f'supported: {", ".join(ENCODINGS)}'
+    )
 
 
 def _check(frame: np.ndarray, encoding: str) -> np.ndarray:
@@ -128,12 +137,15 @@ def crop_roi(frame: np.ndarray, roi: Optional[Tuple[int, int, int, int]]) -> np.
     w = w or width - x
     h = h or height - y
     if x + w > width or y + h > height or w <= 0 or h <= 0:
-        raise FrameError(f'roi {roi} (x, y, width, height px) does not fit in a {width}x{height} frame')
-    return frame[y:y + h, x:x + w]
+        raise FrameError(
+            f'roi {roi} (x, y, width, height px) does not fit in a {width}x{height} frame'
+        )
+    return frame[y : y + h, x : x + w]
 
 
-def preprocess(frame: np.ndarray, encoding: Optional[str] = None,
-               config: PreprocessConfig = PreprocessConfig()) -> np.ndarray:
+def preprocess(
+    frame: np.ndarray, encoding: Optional[str] = None, config: PreprocessConfig = PreprocessConfig()
+) -> np.ndarray:
     """Turn a raw frame into M_t (a uint8 or uint16 array; 2-D when grey). Raises FrameError."""
     frame = np.asarray(frame)
     encoding = encoding or infer_encoding(frame)
@@ -166,7 +178,9 @@ class EnergyMeter:
     differs from the previous one (the reference is replaced, `last_reset_reason` says why).
     """
 
-    def __init__(self, config: PreprocessConfig = PreprocessConfig(), encoding: Optional[str] = None):
+    def __init__(
+        self, config: PreprocessConfig = PreprocessConfig(), encoding: Optional[str] = None
+    ):
         self.config = config
         self.encoding = encoding
         self._prev: Optional[np.ndarray] = None
@@ -187,8 +201,10 @@ class EnergyMeter:
         if prev is None:
             return None
         if prev.shape != cur.shape or prev.dtype != cur.dtype:
-            self.last_reset_reason = (f'frame changed from {prev.shape} {prev.dtype} to '
-                                      f'{cur.shape} {cur.dtype} (after preprocessing); '
-                                      'it becomes the new reference')
+            self.last_reset_reason = (
+                f'frame changed from {prev.shape} {prev.dtype} to '
+                f'{cur.shape} {cur.dtype} (after preprocessing); '
+                'it becomes the new reference'
+            )
             return None
         return frame_energy(prev, cur)

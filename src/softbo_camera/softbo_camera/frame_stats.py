@@ -4,10 +4,11 @@ Plain Python (no rclpy). All times are frame stamps (the graph clock: simulated 
 MuJoCo lab, the capture clock with a real camera), never the wall clock, so a simulation that
 runs slower than real time has the same rate as a quick one.
 """
-from collections import deque
-from dataclasses import dataclass
+
 import math
 import statistics
+from collections import deque
+from dataclasses import dataclass
 from typing import Deque, Optional
 
 # Frames used for the rate and for the typical interval (about 1 s at 30 fps).
@@ -32,8 +33,8 @@ class Readiness:
     """The answer to "may a trial be measured now?" (the ArmCamera service)."""
 
     ok: bool
-    message: str            # '' when ok, otherwise why not
-    frame_rate_hz: float    # NaN when there are too few frames
+    message: str  # '' when ok, otherwise why not
+    frame_rate_hz: float  # NaN when there are too few frames
     last_frame_stamp_s: float  # NaN when there is no frame
 
 
@@ -43,8 +44,8 @@ class FrameStats:
     def __init__(self, window_frames: int = WINDOW_FRAMES):
         self._stamps: Deque[float] = deque(maxlen=max(MIN_RATE_FRAMES, int(window_frames)))
         self._intervals: Deque[float] = deque(maxlen=max(MIN_RATE_FRAMES, int(window_frames)))
-        self.frames = 0            # frames since start or the last clock restart
-        self.frames_lost = 0       # estimated lost frames since start
+        self.frames = 0  # frames since start or the last clock restart
+        self.frames_lost = 0  # estimated lost frames since start
         self.last_stamp_s = math.nan
 
     def reset(self):
@@ -89,13 +90,26 @@ class FrameStats:
         """Ready when frames come at >= min_rate_hz (0 = any rate, but a rate must be known)."""
         rate, last = self.rate_hz(), self.last_stamp_s
         if self.frames == 0:
-            return Readiness(False, 'no camera frame received yet (is the camera or the simulation '
-                                    'publishing frames?)', rate, last)
+            return Readiness(
+                False,
+                'no camera frame received yet (is the camera or the simulation publishing frames?)',
+                rate,
+                last,
+            )
         if not math.isfinite(rate):
-            return Readiness(False, f'only {len(self._stamps)} frame(s) since the start or a clock restart: '
-                                    f'the frame rate is not known yet (needs {MIN_RATE_FRAMES})',
-                             rate, last)
+            return Readiness(
+                False,
+                f'only {len(self._stamps)} frame(s) since the start or a clock restart: '
+                f'the frame rate is not known yet (needs {MIN_RATE_FRAMES})',
+                rate,
+                last,
+            )
         if rate < min_rate_hz:
-            return Readiness(False, f'frames arrive at {rate:.1f} Hz by their stamps, below '
-                                    f'min_frame_rate_hz = {min_rate_hz:g} Hz', rate, last)
+            return Readiness(
+                False,
+                f'frames arrive at {rate:.1f} Hz by their stamps, below '
+                f'min_frame_rate_hz = {min_rate_hz:g} Hz',
+                rate,
+                last,
+            )
         return Readiness(True, '', rate, last)

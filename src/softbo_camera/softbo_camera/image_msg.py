@@ -4,6 +4,7 @@ Only the encodings of energy.ENCODINGS are accepted; anything else raises FrameE
 list of what is supported. Row padding (step > width * bytes per pixel) and big-endian mono16
 are handled. The returned array is a view of the message's buffer when possible (no copy).
 """
+
 from typing import Tuple
 
 import numpy as np
@@ -34,7 +35,9 @@ def image_to_array(msg) -> Tuple[np.ndarray, str]:
     elif encoding == '8uc3':
         encoding = 'bgr8'  # OpenCV's convention for untyped 3-channel images
     if encoding not in ENCODINGS:
-        raise FrameError(f'unsupported image encoding {msg.encoding!r}; supported: {", ".join(ENCODINGS)}')
+        raise FrameError(
+            f'unsupported image encoding {msg.encoding!r}; supported: {", ".join(ENCODINGS)}'
+        )
     channels, dtype = ENCODINGS[encoding]
     itemsize = np.dtype(dtype).itemsize
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
@@ -42,16 +45,20 @@ def image_to_array(msg) -> Tuple[np.ndarray, str]:
     if height == 0 or width == 0:
         raise FrameError(f'empty image ({width}x{height} px)')
     if step < row_bytes:
-        raise FrameError(f'image step {step} bytes is less than width {width} x {channels * itemsize} bytes')
+        raise FrameError(
+            f'image step {step} bytes is less than width {width} x {channels * itemsize} bytes'
+        )
     try:
         buf = np.frombuffer(msg.data, dtype=np.uint8)  # array.array / bytes: no copy
     except TypeError:
         buf = np.asarray(msg.data, dtype=np.uint8)
     if buf.size < step * (height - 1) + row_bytes:
-        raise FrameError(f'image data has {buf.size} bytes, {width}x{height} {encoding} with step {step} '
-                         f'needs {step * height}')
+        raise FrameError(
+            f'image data has {buf.size} bytes, {width}x{height} {encoding} with step {step} '
+            f'needs {step * height}'
+        )
     if buf.size >= step * height:
-        rows = buf[:step * height].reshape(height, step)[:, :row_bytes]
+        rows = buf[: step * height].reshape(height, step)[:, :row_bytes]
     else:  # last row unpadded
         rows = np.lib.stride_tricks.as_strided(buf, (height, row_bytes), (step, 1))
     big = bool(msg.is_bigendian) and itemsize > 1
@@ -68,8 +75,11 @@ def array_to_image(frame: np.ndarray, encoding: str, stamp_s: float, frame_id: s
     """A sensor_msgs/Image of a numpy frame (for publishers: the simulated lab, tests, benchmarks)."""
     from sensor_msgs.msg import Image
     from std_msgs.msg import Header
+
     if encoding not in ENCODINGS:
-        raise FrameError(f'unsupported image encoding {encoding!r}; supported: {", ".join(ENCODINGS)}')
+        raise FrameError(
+            f'unsupported image encoding {encoding!r}; supported: {", ".join(ENCODINGS)}'
+        )
     frame = np.ascontiguousarray(frame)
     msg = Image()
     msg.header = Header(stamp=s_to_stamp(stamp_s), frame_id=frame_id)

@@ -20,6 +20,7 @@ settle, and hands them to `InputGuard.update`.
 
 Plain Python (no rclpy).
 """
+
 from dataclasses import dataclass, field
 from typing import Dict, Iterable, List, Optional, Tuple
 
@@ -33,7 +34,7 @@ WAIT = 'wait'
 @dataclass
 class _Window:
     trial_id: int
-    intruders: Dict[str, set] = field(default_factory=dict)            # topic -> node names
+    intruders: Dict[str, set] = field(default_factory=dict)  # topic -> node names
     unresolved: Dict[Tuple[str, Tuple[int, ...]], Endpoint] = field(default_factory=dict)
 
 
@@ -58,22 +59,25 @@ class InputGuard:
                 w.intruders.setdefault(topic, set()).update(verdict.intruder_names)
             named = {e.gid for e in verdict.trusted + verdict.intruders}
             for key in [k for k in w.unresolved if k[0] == topic and k[1] in named]:
-                del w.unresolved[key]   # named since: counted above as trusted or as an intruder
+                del w.unresolved[key]  # named since: counted above as trusted or as an intruder
             for e in verdict.unresolved:
                 w.unresolved[(topic, e.gid)] = e
         return verdict
 
     def intruders_now(self) -> str:
         """The named intruders of the latest reads, as a sentence ('' = none)."""
-        return '; '.join(SourceVerdict(v.topic, v.trusted_name, intruders=v.intruders).describe()
-                         for v in self.latest.values() if v.intruders)
+        return '; '.join(
+            SourceVerdict(v.topic, v.trusted_name, intruders=v.intruders).describe()
+            for v in self.latest.values()
+            if v.intruders
+        )
 
     # -- one trial's window ------------------------------------------------------------------
     def open_window(self, trial_id: int):
         """From the arming (or an un-armed ARRIVED) on, what the reads see counts for the trial."""
         if self.window is None or self.window.trial_id != int(trial_id):
             self.window = _Window(int(trial_id))
-            for topic, verdict in self.latest.items():   # what is in the graph right now counts too
+            for topic, verdict in self.latest.items():  # what is in the graph right now counts too
                 self.update(topic, verdict.trusted + verdict.intruders + verdict.unresolved)
 
     def close_window(self):
@@ -83,16 +87,20 @@ class InputGuard:
         w = self.window
         if w is None or not w.intruders:
             return ''
-        return '; '.join(f"{', '.join(sorted(names))} published on {topic} during trial {w.trial_id} "
-                         f'(only {self.sources[topic].trusted_name} may)'
-                         for topic, names in sorted(w.intruders.items()))
+        return '; '.join(
+            f'{", ".join(sorted(names))} published on {topic} during trial {w.trial_id} '
+            f'(only {self.sources[topic].trusted_name} may)'
+            for topic, names in sorted(w.intruders.items())
+        )
 
     def window_verdict(self) -> Tuple[str, str]:
         """(OK | INVALID_SOURCE | WAIT, reason) of the open window."""
         bad = self.window_intruders()
         if bad:
-            return INVALID_SOURCE, (f'{bad}: its frames or events may be what was measured; stop it '
-                                    '(or set trusted_image_node / trusted_event_node)')
+            return INVALID_SOURCE, (
+                f'{bad}: its frames or events may be what was measured; stop it '
+                '(or set trusted_image_node / trusted_event_node)'
+            )
         w = self.window
         if w is not None and w.unresolved:
             return WAIT, self.unresolved_text()
@@ -103,7 +111,9 @@ class InputGuard:
         if w is None:
             return ''
         by_topic: Dict[str, List[str]] = {}
-        for (topic, gid) in w.unresolved:
+        for topic, gid in w.unresolved:
             by_topic.setdefault(topic, []).append(gid_text(gid))
-        return '; '.join(f'{len(g)} publisher(s) on {t} whose node the graph did not name (gid {", ".join(g)})'
-                         for t, g in sorted(by_topic.items()))
+        return '; '.join(
+            f'{len(g)} publisher(s) on {t} whose node the graph did not name (gid {", ".join(g)})'
+            for t, g in sorted(by_topic.items())
+        )

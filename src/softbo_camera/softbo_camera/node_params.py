@@ -1,9 +1,15 @@
 """rclpy's parameter idiom for the specs of params.py: descriptors with ranges and descriptions,
 read-only where a live change is unsafe, validation in the on-set callback, application in the
 post-set callback (so `ros2 param set` either changes what the node does or is refused)."""
+
 from typing import Any, Callable, Dict, Optional
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 
 from .params import READ_ONLY, SPECS, Spec, validate
 
@@ -11,13 +17,17 @@ from .params import READ_ONLY, SPECS, Spec, validate
 def descriptor(spec: Spec, with_range: bool = True) -> ParameterDescriptor:
     allowed = spec.allowed()
     text = spec.description + f' [{allowed + "; " if allowed else ""}{spec.when}]'
-    d = ParameterDescriptor(description=text, read_only=spec.when == READ_ONLY,
-                            # seconds and E_th accept integers too; device an index or a path
-                            dynamic_typing=spec.kind is float or spec.name == 'device')
+    d = ParameterDescriptor(
+        description=text,
+        read_only=spec.when == READ_ONLY,
+        # seconds and E_th accept integers too; device an index or a path
+        dynamic_typing=spec.kind is float or spec.name == 'device',
+    )
     if with_range and spec.lo is not None:
         if spec.kind is float:
-            d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi),
-                                                         step=0.0)]
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi), step=0.0)
+            ]
         else:
             d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     return d
@@ -30,8 +40,12 @@ class NodeParameters:
     apply(changes): called after a successful set with the coerced changes.
     """
 
-    def __init__(self, node, guard: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None,
-                 apply: Optional[Callable[[Dict[str, Any]], None]] = None):
+    def __init__(
+        self,
+        node,
+        guard: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None,
+        apply: Optional[Callable[[Dict[str, Any]], None]] = None,
+    ):
         self._node = node
         self.guard = guard
         self.apply = apply

@@ -2,9 +2,10 @@
 
 Used by the `measure` tool and by anything that wants t_vib from frames it already has.
 """
-from dataclasses import dataclass
+
 import math
 import os
+from dataclasses import dataclass
 from typing import Iterable, Iterator, List, Optional, Tuple
 
 import cv2
@@ -27,21 +28,39 @@ class Measurement:
         return {'stamps_s': self.stamps_s, 'energy': self.energies, **self.result.as_dict()}
 
 
-def measure_frames(stamps_s: Iterable[float], frames: Iterable[np.ndarray], arrival_s: float,
-                   threshold: float, **options) -> Measurement:
+def measure_frames(
+    stamps_s: Iterable[float],
+    frames: Iterable[np.ndarray],
+    arrival_s: float,
+    threshold: float,
+    **options,
+) -> Measurement:
     """E_t of every frame and the eq. 11 settle result for one trial arriving at `arrival_s`.
 
     stamps_s and frames are consumed together (generators are fine); options as measure_pairs.
     """
-    return measure_pairs(zip(stamps_s, frames), arrival_s, threshold, **options)
+    return measure_pairs(zip(stamps_s, frames, strict=False), arrival_s, threshold, **options)
 
 
-def measure_pairs(pairs: Iterable[Tuple[float, np.ndarray]], arrival_s: float,
-                  threshold: float, *, debounce_frames: int = 1, min_wait_s: float = 0.0,
-                  timeout_s: float = math.inf, roi=None, grayscale: bool = True, blur: int = 0,
-                  downscale: int = 1, encoding: Optional[str] = None, trial_id: int = 1,
-                  stop_at_settle: bool = False, max_frame_gap_s: float = math.inf,
-                  quality: Optional[QualityLimits] = None, min_frame_interval_s: float = 0.0) -> Measurement:
+def measure_pairs(
+    pairs: Iterable[Tuple[float, np.ndarray]],
+    arrival_s: float,
+    threshold: float,
+    *,
+    debounce_frames: int = 1,
+    min_wait_s: float = 0.0,
+    timeout_s: float = math.inf,
+    roi=None,
+    grayscale: bool = True,
+    blur: int = 0,
+    downscale: int = 1,
+    encoding: Optional[str] = None,
+    trial_id: int = 1,
+    stop_at_settle: bool = False,
+    max_frame_gap_s: float = math.inf,
+    quality: Optional[QualityLimits] = None,
+    min_frame_interval_s: float = 0.0,
+) -> Measurement:
     """measure_frames over an iterable of (stamp_s, frame) pairs.
 
     Frames stamped before arrival_s are used only as references (see settle.py). E_t is computed
@@ -53,9 +72,16 @@ def measure_pairs(pairs: Iterable[Tuple[float, np.ndarray]], arrival_s: float,
     max_frame_gap_s, quality, min_frame_interval_s: the window checks of settle.py / quality.py
     (default: none, the paper's method). Frames before the arrival teach `quality`'s noise learner.
     """
-    detector = SettleDetector(threshold, debounce_frames, min_wait_s, timeout_s,
-                              config=PreprocessConfig(roi, grayscale, blur, downscale), encoding=encoding,
-                              max_frame_gap_s=max_frame_gap_s, quality=quality)
+    detector = SettleDetector(
+        threshold,
+        debounce_frames,
+        min_wait_s,
+        timeout_s,
+        config=PreprocessConfig(roi, grayscale, blur, downscale),
+        encoding=encoding,
+        max_frame_gap_s=max_frame_gap_s,
+        quality=quality,
+    )
     detector.min_interval_s = float(min_frame_interval_s)
     detector.arm(trial_id, arrival_s)
     stamps: List[float] = []
@@ -73,9 +99,12 @@ def measure_pairs(pairs: Iterable[Tuple[float, np.ndarray]], arrival_s: float,
         energies.append(energy)
     if result is None:
         last = stamps[-1] if stamps else arrival_s
-        reason = ('end of frames: no frame at or after the arrival' if not stamps or last < arrival_s
-                  else f'end of frames: E_t never stayed below E_th = {threshold:g} '
-                       f'for {debounce_frames} frame(s)')
+        reason = (
+            'end of frames: no frame at or after the arrival'
+            if not stamps or last < arrival_s
+            else f'end of frames: E_t never stayed below E_th = {threshold:g} '
+            f'for {debounce_frames} frame(s)'
+        )
         result = detector.time_out(reason, last)
     return Measurement(stamps, energies, result)
 
@@ -95,7 +124,9 @@ def open_video(path: str) -> Tuple[cv2.VideoCapture, float]:
     return cap, fps if fps and math.isfinite(fps) and fps > 0 else math.nan
 
 
-def video_frames(path: str, stamps: str = 'index') -> Tuple[float, Iterator[Tuple[float, np.ndarray]]]:
+def video_frames(
+    path: str, stamps: str = 'index'
+) -> Tuple[float, Iterator[Tuple[float, np.ndarray]]]:
     """(fps, iterator of (stamp_s, bgr8 frame)) of a video file.
 
     stamps='index': stamp = frame index / fps (exact for constant-frame-rate files);
@@ -129,8 +160,9 @@ def video_frames(path: str, stamps: str = 'index') -> Tuple[float, Iterator[Tupl
     return fps, _iter()
 
 
-def measure_video(path: str, arrival_s: float, threshold: float, stamps: str = 'index',
-                  **options) -> Tuple[float, Measurement]:
+def measure_video(
+    path: str, arrival_s: float, threshold: float, stamps: str = 'index', **options
+) -> Tuple[float, Measurement]:
     """measure_frames over a video file (its frames are bgr8). Returns (fps, measurement)."""
     fps, pairs = video_frames(path, stamps)
     options.setdefault('encoding', 'bgr8')

@@ -5,6 +5,7 @@ callback. A device's frame is stamped when grab() returns (its capture time as f
 process can know); a video file is played at its frame rate and stamped start + index / fps, so
 stamps of a looped file keep increasing one frame period apart.
 """
+
 import math
 import os
 import threading
@@ -15,8 +16,13 @@ import cv2
 
 
 class OpenCVSource:
-    def __init__(self, values: Dict[str, Any], now_s: Callable[[], float],
-                 on_frame: Callable[[float, Any, str], None], log):
+    def __init__(
+        self,
+        values: Dict[str, Any],
+        now_s: Callable[[], float],
+        on_frame: Callable[[float, Any, str], None],
+        log,
+    ):
         self.v = values
         self.now_s = now_s
         self.on_frame = on_frame
@@ -77,17 +83,25 @@ class OpenCVSource:
             cap.release()
             if is_file:
                 if index == 0:
-                    self.log.error(f'no frame could be decoded from video file {device} (corrupt or empty)')
+                    self.log.error(
+                        f'no frame could be decoded from video file {device} (corrupt or empty)'
+                    )
                     return
                 if not self.v['video_loop']:
                     self.log.info(f'end of video file {device} after {index} frames')
                     return
                 offset_s += index / fps
             elif self._running.is_set():
-                self._error('stopped', f'OpenCV device {device!r} stopped delivering frames; reopening', 5.0)
+                self._error(
+                    'stopped', f'OpenCV device {device!r} stopped delivering frames; reopening', 5.0
+                )
 
     def _open(self, device: str, is_file: bool) -> Optional[cv2.VideoCapture]:
-        cap = cv2.VideoCapture(int(device), cv2.CAP_V4L2) if device.isdigit() else cv2.VideoCapture(device)
+        cap = (
+            cv2.VideoCapture(int(device), cv2.CAP_V4L2)
+            if device.isdigit()
+            else cv2.VideoCapture(device)
+        )
         if not cap.isOpened():
             if is_file:
                 why = 'corrupt or unknown video format'

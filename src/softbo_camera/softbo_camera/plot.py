@@ -1,4 +1,5 @@
 """E_t over time with E_th and the settle point (the paper's Fig. 6 style), as a PNG."""
+
 import math
 
 from .offline import Measurement
@@ -6,6 +7,7 @@ from .offline import Measurement
 
 def plot_energy(measurement: Measurement, path: str, title: str = ''):
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
@@ -18,8 +20,13 @@ def plot_energy(measurement: Measurement, path: str, title: str = ''):
     ax.axvline(0.0, color='0.5', ls=':', lw=1.0, label='arrival at $P_E$')
     if r.t_vib_s is not None:
         ax.axvline(r.t_vib_s, color='tab:green', lw=1.0)
-        ax.plot([r.t_vib_s], [r.energy], 'o', color='tab:green',
-                label=f'settled: $t_{{vib}}$ = {r.t_vib_s:.3f} s')
+        ax.plot(
+            [r.t_vib_s],
+            [r.energy],
+            'o',
+            color='tab:green',
+            label=f'settled: $t_{{vib}}$ = {r.t_vib_s:.3f} s',
+        )
     else:
         ax.plot([], [], ' ', label=f'not settled ({r.reason.split(":")[0]})')
     ax.set_xlabel('time since arrival [s]')

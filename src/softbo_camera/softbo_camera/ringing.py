@@ -18,6 +18,7 @@ So:
 
 Plain numpy; no rclpy. Times in s (frame stamps), frequency in Hz.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,32 +27,40 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-MIN_FRAMES = 12     # at least ~two swing periods at 30 fps
-MIN_PEAKS = 6      # three swing periods: a shorter ringing gives no trustworthy mode
+MIN_FRAMES = 12  # at least ~two swing periods at 30 fps
+MIN_PEAKS = 6  # three swing periods: a shorter ringing gives no trustworthy mode
 
 
 @dataclass(frozen=True)
 class RingingEstimate:
     ok: bool
-    frequency_hz: float = math.nan        # the swing's (damped) frequency: half E_t's
-    damping_ratio: float = math.nan       # equivalent viscous damping ratio
-    decay_rate_per_s: float = math.nan    # sigma, of the amplitude envelope
+    frequency_hz: float = math.nan  # the swing's (damped) frequency: half E_t's
+    damping_ratio: float = math.nan  # equivalent viscous damping ratio
+    decay_rate_per_s: float = math.nan  # sigma, of the amplitude envelope
     linear_decay_per_s: float = math.nan  # slope of a straight-line fit of E_t's peaks (E_t / s)
     peaks: int = 0
     frames: int = 0
-    reason: str = ""
+    reason: str = ''
 
     def as_dict(self) -> dict:
-        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in self.__dict__.items()}
+        return {
+            k: (None if isinstance(v, float) and math.isnan(v) else v)
+            for k, v in self.__dict__.items()
+        }
 
 
 def _fail(reason: str, frames: int) -> RingingEstimate:
     return RingingEstimate(False, frames=frames, reason=reason)
 
 
-def estimate_ringing(stamps_s: Sequence[float], energies: Sequence[Optional[float]],
-                     arrival_s: Optional[float] = None, min_frequency_hz: float = 1.0,
-                     floor: float = 0.0, energy_exponent: float = 1.0) -> RingingEstimate:
+def estimate_ringing(
+    stamps_s: Sequence[float],
+    energies: Sequence[Optional[float]],
+    arrival_s: Optional[float] = None,
+    min_frequency_hz: float = 1.0,
+    floor: float = 0.0,
+    energy_exponent: float = 1.0,
+) -> RingingEstimate:
     """The dominant swing mode from E_t (frames after arrival_s; None energies are skipped).
 
     floor: E_t peaks at or below it (the camera's E_th, say) are left out of the damping fit,
@@ -60,36 +69,38 @@ def estimate_ringing(stamps_s: Sequence[float], energies: Sequence[Optional[floa
     more slowly, and a p below 1 corrects the damping for it, docs/camera.md).
     """
     if not (math.isfinite(energy_exponent) and energy_exponent > 0):
-        raise ValueError(f"energy_exponent must be > 0, got {energy_exponent!r}")
-    t = np.asarray([s for s, e in zip(stamps_s, energies) if e is not None], dtype=float)
+        raise ValueError(f'energy_exponent must be > 0, got {energy_exponent!r}')
+    t = np.asarray(
+        [s for s, e in zip(stamps_s, energies, strict=False) if e is not None], dtype=float
+    )
     e = np.asarray([e for e in energies if e is not None], dtype=float)
     if arrival_s is not None:
         keep = t >= arrival_s
         t, e = t[keep], e[keep]
     above = np.flatnonzero(e > floor)
     if len(above):  # the ringing's frames: up to the last one above the floor
-        t, e = t[:above[-1] + 2], e[:above[-1] + 2]
+        t, e = t[: above[-1] + 2], e[: above[-1] + 2]
     n = len(t)
     if n < MIN_FRAMES:
-        return _fail(f"{n} frames of E_t after the arrival; need at least {MIN_FRAMES}", n)
+        return _fail(f'{n} frames of E_t after the arrival; need at least {MIN_FRAMES}', n)
     dt = np.diff(t)
     if np.any(dt <= 0):
-        return _fail("frame stamps must increase", n)
+        return _fail('frame stamps must increase', n)
     period = float(np.median(dt))
     if np.max(np.abs(dt - period)) > 0.25 * period:
-        return _fail(f"frames are not evenly spaced (gaps {dt.min():.4f}..{dt.max():.4f} s)", n)
+        return _fail(f'frames are not evenly spaced (gaps {dt.min():.4f}..{dt.max():.4f} s)', n)
     fps = 1.0 / period
     # remove the slow envelope: a centred moving average over the slowest E_t period searched
     w = max(3, int(round(fps / (2.0 * min_frequency_hz))) | 1)
-    pad = np.pad(e, w // 2, mode="edge")
-    slow = np.convolve(pad, np.ones(w) / w, mode="valid")
+    pad = np.pad(e, w // 2, mode='edge')
+    slow = np.convolve(pad, np.ones(w) / w, mode='valid')
     x = (e - slow) * np.hanning(n)
     nfft = 1 << int(math.ceil(math.log2(n * 16)))
     spec = np.abs(np.fft.rfft(x, nfft))
     freqs = np.fft.rfftfreq(nfft, period)
     band = freqs >= 2.0 * min_frequency_hz
     if not np.any(band) or spec[band].max() <= 0:
-        return _fail("E_t has no oscillation", n)
+        return _fail('E_t has no oscillation', n)
     i = int(np.flatnonzero(band)[np.argmax(spec[band])])
     if 0 < i < len(spec) - 1:  # parabolic refinement of the peak
         a, b, c = spec[i - 1], spec[i], spec[i + 1]
@@ -110,15 +121,24 @@ def estimate_ringing(stamps_s: Sequence[float], energies: Sequence[Optional[floa
                 continue
             peaks.append(k)
     if len(peaks) < MIN_PEAKS:
-        return RingingEstimate(False, f, frames=n, peaks=len(peaks),
-                               reason=f"{len(peaks)} peaks of E_t above {floor:g}; need {MIN_PEAKS} "
-                                      "for the damping")
+        return RingingEstimate(
+            False,
+            f,
+            frames=n,
+            peaks=len(peaks),
+            reason=f'{len(peaks)} peaks of E_t above {floor:g}; need {MIN_PEAKS} for the damping',
+        )
     tp, ep = t[peaks], e[peaks]
     spacing = float(np.median(np.diff(tp)))
     if abs(spacing * f_e - 1.0) > 0.25:
-        return RingingEstimate(False, f, frames=n, peaks=len(peaks),
-                               reason=f"E_t's peaks come every {spacing:.3f} s, not every 1/(2f) = "
-                                      f"{1 / f_e:.3f} s: no single dominant mode")
+        return RingingEstimate(
+            False,
+            f,
+            frames=n,
+            peaks=len(peaks),
+            reason=f"E_t's peaks come every {spacing:.3f} s, not every 1/(2f) = "
+            f'{1 / f_e:.3f} s: no single dominant mode',
+        )
     slope, _ = np.polyfit(tp, np.log(ep), 1)
     sigma = max(0.0, -float(slope)) / energy_exponent
     omega = 2.0 * math.pi * f

@@ -38,9 +38,10 @@ Decisions (the paper is silent on them):
   replays those stamped >= arrival when armed: an ARRIVED event delivered after the first
   frames of the trial loses nothing.
 """
+
+import math
 from collections import deque
 from dataclasses import dataclass, field
-import math
 from typing import Callable, Deque, List, Optional, Tuple
 
 import numpy as np
@@ -66,16 +67,16 @@ class SettleResult:
 
     trial_id: int
     t_vib_s: Optional[float]
-    energy: Optional[float]          # E_t of the settling frame (first of the K), None if timed out
+    energy: Optional[float]  # E_t of the settling frame (first of the K), None if timed out
     threshold: float
     timed_out: bool
-    frames_used: int                 # frames at/after arrival with an E_t, evaluated for this trial
-    reason: str                      # '' when settled
-    stamp_s: float                   # stamp of the settling frame, or of the timeout
+    frames_used: int  # frames at/after arrival with an E_t, evaluated for this trial
+    reason: str  # '' when settled
+    stamp_s: float  # stamp of the settling frame, or of the timeout
     arrival_s: float = math.nan
     decided_stamp_s: float = math.nan  # stamp of the frame at which the result was known (K-th)
     settle_index: Optional[int] = None  # frame index of the settling frame, if frames are indexed
-    outcome: str = ''                # SETTLED, TIMED_OUT or INVALID ('' = from timed_out)
+    outcome: str = ''  # SETTLED, TIMED_OUT or INVALID ('' = from timed_out)
     max_frame_gap_s: float = math.nan  # largest frame interval in the settle window, s
 
     def __post_init__(self):
@@ -88,8 +89,10 @@ class SettleResult:
         return self.outcome == INVALID
 
     def as_dict(self) -> dict:
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in self.__dict__.items()}
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in self.__dict__.items()
+        }
 
 
 @dataclass
@@ -117,10 +120,18 @@ class _Armed:
 class SettleDetector:
     """Eq. 11 on a stream of (stamp_s, energy) or (stamp_s, frame) after arm(trial, arrival_s)."""
 
-    def __init__(self, energy_threshold: float, debounce_frames: int = 1, min_wait_s: float = 0.0,
-                 timeout_s: float = 10.0, history_frames: int = 300,
-                 config: PreprocessConfig = PreprocessConfig(), encoding: Optional[str] = None,
-                 max_frame_gap_s: float = math.inf, quality: Optional[QualityLimits] = None):
+    def __init__(
+        self,
+        energy_threshold: float,
+        debounce_frames: int = 1,
+        min_wait_s: float = 0.0,
+        timeout_s: float = 10.0,
+        history_frames: int = 300,
+        config: PreprocessConfig = PreprocessConfig(),
+        encoding: Optional[str] = None,
+        max_frame_gap_s: float = math.inf,
+        quality: Optional[QualityLimits] = None,
+    ):
         if not (math.isfinite(energy_threshold) and energy_threshold > 0):
             raise ValueError(f'energy_threshold must be a finite E_t > 0, got {energy_threshold!r}')
         if int(debounce_frames) < 1:
@@ -132,7 +143,9 @@ class SettleDetector:
         if min_wait_s >= timeout_s:
             raise ValueError(f'min_wait_s ({min_wait_s} s) must be below timeout_s ({timeout_s} s)')
         if not max_frame_gap_s > 0:  # math.inf allowed: no gap check
-            raise ValueError(f'max_frame_gap_s must be > 0 s (inf = no check), got {max_frame_gap_s!r}')
+            raise ValueError(
+                f'max_frame_gap_s must be > 0 s (inf = no check), got {max_frame_gap_s!r}'
+            )
         self.energy_threshold = float(energy_threshold)
         self.debounce_frames = int(debounce_frames)
         self.min_wait_s = float(min_wait_s)
@@ -142,7 +155,9 @@ class SettleDetector:
         # in a settle window come from a second source (issue 21: an injector's copies +1 ms apart).
         self.min_interval_s = 0.0
         self.quality = quality
-        self.noise = NoiseLearner(quality.repeated_frames, quality.noise_rms_min) if quality else None
+        self.noise = (
+            NoiseLearner(quality.repeated_frames, quality.noise_rms_min) if quality else None
+        )
         self.meter = EnergyMeter(config, encoding)
         # (stamp_s, E_t, index, Signature or None) of the recent frames, armed or not
         self._history: Deque[tuple] = deque(maxlen=max(1, history_frames))
@@ -168,7 +183,9 @@ class SettleDetector:
         return self._armed.frames_used if self._armed else 0
 
     # -- arming -----------------------------------------------------------------------------
-    def arm(self, trial_id: int, arrival_s: float, timeout_s: Optional[float] = None) -> List[SettleResult]:
+    def arm(
+        self, trial_id: int, arrival_s: float, timeout_s: Optional[float] = None
+    ) -> List[SettleResult]:
         """Arm for a trial (timeout_s: this trial's settle timeout, default the detector's).
         Returns results that this produced: the overtaken old trial's, and a result for the new
         trial if the replayed history already settles, times out or invalidates it."""
@@ -191,9 +208,15 @@ class SettleDetector:
             # Replays are looked for among the frames of the approach (the last REPLAY_HORIZON_S
             # before the arrival) and of the window, not among an earlier trial's frames of the
             # same still hand (a rendered camera gives those again, byte for byte).
-            recent = [e[3] for e in self._history if arrival_s - REPLAY_HORIZON_S <= e[0] < arrival_s]
-            self._armed.check = WindowCheck(self.quality, before[-1] if before else None, self.noise,
-                                            earlier=[b for b in recent if b is not None])
+            recent = [
+                e[3] for e in self._history if arrival_s - REPLAY_HORIZON_S <= e[0] < arrival_s
+            ]
+            self._armed.check = WindowCheck(
+                self.quality,
+                before[-1] if before else None,
+                self.noise,
+                earlier=[b for b in recent if b is not None],
+            )
         prev = None
         for stamp_s, energy, index, sig in list(self._history):
             if self._armed is None:
@@ -241,22 +264,36 @@ class SettleDetector:
         return result
 
     # -- feeding ----------------------------------------------------------------------------
-    def push_frame(self, stamp_s: float, frame: np.ndarray, encoding: Optional[str] = None,
-                   index: Optional[int] = None) -> Tuple[Optional[float], Optional[SettleResult]]:
+    def push_frame(
+        self,
+        stamp_s: float,
+        frame: np.ndarray,
+        encoding: Optional[str] = None,
+        index: Optional[int] = None,
+    ) -> Tuple[Optional[float], Optional[SettleResult]]:
         """Compute E_t of a frame against the previous one and evaluate it. Returns (E_t, result).
         Raises energy.FrameError for an unusable frame (state unchanged)."""
         if not stamp_s > self._last_stamp:
-            raise ValueError(f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)')
+            raise ValueError(
+                f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)'
+            )
         energy = self.meter.push(frame, encoding)
         sig = signature(self.meter.current) if self.quality is not None else None
         return energy, self.push_energy(stamp_s, energy, index, sig)
 
-    def push_energy(self, stamp_s: float, energy: Optional[float], index: Optional[int] = None,
-                    sig: Optional[Signature] = None) -> Optional[SettleResult]:
+    def push_energy(
+        self,
+        stamp_s: float,
+        energy: Optional[float],
+        index: Optional[int] = None,
+        sig: Optional[Signature] = None,
+    ) -> Optional[SettleResult]:
         """Evaluate one frame's E_t (None = no energy for this frame; sig: its quality signature,
         None = no quality checks for it). Returns a result or None."""
         if not stamp_s > self._last_stamp:
-            raise ValueError(f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)')
+            raise ValueError(
+                f'frame stamp {stamp_s} s is not after the previous one ({self._last_stamp} s)'
+            )
         prev = self._last_stamp if math.isfinite(self._last_stamp) else None
         self._last_stamp = stamp_s
         self._history.append((stamp_s, energy, index, sig))
@@ -265,7 +302,9 @@ class SettleDetector:
                 self.noise.observe(energy, sig.n_values, self.energy_threshold)
                 if self._armed is not None and self._armed.check is not None:
                     # armed before its frames came (offline)
-                    self._armed.check.before_arrival(sig, stamp_s >= self._armed.arrival_s - REPLAY_HORIZON_S)
+                    self._armed.check.before_arrival(
+                        sig, stamp_s >= self._armed.arrival_s - REPLAY_HORIZON_S
+                    )
             return None
         return self._evaluate(stamp_s, energy, index, prev, sig)
 
@@ -276,11 +315,17 @@ class SettleDetector:
 
     def _typical_interval_s(self) -> float:
         s = [e[0] for e in self._history]
-        d = sorted(b - a for a, b in zip(s, s[1:]) if b > a)
+        d = sorted(b - a for a, b in zip(s, s[1:], strict=False) if b > a)
         return d[len(d) // 2] if d else math.nan
 
-    def _evaluate(self, stamp_s: float, energy: Optional[float], index: Optional[int],
-                  prev_stamp_s: Optional[float], sig: Optional[Signature] = None) -> Optional[SettleResult]:
+    def _evaluate(
+        self,
+        stamp_s: float,
+        energy: Optional[float],
+        index: Optional[int],
+        prev_stamp_s: Optional[float],
+        sig: Optional[Signature] = None,
+    ) -> Optional[SettleResult]:
         armed = self._armed
         since = stamp_s - armed.arrival_s
         if prev_stamp_s is not None:
@@ -289,19 +334,34 @@ class SettleDetector:
                 armed.max_gap_s = gap
             if gap > self.max_frame_gap_s + GAP_TOLERANCE_S:
                 typical = self._typical_interval_s()
-                lost = (f'about {max(1, round(gap / typical) - 1)} frame(s) lost at the typical '
-                        f'{typical * 1e3:.1f} ms' if math.isfinite(typical) and typical > 0 else 'frames lost')
-                return self._end(INVALID, f'frame gap {gap:.3f} s ending at t = {since:.3f} s after the arrival '
-                                          f'(frame stamp {stamp_s:.6f} s): {lost}; more than max_frame_gap_s = '
-                                          f'{self.max_frame_gap_s:g} s, so the ringing in it was not seen', stamp_s)
+                lost = (
+                    f'about {max(1, round(gap / typical) - 1)} frame(s) lost at the typical '
+                    f'{typical * 1e3:.1f} ms'
+                    if math.isfinite(typical) and typical > 0
+                    else 'frames lost'
+                )
+                return self._end(
+                    INVALID,
+                    f'frame gap {gap:.3f} s ending at t = {since:.3f} s after the arrival '
+                    f'(frame stamp {stamp_s:.6f} s): {lost}; more than max_frame_gap_s = '
+                    f'{self.max_frame_gap_s:g} s, so the ringing in it was not seen',
+                    stamp_s,
+                )
             if gap < self.min_interval_s - GAP_TOLERANCE_S:
-                return self._end(INVALID, f'frames {gap * 1e3:.1f} ms apart at t = {since:.3f} s after the arrival '
-                                          f'(frame stamp {stamp_s:.6f} s), closer than the camera delivers them '
-                                          f'({self.min_interval_s * 1e3:.1f} ms at the least: expected_fps, '
-                                          'frame_interval_tolerance): a second image source is publishing', stamp_s)
+                return self._end(
+                    INVALID,
+                    f'frames {gap * 1e3:.1f} ms apart at t = {since:.3f} s after the arrival '
+                    f'(frame stamp {stamp_s:.6f} s), closer than the camera delivers them '
+                    f'({self.min_interval_s * 1e3:.1f} ms at the least: expected_fps, '
+                    'frame_interval_tolerance): a second image source is publishing',
+                    stamp_s,
+                )
         if since > armed.timeout_s:
-            return self._timeout(f'not settled within settle_timeout_s = {armed.timeout_s:g} s of frame stamps '
-                                 f'(E_t stayed >= E_th = {self.energy_threshold:g})', stamp_s)
+            return self._timeout(
+                f'not settled within settle_timeout_s = {armed.timeout_s:g} s of frame stamps '
+                f'(E_t stayed >= E_th = {self.energy_threshold:g})',
+                stamp_s,
+            )
         if energy is None:
             armed.run.clear()
             return None
@@ -324,9 +384,21 @@ class SettleDetector:
                 if why:
                     return self._end(INVALID, why, stamp_s)
         first_stamp, first_energy, first_index, _ = armed.run[0]
-        result = SettleResult(armed.trial_id, first_stamp - armed.arrival_s, first_energy,
-                              self.energy_threshold, False, armed.frames_used, '', first_stamp,
-                              armed.arrival_s, stamp_s, first_index, SETTLED, armed.max_gap_s)
+        result = SettleResult(
+            armed.trial_id,
+            first_stamp - armed.arrival_s,
+            first_energy,
+            self.energy_threshold,
+            False,
+            armed.frames_used,
+            '',
+            first_stamp,
+            armed.arrival_s,
+            stamp_s,
+            first_index,
+            SETTLED,
+            armed.max_gap_s,
+        )
         self._armed = None
         return result
 
@@ -335,8 +407,20 @@ class SettleDetector:
 
     def _end(self, outcome: str, reason: str, stamp_s: float) -> SettleResult:
         armed = self._armed
-        result = SettleResult(armed.trial_id, None, None, self.energy_threshold, outcome == TIMED_OUT,
-                              armed.frames_used, reason, stamp_s, armed.arrival_s, stamp_s, None,
-                              outcome, armed.max_gap_s)
+        result = SettleResult(
+            armed.trial_id,
+            None,
+            None,
+            self.energy_threshold,
+            outcome == TIMED_OUT,
+            armed.frames_used,
+            reason,
+            stamp_s,
+            armed.arrival_s,
+            stamp_s,
+            None,
+            outcome,
+            armed.max_gap_s,
+        )
         self._armed = None
         return result

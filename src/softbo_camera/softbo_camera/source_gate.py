@@ -4,8 +4,9 @@ graph through the node's `read_graph`, logs intruders once, holds a settle while
 unnamed, and turns a settle into INVALID when an intruder overlapped the trial). Plain Python
 (no rclpy); CameraCore owns one and calls it under its lock.
 """
-from dataclasses import replace
+
 import time
+from dataclasses import replace
 from typing import Callable, Dict, Optional, Tuple
 
 from .input_guard import INVALID_SOURCE, OK, InputGuard
@@ -14,24 +15,37 @@ from .settle import INVALID, SETTLED, SettleResult
 
 def invalidated(r: SettleResult, reason: str) -> SettleResult:
     """The same trial's result as INVALID with reason (no t_vib)."""
-    return replace(r, t_vib_s=None, energy=None, settle_index=None, reason=reason, outcome=INVALID,
-                   timed_out=False)
+    return replace(
+        r,
+        t_vib_s=None,
+        energy=None,
+        settle_index=None,
+        reason=reason,
+        outcome=INVALID,
+        timed_out=False,
+    )
 
 
 class SourceGate:
     """emit(result): publish a result (the core's own output path); resolve_s(): the current
     source_resolve_s; log: info()/warning(); warn(kind, text): a throttled warning."""
 
-    def __init__(self, guard: InputGuard, read_graph: Callable[[], Dict[str, list]], log,
-                 emit: Callable[[SettleResult], None], resolve_s: Callable[[], float],
-                 warn: Callable[[str, object], None]):
+    def __init__(
+        self,
+        guard: InputGuard,
+        read_graph: Callable[[], Dict[str, list]],
+        log,
+        emit: Callable[[SettleResult], None],
+        resolve_s: Callable[[], float],
+        warn: Callable[[str, object], None],
+    ):
         self.guard = guard
         self._read_graph = read_graph
         self.log = log
         self._emit = emit
         self._resolve_s = resolve_s
         self._warn = warn
-        self.held: Optional[Tuple[SettleResult, float]] = None   # (settle, monotonic deadline)
+        self.held: Optional[Tuple[SettleResult, float]] = None  # (settle, monotonic deadline)
         self._logged: Dict[str, tuple] = {}
 
     # -- reading the graph --------------------------------------------------------------------
@@ -47,8 +61,10 @@ class SourceGate:
             if names != self._logged.get(topic, ()):
                 self._logged[topic] = names
                 if names:
-                    self.log.warning(f'{verdict.describe()}: no trial is armed while it is there, and a '
-                                     'trial it overlaps is INVALID')
+                    self.log.warning(
+                        f'{verdict.describe()}: no trial is armed while it is there, and a '
+                        'trial it overlaps is INVALID'
+                    )
                 else:
                     self.log.info(f'only {verdict.trusted_name} publishes on {topic} again')
 
@@ -77,7 +93,7 @@ class SourceGate:
             if r.outcome == INVALID:
                 self.read()
                 bad = self.guard.window_intruders()
-                if bad and bad not in r.reason:   # a frame check fired first: say who else publishes
+                if bad and bad not in r.reason:  # a frame check fired first: say who else publishes
                     r = replace(r, reason=f'{r.reason}; {bad}')
             elif r.outcome == SETTLED:
                 self.read()
@@ -87,7 +103,9 @@ class SourceGate:
                 elif status != OK:
                     self.release(f'trial {r.trial_id} settled')
                     self.held = (r, time.monotonic() + self._resolve_s())
-                    self.log.info(f'trial {r.trial_id} settled; its Settled waits until the graph names {why}')
+                    self.log.info(
+                        f'trial {r.trial_id} settled; its Settled waits until the graph names {why}'
+                    )
                     return
         self.finish(r)
 
@@ -109,10 +127,12 @@ class SourceGate:
         elif status == INVALID_SOURCE or overtaken or time.monotonic() >= deadline:
             self.held = None
             if status != INVALID_SOURCE:
-                why = (f'{why} for {self._resolve_s():g} s (source_resolve_s)'
-                       + (f' before {overtaken}' if overtaken else '') +
-                       ': what was measured cannot be traced to the trusted nodes, so it is not counted; '
-                       'the graph is read afresh for the next trial')
+                why = (
+                    f'{why} for {self._resolve_s():g} s (source_resolve_s)'
+                    + (f' before {overtaken}' if overtaken else '')
+                    + ': what was measured cannot be traced to the trusted nodes, so it is not counted; '
+                    'the graph is read afresh for the next trial'
+                )
             self.finish(invalidated(result, why))
 
     def release(self, why: str):

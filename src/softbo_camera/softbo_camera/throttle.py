@@ -1,4 +1,5 @@
 """Warnings throttled per kind of problem, with repeats counted (plain Python)."""
+
 import math
 import re
 import time

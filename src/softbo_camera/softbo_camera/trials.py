@@ -18,14 +18,15 @@ arrival stamp), never on "ids seen before" or on an order of ids:
 - ABORTED(id) ends that id's current arming or attempt (the detector drops it without a
   Settled); a late ARRIVED of that attempt is then ignored.
 """
+
+import math
 from collections import OrderedDict
 from dataclasses import dataclass
-import math
 from typing import Optional
 
-ARMED = 'armed'          # waiting for its ARRIVED
+ARMED = 'armed'  # waiting for its ARRIVED
 MEASURING = 'measuring'  # its ARRIVED came; the detector measures it
-FINISHED = 'finished'    # a Settled was published, or it was aborted
+FINISHED = 'finished'  # a Settled was published, or it was aborted
 
 
 @dataclass
@@ -41,9 +42,9 @@ class Decision:
     """What to do with one ARRIVED: measure it (with this trial's settle timeout) or ignore it."""
 
     measure: bool
-    why: str = ''                      # for the log: why ignored, or how it is measured
-    settle_timeout_s: Optional[float] = None   # None: the node's settle_timeout_s parameter
-    armed: bool = False                # it was armed through the handshake
+    why: str = ''  # for the log: why ignored, or how it is measured
+    settle_timeout_s: Optional[float] = None  # None: the node's settle_timeout_s parameter
+    armed: bool = False  # it was armed through the handshake
 
 
 class TrialBook:
@@ -53,9 +54,9 @@ class TrialBook:
         self.require_arm = bool(require_arm)
         self._memory = max(1, int(memory))
         self._armings: 'OrderedDict[int, Arming]' = OrderedDict()
-        self._unarmed_done: 'OrderedDict[tuple, None]' = OrderedDict()   # (id, arrival_s)
+        self._unarmed_done: 'OrderedDict[tuple, None]' = OrderedDict()  # (id, arrival_s)
         self._unarmed_aborted: 'OrderedDict[int, float]' = OrderedDict()  # id -> abort stamp
-        self._unarmed_measuring: Optional[tuple] = None                    # (id, arrival_s)
+        self._unarmed_measuring: Optional[tuple] = None  # (id, arrival_s)
 
     # -- the handshake ----------------------------------------------------------------------
     def arm(self, trial_id: int, settle_timeout_s: float) -> Optional[Arming]:
@@ -78,21 +79,33 @@ class TrialBook:
         a = self._armings.get(trial_id)
         if a is not None:
             if a.state != ARMED:
-                return Decision(False, f'duplicate ARRIVED for trial {trial_id}: this arming is already '
-                                       f'{a.state} (arrival {a.arrival_s:.6f} s)')
+                return Decision(
+                    False,
+                    f'duplicate ARRIVED for trial {trial_id}: this arming is already '
+                    f'{a.state} (arrival {a.arrival_s:.6f} s)',
+                )
             a.state, a.arrival_s = MEASURING, float(arrival_s)
             return Decision(True, 'armed through softbo/arm_camera', a.settle_timeout_s, armed=True)
         if self.require_arm:
-            return Decision(False, f'ARRIVED for trial {trial_id}, which was not armed through '
-                                   'softbo/arm_camera (require_arm is true)')
+            return Decision(
+                False,
+                f'ARRIVED for trial {trial_id}, which was not armed through '
+                'softbo/arm_camera (require_arm is true)',
+            )
         key = (trial_id, float(arrival_s))
         if key in self._unarmed_done or key == self._unarmed_measuring:
-            return Decision(False, f'duplicate ARRIVED for trial {trial_id} (arrival {arrival_s:.6f} s '
-                                   'already measured)')
+            return Decision(
+                False,
+                f'duplicate ARRIVED for trial {trial_id} (arrival {arrival_s:.6f} s '
+                'already measured)',
+            )
         aborted = self._unarmed_aborted.get(trial_id)
         if aborted is not None and arrival_s <= aborted:
-            return Decision(False, f'ARRIVED for trial {trial_id} stamped {arrival_s:.6f} s, not after its '
-                                   f'ABORTED at {aborted:.6f} s: it belongs to the aborted attempt')
+            return Decision(
+                False,
+                f'ARRIVED for trial {trial_id} stamped {arrival_s:.6f} s, not after its '
+                f'ABORTED at {aborted:.6f} s: it belongs to the aborted attempt',
+            )
         self._unarmed_measuring = key
         return Decision(True, 'not armed (a driver without the arm handshake)')
 
@@ -118,7 +131,9 @@ class TrialBook:
         if self._unarmed_measuring is not None and self._unarmed_measuring[0] == trial_id:
             self._unarmed_measuring = None
         if math.isfinite(stamp_s) and stamp_s > 0:
-            self._unarmed_aborted[trial_id] = max(stamp_s, self._unarmed_aborted.get(trial_id, -math.inf))
+            self._unarmed_aborted[trial_id] = max(
+                stamp_s, self._unarmed_aborted.get(trial_id, -math.inf)
+            )
             self._trim(self._unarmed_aborted)
 
     def restart_clock(self):

@@ -22,6 +22,7 @@ participant's lease expired and came back (a paused process, issue 21). So:
     verdict.ok            # only the trusted node (named, or by a remembered gid)
     verdict.describe()    # "/injector publishes on /camera/image_raw (only /driver may)"
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -33,7 +34,7 @@ UNKNOWN_NAMESPACE = '_NODE_NAMESPACE_UNKNOWN_'
 
 def full_node_name(name: str, namespace: str) -> str:
     """'/ns/name' ('/name' in the root namespace)."""
-    return f"{namespace.rstrip('/')}/{name}"
+    return f'{namespace.rstrip("/")}/{name}'
 
 
 def trusted_node_name(name: str, own_namespace: str) -> str:
@@ -42,7 +43,9 @@ def trusted_node_name(name: str, own_namespace: str) -> str:
     Raises ValueError for an empty name or one ending in '/'."""
     name = str(name).strip()
     if not name or name.endswith('/'):
-        raise ValueError(f'a trusted node name must be a node name (e.g. driver or /ns/driver), got {name!r}')
+        raise ValueError(
+            f'a trusted node name must be a node name (e.g. driver or /ns/driver), got {name!r}'
+        )
     return name if name.startswith('/') else full_node_name(name, own_namespace or '/')
 
 
@@ -58,13 +61,17 @@ class Endpoint:
 
     @property
     def full_name(self) -> str:
-        return full_node_name(self.node_name, self.node_namespace) if self.named else '<unnamed node>'
+        return (
+            full_node_name(self.node_name, self.node_namespace) if self.named else '<unnamed node>'
+        )
 
 
 def endpoints_from(infos: Iterable) -> List[Endpoint]:
     """Endpoints of rclpy TopicEndpointInfo-like objects (node_name, node_namespace, endpoint_gid)."""
-    return [Endpoint(str(i.node_name), str(i.node_namespace), tuple(int(b) for b in i.endpoint_gid))
-            for i in infos]
+    return [
+        Endpoint(str(i.node_name), str(i.node_namespace), tuple(int(b) for b in i.endpoint_gid))
+        for i in infos
+    ]
 
 
 def gid_text(gid: Tuple[int, ...]) -> str:
@@ -92,12 +99,16 @@ class SourceVerdict:
         parts = []
         if self.intruders:
             names = self.intruder_names
-            parts.append(f"{', '.join(names)} publish{'es' if len(names) == 1 else ''} on {self.topic} "
-                         f'(only {self.trusted_name} may)')
+            parts.append(
+                f'{", ".join(names)} publish{"es" if len(names) == 1 else ""} on {self.topic} '
+                f'(only {self.trusted_name} may)'
+            )
         if self.unresolved:
             gids = ', '.join(gid_text(e.gid) for e in self.unresolved)
-            parts.append(f'{len(self.unresolved)} publisher(s) on {self.topic} whose node the graph does '
-                         f'not name yet (gid {gids})')
+            parts.append(
+                f'{len(self.unresolved)} publisher(s) on {self.topic} whose node the graph does '
+                f'not name yet (gid {gids})'
+            )
         return '; '.join(parts)
 
 
@@ -107,7 +118,7 @@ class TrustedSources:
 
     topic: str
     trusted_name: str
-    known_gids: Set[Tuple[int, ...]] = field(default_factory=set)   # gids seen named as trusted
+    known_gids: Set[Tuple[int, ...]] = field(default_factory=set)  # gids seen named as trusted
 
     def classify(self, endpoints: Iterable[Endpoint]) -> SourceVerdict:
         trusted, intruders, unresolved = [], [], []
@@ -122,5 +133,6 @@ class TrustedSources:
                 trusted.append(e)
             else:
                 unresolved.append(e)
-        return SourceVerdict(self.topic, self.trusted_name, tuple(trusted), tuple(intruders),
-                             tuple(unresolved))
+        return SourceVerdict(
+            self.topic, self.trusted_name, tuple(trusted), tuple(intruders), tuple(unresolved)
+        )

@@ -7,6 +7,7 @@ importing rclpy only then, so that plain-Python modules can read this file witho
 Field lists come from the generated message classes, never retyped (and the status codes,
 as enums, in softbo_common.status).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -27,8 +28,11 @@ CAMERA_NODE = 'camera'
 OPTIMIZE_NODE = 'optimize'
 
 # Fixed SROS2 enclave names, one per node (docs/security.md).
-ENCLAVES = {DRIVER_NODE: '/softbo/driver', CAMERA_NODE: '/softbo/camera',
-            OPTIMIZE_NODE: '/softbo/optimize'}
+ENCLAVES = {
+    DRIVER_NODE: '/softbo/driver',
+    CAMERA_NODE: '/softbo/camera',
+    OPTIMIZE_NODE: '/softbo/optimize',
+}
 
 
 # --- QoS as data ------------------------------------------------------------------------
@@ -37,17 +41,24 @@ class QosSpec:
     """A QoS profile as plain data: history keep_last of `depth`, reliability, durability."""
 
     depth: int
-    reliability: str = 'reliable'      # 'reliable' | 'best_effort'
-    durability: str = 'volatile'       # 'volatile' | 'transient_local'
+    reliability: str = 'reliable'  # 'reliable' | 'best_effort'
+    durability: str = 'volatile'  # 'volatile' | 'transient_local'
 
     def to_rclpy(self):
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
         return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=self.depth,
-            reliability={'reliable': ReliabilityPolicy.RELIABLE,
-                         'best_effort': ReliabilityPolicy.BEST_EFFORT}[self.reliability],
-            durability={'volatile': DurabilityPolicy.VOLATILE,
-                        'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}[self.durability])
+            history=HistoryPolicy.KEEP_LAST,
+            depth=self.depth,
+            reliability={
+                'reliable': ReliabilityPolicy.RELIABLE,
+                'best_effort': ReliabilityPolicy.BEST_EFFORT,
+            }[self.reliability],
+            durability={
+                'volatile': DurabilityPolicy.VOLATILE,
+                'transient_local': DurabilityPolicy.TRANSIENT_LOCAL,
+            }[self.durability],
+        )
 
     def live_only(self) -> 'QosSpec':
         """The same profile for a subscriber that acts on what is published from now on and
@@ -84,5 +95,7 @@ _INTEGERS = ('int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32', 'int64', 'ui
 def message_field_types(cls) -> dict:
     """{field: the Python type of its value} for a message's scalar fields, in declaration
     order; a nested message (builtin_interfaces/Time) maps to None."""
-    return {name: _PYTHON_TYPE.get(t, int if t in _INTEGERS else None)
-            for name, t in cls.get_fields_and_field_types().items()}
+    return {
+        name: _PYTHON_TYPE.get(t, int if t in _INTEGERS else None)
+        for name, t in cls.get_fields_and_field_types().items()
+    }

@@ -15,6 +15,7 @@ The twin is found through the graph (rcl's node list); DDS discovery is asynchro
 twin started a moment later is caught by the next check, not at start only, and a node asked
 to act in its first DISCOVERY_S first waits out the rest of it (`after_discovery`).
 """
+
 from __future__ import annotations
 
 import os
@@ -74,10 +75,12 @@ class Uniqueness:
     def _describe(self, count: int) -> str:
         parts = _participants(self.node, self.node.get_name(), self.node.get_namespace())
         where = f'participants {", ".join(parts)}; ' if len(parts) > 1 else ''
-        return (f'{count} nodes named {self.full_name} are in this graph (ROS_DOMAIN_ID '
-                f'{os.environ.get("ROS_DOMAIN_ID", "0")}; {where}this one is pid {os.getpid()} '
-                f'on {socket.gethostname()}, the other started '
-                f'{"before" if self._newcomer else "after"} it)')
+        return (
+            f'{count} nodes named {self.full_name} are in this graph (ROS_DOMAIN_ID '
+            f'{os.environ.get("ROS_DOMAIN_ID", "0")}; {where}this one is pid {os.getpid()} '
+            f'on {socket.gethostname()}, the other started '
+            f'{"before" if self._newcomer else "after"} it)'
+        )
 
     def check(self) -> None:
         count = self.count()
@@ -85,8 +88,9 @@ class Uniqueness:
         with self._lock:
             if count <= 1:
                 if self.twin:
-                    self.node.get_logger().info(f'the second node named {self.full_name} has '
-                                                'gone; going on')
+                    self.node.get_logger().info(
+                        f'the second node named {self.full_name} has gone; going on'
+                    )
                 self.twin, self._since = '', None
                 return
             if self._since is None:
@@ -95,12 +99,18 @@ class Uniqueness:
                 self.twin = self._describe(count)
                 self.node.get_logger().warning(
                     f'{self.twin}: acting on nothing while it is there'
-                    + (f' (waiting up to {GHOST_S:g} s in case it is one that was just killed)'
-                       if self._newcomer else ''))
+                    + (
+                        f' (waiting up to {GHOST_S:g} s in case it is one that was just killed)'
+                        if self._newcomer
+                        else ''
+                    )
+                )
             elif self._newcomer and now - self._since >= GHOST_S:
-                self._exit(f'{self.exe_name}: {self._describe(count)}; only one may run in a '
-                           f'graph: stop the other one first (it is still there after '
-                           f'{GHOST_S:g} s)')
+                self._exit(
+                    f'{self.exe_name}: {self._describe(count)}; only one may run in a '
+                    f'graph: stop the other one first (it is still there after '
+                    f'{GHOST_S:g} s)'
+                )
 
     def _exit_now(self, line: str) -> None:
         # The newcomer has acted on nothing since it started (every request refused), so
@@ -118,6 +128,7 @@ class Uniqueness:
                 self.node.destroy_node()
             finally:
                 os._exit(EXIT_TWIN)
+
         threading.Thread(target=leave, daemon=True).start()
 
 

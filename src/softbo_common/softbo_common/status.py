@@ -9,6 +9,7 @@ The driver and the optimiser both switch on these; a code added to a .msg/.srv a
 after a rebuild and nowhere else needs editing. Importing this module imports the generated
 Python classes (softbo_msgs), not rclpy.
 """
+
 from __future__ import annotations
 
 import enum
@@ -19,9 +20,14 @@ from softbo_msgs.srv import RunTrial
 
 def _enum(name: str, cls, prefix: str) -> type:
     """An IntEnum of cls's integer constants that start with prefix, the prefix cut off."""
-    members = sorted(((key[len(prefix):], getattr(cls, key)) for key in dir(cls)
-                      if key.startswith(prefix) and key.isupper()
-                      and isinstance(getattr(cls, key), int)), key=lambda kv: kv[1])
+    members = sorted(
+        (
+            (key[len(prefix) :], getattr(cls, key))
+            for key in dir(cls)
+            if key.startswith(prefix) and key.isupper() and isinstance(getattr(cls, key), int)
+        ),
+        key=lambda kv: kv[1],
+    )
     if not members:
         raise RuntimeError(f'{cls.__name__} has no {prefix}* constants (softbo_msgs out of date?)')
     return enum.IntEnum(name, members, module=__name__)

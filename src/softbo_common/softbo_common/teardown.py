@@ -8,6 +8,7 @@ its exit code to the shell or to ``ros2 launch``, and a lab script waiting for i
 ever. Everything that matters (the bag, the result file, the robot's connection) is closed
 before this is called, so ending the process is safe.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,21 +17,24 @@ import threading
 
 import rclpy
 
-TEARDOWN_TIMEOUT_S = 10.0   # a healthy teardown takes well under 1 s, even on a loaded machine
+TEARDOWN_TIMEOUT_S = 10.0  # a healthy teardown takes well under 1 s, even on a loaded machine
 
 
 def _give_up(name: str, code: int, timeout_s: float) -> None:
     try:
         sys.stdout.flush()
-        sys.stderr.write(f'{name}: the ROS 2 teardown did not finish within {timeout_s:g} s '
-                         f'(a middleware hang); exiting with code {code} anyway\n')
+        sys.stderr.write(
+            f'{name}: the ROS 2 teardown did not finish within {timeout_s:g} s '
+            f'(a middleware hang); exiting with code {code} anyway\n'
+        )
         sys.stderr.flush()
     finally:
         os._exit(code)
 
 
-def end_process(node, code: int = 0, *, name: str = 'softbo',
-                timeout_s: float = TEARDOWN_TIMEOUT_S) -> int:
+def end_process(
+    node, code: int = 0, *, name: str = 'softbo', timeout_s: float = TEARDOWN_TIMEOUT_S
+) -> int:
     """Destroy `node` (None: there is none) and shut rclpy's context down; return `code`.
 
     If that has not finished after `timeout_s`, say so on stderr and end the process at once

@@ -9,13 +9,14 @@ Stamps are float seconds in the backend's clock (the robot PC's system clock for
 `urscript`, simulated time for `mujoco`); the node converts them to builtin_interfaces/Time
 unchanged, so the camera's frame stamps and the driver's event stamps stay comparable.
 """
+
 from __future__ import annotations
 
 import abc
 import importlib
+import math
 import threading
 from dataclasses import dataclass
-import math
 from typing import Callable, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
@@ -25,8 +26,8 @@ from .geometry import Trajectory
 # name -> "module:Class"; imported only when chosen, so that the urscript backend needs no
 # MuJoCo and the mujoco backend needs no network.
 BACKENDS = {
-    "urscript": "softbo_ur5_driver.urscript.backend:URScriptBackend",
-    "mujoco": "softbo_ur5_driver.sim.backend:MujocoBackend",
+    'urscript': 'softbo_ur5_driver.urscript.backend:URScriptBackend',
+    'mujoco': 'softbo_ur5_driver.sim.backend:MujocoBackend',
 }
 
 # Called by a backend for every rendered camera frame: (stamp_s, image HxWx3 uint8 RGB).
@@ -66,7 +67,7 @@ class MeasurementInvalid(BackendError):
     what was measured, for the log. The trial must not enter the optimisation.
     """
 
-    def __init__(self, reason: str, stamps: "Optional[MotionStamps]" = None):
+    def __init__(self, reason: str, stamps: 'Optional[MotionStamps]' = None):
         super().__init__(reason)
         self.stamps = stamps
 
@@ -80,7 +81,7 @@ class FramePacing:
     trial's ARRIVED and end, and with the camera's acknowledgements (softbo/energy). This
     default paces nothing: a backend that publishes no frames, or a real camera."""
 
-    wants_acks = False   # whether the node should listen to the camera's acknowledgements
+    wants_acks = False  # whether the node should listen to the camera's acknowledgements
 
     def before_publish(self, stamp_s: float) -> None:
         """Block until the frame stamped stamp_s may be published."""
@@ -100,16 +101,16 @@ class FramePacing:
 
 @dataclass(frozen=True)
 class BackendStatus:
-    ready: bool              # a motion may be started now
-    reason: str = ""         # why not, when not ready (e.g. "protective stop", "not connected")
+    ready: bool  # a motion may be started now
+    reason: str = ''  # why not, when not ready (e.g. "protective stop", "not connected")
     transient: bool = False  # not ready, but likely by itself soon (reconnecting): the node
-                             # waits up to its ready_wait_s before refusing a request
+    # waits up to its ready_wait_s before refusing a request
 
 
 @dataclass(frozen=True)
 class MotionStamps:
-    started_s: float     # the TCP left the first point (backend clock, s)
-    arrived_s: float     # the TCP reached the last point (backend clock, s)
+    started_s: float  # the TCP left the first point (backend clock, s)
+    arrived_s: float  # the TCP reached the last point (backend clock, s)
 
 
 @dataclass(frozen=True)
@@ -131,22 +132,22 @@ class ParamRange:
 
     def describe(self) -> str:
         if self.nonempty:
-            return "a non-empty string"
-        kind = "an integer" if self.integer else "a finite number"
+            return 'a non-empty string'
+        kind = 'an integer' if self.integer else 'a finite number'
         if self.low is not None and self.high is not None:
-            lo, hi = ("[" if self.low_inclusive else "("), ("]" if self.high_inclusive else ")")
-            return f"{kind} in {lo}{self.low:g}, {self.high:g}{hi}"
+            lo, hi = ('[' if self.low_inclusive else '('), (']' if self.high_inclusive else ')')
+            return f'{kind} in {lo}{self.low:g}, {self.high:g}{hi}'
         if self.low is not None:
-            return f"{kind} {'>=' if self.low_inclusive else '>'} {self.low:g}"
+            return f'{kind} {">=" if self.low_inclusive else ">"} {self.low:g}'
         if self.high is not None:
-            return f"{kind} {'<=' if self.high_inclusive else '<'} {self.high:g}"
+            return f'{kind} {"<=" if self.high_inclusive else "<"} {self.high:g}'
         return kind
 
     def check(self, name: str, value) -> str:
         """'' when `value` is allowed, else one line saying what is wrong and what is allowed."""
-        bad = f"{name} must be {self.describe()}, got {value!r}"
+        bad = f'{name} must be {self.describe()}, got {value!r}'
         if self.nonempty:
-            return "" if isinstance(value, str) and value.strip() else bad
+            return '' if isinstance(value, str) and value.strip() else bad
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return bad
         if self.integer and not isinstance(value, int):
@@ -156,9 +157,11 @@ class ParamRange:
             return bad
         if self.low is not None and (x < self.low or (x == self.low and not self.low_inclusive)):
             return bad
-        if self.high is not None and (x > self.high or (x == self.high and not self.high_inclusive)):
+        if self.high is not None and (
+            x > self.high or (x == self.high and not self.high_inclusive)
+        ):
             return bad
-        return ""
+        return ''
 
 
 class Backend(abc.ABC):
@@ -200,7 +203,6 @@ class Backend(abc.ABC):
     # shaped motion, before anything moves, on a backend that would run it as something else.
     RUNS_SHAPED_MOTIONS = False
 
-
     @abc.abstractmethod
     def status(self) -> BackendStatus:
         """Whether a motion may start now, and if not, why not."""
@@ -214,9 +216,14 @@ class Backend(abc.ABC):
         """The TCP position (x, y, z) in the base frame (mm), or None when unknown."""
 
     @abc.abstractmethod
-    def run_motion(self, trajectory: Trajectory, trial_id: int,
-                   on_started: StampCallback, on_arrived: StampCallback,
-                   timeout_s: float) -> MotionStamps:
+    def run_motion(
+        self,
+        trajectory: Trajectory,
+        trial_id: int,
+        on_started: StampCallback,
+        on_arrived: StampCallback,
+        timeout_s: float,
+    ) -> MotionStamps:
         """Run `trajectory` (already validated) and block until the TCP arrives at its end.
 
         Calls on_started(stamp_s) once when the TCP leaves the first point and
@@ -248,12 +255,12 @@ class Backend(abc.ABC):
     def settle_home(self, duration_s: float) -> None:
         """Hold still at P_S for duration_s of the backend's time (a simulation simulates it)."""
 
-    def warm_up_camera(self, duration_s: float) -> None:
+    def warm_up_camera(self, duration_s: float) -> None:  # noqa: B027 (a hook: the default does nothing)
         """Before the camera is armed: give it fresh frames to measure its rate and report a
         stamp. A backend that renders the webcam only while it runs (the simulated lab) holds
         still at P_S for duration_s; the default does nothing (a real camera runs by itself)."""
 
-    def stop(self, reason: str = "shutdown") -> None:
+    def stop(self, reason: str = 'shutdown') -> None:  # noqa: B027 (a hook: the default does nothing)
         """Stop now (shutdown: Ctrl-C, SIGTERM): may be called from any thread, at any time.
 
         Every wait of the backend in progress (run_motion, go_home, wait_for_settle,
@@ -265,7 +272,7 @@ class Backend(abc.ABC):
         backend whose waits are all short and that has nothing to stop).
         """
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (a hook: the default does nothing)
         """Release connections, threads, renderers. Idempotent."""
 
 
@@ -274,7 +281,7 @@ def load_backend_class(name: str):
     try:
         target = BACKENDS[name]
     except KeyError:
-        raise ValueError(f"unknown backend {name!r}; choose one of {sorted(BACKENDS)}") from None
-    module_name, class_name = target.split(":")
+        raise ValueError(f'unknown backend {name!r}; choose one of {sorted(BACKENDS)}') from None
+    module_name, class_name = target.split(':')
     module = importlib.import_module(module_name)
     return getattr(module, class_name)

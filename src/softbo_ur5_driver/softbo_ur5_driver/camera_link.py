@@ -18,6 +18,7 @@ no trial is armed, and a Settled is not taken, while it is there (the graph is r
 at every arm), and the reason says so instead of naming a forger. Two nodes named
 `trusted_camera_node` (a second camera) arm nothing either.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,15 +27,21 @@ import time
 from typing import Optional
 
 from rclpy.callback_groups import ReentrantCallbackGroup
+
 from softbo_common import interfaces
-from softbo_common.graph_sources import (TrustedSources, endpoints_from, full_node_name, gid_text,
-                                         trusted_node_name)
+from softbo_common.graph_sources import (
+    TrustedSources,
+    endpoints_from,
+    full_node_name,
+    gid_text,
+    trusted_node_name,
+)
+from softbo_common.status import SettledResult
 from softbo_msgs.msg import Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
 from .backend import FramePacing
 from .trial.camera_port import ArmAnswer, CameraNotArmed, SettledReport
-from softbo_common.status import SettledResult
 
 
 def stamp_s(t) -> float:
@@ -42,25 +49,44 @@ def stamp_s(t) -> float:
 
 
 class CameraLink:
-    def __init__(self, node, sequencer, trusted_node: str, arm_timeout_s: float,
-                 gate: Optional[FramePacing] = None):
+    def __init__(
+        self,
+        node,
+        sequencer,
+        trusted_node: str,
+        arm_timeout_s: float,
+        gate: Optional[FramePacing] = None,
+    ):
         self.node = node
         self.sequencer = sequencer
         self.trusted = trusted_node
         self.arm_timeout_s = arm_timeout_s
         self.gate = gate or FramePacing()
         # Every writer ever seen under the trusted camera's name is remembered by its gid.
-        self._sources = TrustedSources(node.resolve_topic_name(interfaces.SETTLED_TOPIC),
-                                       trusted_node_name(trusted_node, node.get_namespace()))
+        self._sources = TrustedSources(
+            node.resolve_topic_name(interfaces.SETTLED_TOPIC),
+            trusted_node_name(trusted_node, node.get_namespace()),
+        )
         self._unnamed_seen = set()
         group = ReentrantCallbackGroup()
-        self.client = node.create_client(ArmCamera, interfaces.ARM_CAMERA_SERVICE, callback_group=group)
-        node.create_subscription(Settled, interfaces.SETTLED_TOPIC, self._on_settled,
-                                 interfaces.SETTLED_QOS.to_rclpy(), callback_group=group)
+        self.client = node.create_client(
+            ArmCamera, interfaces.ARM_CAMERA_SERVICE, callback_group=group
+        )
+        node.create_subscription(
+            Settled,
+            interfaces.SETTLED_TOPIC,
+            self._on_settled,
+            interfaces.SETTLED_QOS.to_rclpy(),
+            callback_group=group,
+        )
         if self.gate.wants_acks:
-            node.create_subscription(VibrationEnergy, interfaces.ENERGY_TOPIC, self._on_energy,
-                                     interfaces.ENERGY_QOS.live_only().to_rclpy(),
-                                     callback_group=group)
+            node.create_subscription(
+                VibrationEnergy,
+                interfaces.ENERGY_TOPIC,
+                self._on_energy,
+                interfaces.ENERGY_QOS.live_only().to_rclpy(),
+                callback_group=group,
+            )
 
     # ---- trust ------------------------------------------------------------------------------
     def settled_sources(self, resolve_s: float = 1.0) -> tuple:
@@ -75,7 +101,8 @@ class CameraLink:
         deadline = time.monotonic() + resolve_s
         while True:
             verdict = self._sources.classify(
-                endpoints_from(self.node.get_publishers_info_by_topic(topic)))
+                endpoints_from(self.node.get_publishers_info_by_topic(topic))
+            )
             for endpoint in verdict.trusted:
                 if not endpoint.named:
                     self._note_unnamed(endpoint.gid)
@@ -88,47 +115,70 @@ class CameraLink:
         if gid not in self._unnamed_seen:
             self._unnamed_seen.add(gid)
             self.node.get_logger().info(
-                f"the graph no longer names the node of {interfaces.SETTLED_TOPIC} writer "
+                f'the graph no longer names the node of {interfaces.SETTLED_TOPIC} writer '
                 f"{gid_text(gid)} (its lease ran out, and rmw's node-name cache stays stale); "
-                f"it is the {self.trusted!r} writer seen before, known by its gid")
+                f'it is the {self.trusted!r} writer seen before, known by its gid'
+            )
 
     def untrusted_sources(self) -> str:
         """'' while only the trusted camera publishes on softbo/settled, else why not."""
         foreign, unknown = self.settled_sources()
         if foreign:
-            return (f"untrusted node(s) {foreign} publish on {interfaces.SETTLED_TOPIC} "
-                    f"(only {self.trusted!r} may); stop them")
+            return (
+                f'untrusted node(s) {foreign} publish on {interfaces.SETTLED_TOPIC} '
+                f'(only {self.trusted!r} may); stop them'
+            )
         if unknown:
-            return (f"{len(unknown)} publisher(s) on {interfaces.SETTLED_TOPIC} whose node the "
-                    f"graph does not name (yet), writer gid {', '.join(unknown)}; waiting for "
-                    "the graph to name it (a node starting) or for it to go")
+            return (
+                f'{len(unknown)} publisher(s) on {interfaces.SETTLED_TOPIC} whose node the '
+                f'graph does not name (yet), writer gid {", ".join(unknown)}; waiting for '
+                'the graph to name it (a node starting) or for it to go'
+            )
         return self._second_camera()
 
     def _second_camera(self) -> str:
         ns = self.node.get_namespace()
-        count = sum(1 for n, s in self.node.get_node_names_and_namespaces()
-                    if (n, s) == (self.trusted, ns))
+        count = sum(
+            1 for n, s in self.node.get_node_names_and_namespaces() if (n, s) == (self.trusted, ns)
+        )
         if count > 1:
-            return (f"{count} nodes named {full_node_name(self.trusted, ns)} are in the graph: which "
-                    "one measures cannot be told; stop one of them")
-        return ""
+            return (
+                f'{count} nodes named {full_node_name(self.trusted, ns)} are in the graph: which '
+                'one measures cannot be told; stop one of them'
+            )
+        return ''
 
     def _on_settled(self, msg: Settled) -> None:
         armed = self.sequencer.armed_trial
         if msg.trial_id != armed or armed == 0:
-            self.node.get_logger().info(f"ignoring Settled for trial {msg.trial_id} (waiting for {armed or 'none'})")
+            self.node.get_logger().info(
+                f'ignoring Settled for trial {msg.trial_id} (waiting for {armed or "none"})'
+            )
             return
         why = self.untrusted_sources()
         if why:
-            report = SettledReport(msg.trial_id, SettledResult.INVALID, math.nan,
-                                   f"Settled received while {why} "
-                                   f"(trusted_camera_node={self.trusted!r})")
+            report = SettledReport(
+                msg.trial_id,
+                SettledResult.INVALID,
+                math.nan,
+                f'Settled received while {why} (trusted_camera_node={self.trusted!r})',
+            )
         else:
-            result = SettledResult(msg.result) if msg.result in SettledResult._value2member_map_ else SettledResult.INVALID
+            result = (
+                SettledResult(msg.result)
+                if msg.result in SettledResult._value2member_map_
+                else SettledResult.INVALID
+            )
             if msg.timed_out and result == SettledResult.SETTLED:
                 result = SettledResult.TIMED_OUT
-            report = SettledReport(msg.trial_id, result, float(msg.t_vib_s), msg.reason, stamp_s(msg.stamp),
-                                   float(msg.max_frame_gap_s))
+            report = SettledReport(
+                msg.trial_id,
+                result,
+                float(msg.t_vib_s),
+                msg.reason,
+                stamp_s(msg.stamp),
+                float(msg.max_frame_gap_s),
+            )
         if self.sequencer.on_settled(report):
             self.gate.close()
 
@@ -143,25 +193,32 @@ class CameraLink:
             raise CameraNotArmed(why)
         if not self.client.service_is_ready():
             if not self.client.wait_for_service(timeout_sec=self.arm_timeout_s):
-                raise CameraNotArmed(f"no {interfaces.ARM_CAMERA_SERVICE} service within {self.arm_timeout_s:g} s "
-                                     f"(is the camera node running?)")
+                raise CameraNotArmed(
+                    f'no {interfaces.ARM_CAMERA_SERVICE} service within {self.arm_timeout_s:g} s '
+                    f'(is the camera node running?)'
+                )
         done = threading.Event()
-        future = self.client.call_async(ArmCamera.Request(trial_id=int(trial_id),
-                                                          settle_timeout_s=float(settle_timeout_s)))
+        future = self.client.call_async(
+            ArmCamera.Request(trial_id=int(trial_id), settle_timeout_s=float(settle_timeout_s))
+        )
         future.add_done_callback(lambda _f: done.set())
         deadline = self.arm_timeout_s
         while not done.wait(min(0.05, deadline)):
             deadline -= 0.05
             if self.sequencer.stopping.is_set():
                 future.cancel()
-                raise CameraNotArmed(f"driver is shutting down ({self.sequencer.stop_reason})")
+                raise CameraNotArmed(f'driver is shutting down ({self.sequencer.stop_reason})')
             if deadline <= 0:
                 future.cancel()
-                raise CameraNotArmed(f"no answer to {interfaces.ARM_CAMERA_SERVICE} within "
-                                     f"{self.arm_timeout_s:g} s (arm_timeout_s)")
+                raise CameraNotArmed(
+                    f'no answer to {interfaces.ARM_CAMERA_SERVICE} within '
+                    f'{self.arm_timeout_s:g} s (arm_timeout_s)'
+                )
         r = future.result()
         if r is None:
-            raise CameraNotArmed(f"{interfaces.ARM_CAMERA_SERVICE} call failed")
+            raise CameraNotArmed(f'{interfaces.ARM_CAMERA_SERVICE} call failed')
         last = stamp_s(r.last_frame_stamp)
         # A zero Time is ROS's "unset": the camera has no frame yet.
-        return ArmAnswer(bool(r.accepted), r.message, float(r.frame_rate_hz), last if last > 0.0 else math.nan)
+        return ArmAnswer(
+            bool(r.accepted), r.message, float(r.frame_rate_hz), last if last > 0.0 else math.nan
+        )

@@ -4,6 +4,7 @@ P_S -> P_M1 = P_S + [0, 0, d1] -> P_M2 = P_M1 - [d2, 0, 0] -> P_E = P_M2 - [0, 0
 up, across, down; three linear moves with the same v and a (= |deceleration|, eq. 7),
 stopping at each corner (no blending). Positions are in mm in the robot base frame.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,7 +15,7 @@ import numpy as np
 
 from .profile import SegmentProfile
 
-POINT_NAMES = ("P_S", "P_M1", "P_M2", "P_E")
+POINT_NAMES = ('P_S', 'P_M1', 'P_M2', 'P_E')
 
 
 @dataclass(frozen=True)
@@ -30,11 +31,11 @@ class UPath:
     def __post_init__(self):
         values = list(self.p_s_mm) + [self.d1_mm, self.d2_mm] + list(self.rotvec_rad)
         if len(self.p_s_mm) != 3 or len(self.rotvec_rad) != 3:
-            raise ValueError("p_s_mm and rotvec_rad need 3 components each")
+            raise ValueError('p_s_mm and rotvec_rad need 3 components each')
         if not all(math.isfinite(float(x)) for x in values):
-            raise ValueError(f"U-path geometry must be finite, got {values}")
+            raise ValueError(f'U-path geometry must be finite, got {values}')
         if self.d1_mm <= 0 or self.d2_mm <= 0:
-            raise ValueError(f"d1_mm and d2_mm must be > 0, got d1={self.d1_mm}, d2={self.d2_mm}")
+            raise ValueError(f'd1_mm and d2_mm must be > 0, got d1={self.d1_mm}, d2={self.d2_mm}')
 
     def points_mm(self) -> np.ndarray:
         """The four points P_S, P_M1, P_M2, P_E as a (4, 3) array (mm)."""
@@ -69,21 +70,26 @@ class Trajectory:
     start_times_s: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
-        decel = self.acceleration_mm_s2 if self.deceleration_mm_s2 is None else self.deceleration_mm_s2
-        object.__setattr__(self, "deceleration_mm_s2", decel)
+        decel = (
+            self.acceleration_mm_s2 if self.deceleration_mm_s2 is None else self.deceleration_mm_s2
+        )
+        object.__setattr__(self, 'deceleration_mm_s2', decel)
         pts = np.asarray(self.points_mm, dtype=float)
-        object.__setattr__(self, "points_mm", pts)
+        object.__setattr__(self, 'points_mm', pts)
         segs = []
-        for p, q in zip(pts[:-1], pts[1:]):
-            prof = SegmentProfile(float(np.linalg.norm(q - p)), self.velocity_mm_s,
-                                  self.acceleration_mm_s2, decel)
+        for p, q in zip(pts[:-1], pts[1:], strict=False):
+            prof = SegmentProfile(
+                float(np.linalg.norm(q - p)), self.velocity_mm_s, self.acceleration_mm_s2, decel
+            )
             segs.append(Segment(p, q, prof))
-        object.__setattr__(self, "segments", segs)
+        object.__setattr__(self, 'segments', segs)
         durations = [s.profile.duration for s in segs]
-        object.__setattr__(self, "start_times_s", np.concatenate([[0.0], np.cumsum(durations)[:-1]]))
+        object.__setattr__(
+            self, 'start_times_s', np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+        )
 
     @classmethod
-    def u_path(cls, path: UPath, velocity_mm_s: float, acceleration_mm_s2: float) -> "Trajectory":
+    def u_path(cls, path: UPath, velocity_mm_s: float, acceleration_mm_s2: float) -> 'Trajectory':
         return cls(path.points_mm(), velocity_mm_s, acceleration_mm_s2)
 
     @property
@@ -92,7 +98,7 @@ class Trajectory:
         return float(sum(s.profile.duration for s in self.segments))
 
     def _locate(self, t: float) -> Tuple[int, float]:
-        i = int(np.searchsorted(self.start_times_s, t, side="right")) - 1
+        i = int(np.searchsorted(self.start_times_s, t, side='right')) - 1
         i = min(max(i, 0), len(self.segments) - 1)
         return i, t - self.start_times_s[i]
 
@@ -125,14 +131,27 @@ class Trajectory:
     def describe(self) -> List[dict]:
         """Per-segment summary: names, kind, times (s), peak speed (mm/s), length (mm)."""
         out = []
-        for i, (seg, t0) in enumerate(zip(self.segments, self.start_times_s)):
+        for i, (seg, t0) in enumerate(zip(self.segments, self.start_times_s, strict=False)):
             p = seg.profile
-            names = (POINT_NAMES[i], POINT_NAMES[i + 1]) if len(self.segments) == 3 else (str(i), str(i + 1))
-            out.append({
-                "from": names[0], "to": names[1], "kind": p.kind, "length_mm": p.length,
-                "v_peak_mm_s": p.v_peak, "t_accel_s": p.t_accel, "t_cruise_s": p.t_cruise,
-                "t_decel_s": p.t_decel, "duration_s": p.duration, "t_start_s": float(t0),
-            })
+            names = (
+                (POINT_NAMES[i], POINT_NAMES[i + 1])
+                if len(self.segments) == 3
+                else (str(i), str(i + 1))
+            )
+            out.append(
+                {
+                    'from': names[0],
+                    'to': names[1],
+                    'kind': p.kind,
+                    'length_mm': p.length,
+                    'v_peak_mm_s': p.v_peak,
+                    't_accel_s': p.t_accel,
+                    't_cruise_s': p.t_cruise,
+                    't_decel_s': p.t_decel,
+                    'duration_s': p.duration,
+                    't_start_s': float(t0),
+                }
+            )
         return out
 
 
@@ -143,4 +162,4 @@ def t_op_s(path: UPath, velocity_mm_s: float, acceleration_mm_s2: float) -> floa
 
 def lengths_mm(points: Sequence[Sequence[float]]) -> List[float]:
     pts = np.asarray(points, dtype=float)
-    return [float(np.linalg.norm(q - p)) for p, q in zip(pts[:-1], pts[1:])]
+    return [float(np.linalg.norm(q - p)) for p, q in zip(pts[:-1], pts[1:], strict=False)]

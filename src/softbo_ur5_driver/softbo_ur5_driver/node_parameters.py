@@ -7,11 +7,17 @@ then its full descriptor (range, read_only) is set with Node.set_descriptor. Liv
 through add_on_set_parameters_callback (validate, refuse with the reason) and
 add_post_set_parameters_callback (apply: the next RunTrial uses them).
 """
+
 from __future__ import annotations
 
 from typing import Callable, Dict, List
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.parameter import Parameter
 
 from .parameters import ParameterError, Spec, coerce
@@ -22,15 +28,24 @@ def descriptor(spec: Spec, full: bool) -> ParameterDescriptor:
     if not full:
         return d
     d.read_only = spec.read_only
-    if spec.kind == "double" and (spec.lo is not None or spec.hi is not None):
-        d.floating_point_range = [FloatingPointRange(
-            from_value=float(spec.lo if spec.lo is not None else -1e308),
-            to_value=float(spec.hi if spec.hi is not None else 1e308), step=0.0)]
-    elif spec.kind == "int" and (spec.lo is not None or spec.hi is not None):
-        d.integer_range = [IntegerRange(from_value=int(spec.lo if spec.lo is not None else -2**63),
-                                        to_value=int(spec.hi if spec.hi is not None else 2**63 - 1), step=1)]
+    if spec.kind == 'double' and (spec.lo is not None or spec.hi is not None):
+        d.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(spec.lo if spec.lo is not None else -1e308),
+                to_value=float(spec.hi if spec.hi is not None else 1e308),
+                step=0.0,
+            )
+        ]
+    elif spec.kind == 'int' and (spec.lo is not None or spec.hi is not None):
+        d.integer_range = [
+            IntegerRange(
+                from_value=int(spec.lo if spec.lo is not None else -(2**63)),
+                to_value=int(spec.hi if spec.hi is not None else 2**63 - 1),
+                step=1,
+            )
+        ]
     if spec.choices:
-        d.additional_constraints = "one of: " + ", ".join(spec.choices)
+        d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     return d
 
 
@@ -44,17 +59,23 @@ def declare(node, specs: Dict[str, Spec]) -> Dict[str, object]:
         except ParameterError as exc:
             errors.append(str(exc))
     if errors:
-        raise ParameterError(errors[0] + (f" (and {len(errors) - 1} more bad parameter(s))"
-                                          if len(errors) > 1 else ""))
+        raise ParameterError(
+            errors[0]
+            + (f' (and {len(errors) - 1} more bad parameter(s))' if len(errors) > 1 else '')
+        )
     for name, spec in specs.items():
-        if values[name] != node.get_parameter(name).value or spec.kind in ("double", "double3"):
+        if values[name] != node.get_parameter(name).value or spec.kind in ('double', 'double3'):
             node.set_parameters([Parameter(name, value=values[name])])
         node.set_descriptor(name, descriptor(spec, full=True))
     return values
 
 
-def watch(node, specs: Dict[str, Spec], validate: Callable[[Dict[str, object]], None],
-          apply: Callable[[Dict[str, object]], None]) -> None:
+def watch(
+    node,
+    specs: Dict[str, Spec],
+    validate: Callable[[Dict[str, object]], None],
+    apply: Callable[[Dict[str, object]], None],
+) -> None:
     """Live changes: `validate(changes)` raises ParameterError to refuse; `apply(changes)` after."""
 
     def on_set(params: List[Parameter]) -> SetParametersResult:
@@ -72,7 +93,9 @@ def watch(node, specs: Dict[str, Spec], validate: Callable[[Dict[str, object]], 
         return SetParametersResult(successful=True)
 
     def post_set(params: List[Parameter]) -> None:
-        changes = {p.name: coerce(p.name, p.value, specs[p.name]) for p in params if p.name in specs}
+        changes = {
+            p.name: coerce(p.name, p.value, specs[p.name]) for p in params if p.name in specs
+        }
         if changes:
             apply(changes)
 

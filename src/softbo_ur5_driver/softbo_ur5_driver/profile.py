@@ -12,37 +12,38 @@ and a move too short to reach v is a triangle that peaks at v_peak = sqrt(2 L a 
 Both occur on the paper's own domain (eq. 28). Units are whatever the caller uses
 consistently (softbo uses mm, mm/s, mm/s^2 and s); the functions only need L, v, a, d > 0.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-TRAPEZOID = "trapezoid"
-TRIANGLE = "triangle"
+TRAPEZOID = 'trapezoid'
+TRIANGLE = 'triangle'
 
 
 @dataclass(frozen=True)
 class SegmentProfile:
     """Speed profile of one straight move: accelerate, cruise (maybe 0 s), decelerate."""
 
-    length: float        # path length L (mm)
-    v_max: float         # commanded maximum speed v (mm/s)
-    accel: float         # acceleration a > 0 (mm/s^2)
-    decel: float         # deceleration magnitude d > 0 (mm/s^2)
+    length: float  # path length L (mm)
+    v_max: float  # commanded maximum speed v (mm/s)
+    accel: float  # acceleration a > 0 (mm/s^2)
+    decel: float  # deceleration magnitude d > 0 (mm/s^2)
 
     def __post_init__(self):
-        for name in ("length", "v_max", "accel", "decel"):
+        for name in ('length', 'v_max', 'accel', 'decel'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        for name in ("v_max", "accel", "decel"):
+                raise ValueError(f'{name} must be finite and >= 0, got {value!r}')
+        for name in ('v_max', 'accel', 'decel'):
             if getattr(self, name) == 0.0:
-                raise ValueError(f"{name} must be > 0")
+                raise ValueError(f'{name} must be > 0')
 
     @property
     def kind(self) -> str:
         """'trapezoid' when v_max is reached, else 'triangle'."""
-        reach = self.v_max ** 2 / (2 * self.accel) + self.v_max ** 2 / (2 * self.decel)
+        reach = self.v_max**2 / (2 * self.accel) + self.v_max**2 / (2 * self.decel)
         return TRAPEZOID if self.length >= reach else TRIANGLE
 
     @property
@@ -67,7 +68,9 @@ class SegmentProfile:
         """Duration of the constant-speed phase (s); 0 for a triangle."""
         if self.kind == TRIANGLE:
             return 0.0
-        return self.length / self.v_max - self.v_max / (2 * self.accel) - self.v_max / (2 * self.decel)
+        return (
+            self.length / self.v_max - self.v_max / (2 * self.accel) - self.v_max / (2 * self.decel)
+        )
 
     @property
     def duration(self) -> float:

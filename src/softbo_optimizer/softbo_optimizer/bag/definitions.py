@@ -12,6 +12,7 @@ the one rosbag2 records as `topic_type_hash`.
 
 Plain Python: only the ament index, no rclpy.
 """
+
 import json
 import os
 import re
@@ -21,9 +22,25 @@ from ament_index_python.packages import PackageNotFoundError, get_package_share_
 
 DELIMITER = '=' * 80 + '\n'
 
-PRIMITIVE_TYPES = frozenset({
-    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
-    'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'})
+PRIMITIVE_TYPES = frozenset(
+    {
+        'bool',
+        'byte',
+        'char',
+        'float32',
+        'float64',
+        'int8',
+        'uint8',
+        'int16',
+        'uint16',
+        'int32',
+        'uint32',
+        'int64',
+        'uint64',
+        'string',
+        'wstring',
+    }
+)
 
 _TYPE_NAME = re.compile(r'^([a-zA-Z][a-zA-Z0-9_]*)/(?:(msg|srv)/)?([a-zA-Z][a-zA-Z0-9_]*)$')
 # The first word of every non-comment line is a field type (or a constant's type).
@@ -41,7 +58,8 @@ def split_type_name(type_name: str):
     match = _TYPE_NAME.match(type_name)
     if not match:
         raise DefinitionNotFound(
-            f"message type {type_name!r} is not of the form 'package/msg/Type'")
+            f"message type {type_name!r} is not of the form 'package/msg/Type'"
+        )
     return match.group(1), match.group(2) or 'msg', match.group(3)
 
 
@@ -51,7 +69,8 @@ def _share_file(type_name: str, extension: str) -> str:
         share = get_package_share_directory(package)
     except PackageNotFoundError as error:
         raise DefinitionNotFound(
-            f"package {package!r} of message type {type_name!r} is not installed") from error
+            f'package {package!r} of message type {type_name!r} is not installed'
+        ) from error
     path = os.path.join(share, namespace, name + extension)
     if not os.path.isfile(path):
         raise DefinitionNotFound(f'no {extension} file for {type_name!r} at {path}')

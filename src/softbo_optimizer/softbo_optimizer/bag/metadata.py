@@ -8,6 +8,7 @@ softbo keeps its campaign description there (campaign/bag_contents.py reads it b
 The text is PyYAML's `safe_dump` in block style, keys in rosbag2's order; rosbag2 (yaml-cpp)
 and `rosbags` read it.
 """
+
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ NO_MESSAGES_START_NS = 9223372036854775807  # what rosbag2 writes before the fir
 class TopicStats:
     name: str
     type: str
-    offered_qos_profiles: list          # list of Qos
+    offered_qos_profiles: list  # list of Qos
     type_description_hash: str
     message_count: int = 0
     serialization_format: str = 'cdr'
@@ -32,7 +33,7 @@ class TopicStats:
 
 @dataclass
 class FileStats:
-    path: str                           # relative to the bag directory
+    path: str  # relative to the bag directory
     message_count: int = 0
     start_ns: int = NO_MESSAGES_START_NS
     end_ns: int = 0
@@ -65,23 +66,30 @@ class BagInfo:
             'starting_time': {'nanoseconds_since_epoch': start},
             'message_count': sum(f.message_count for f in self.files),
             'topics_with_message_count': [
-                {'topic_metadata': {
-                    'name': t.name,
-                    'type': t.type,
-                    'serialization_format': t.serialization_format,
-                    'offered_qos_profiles': [q.to_dict() for q in t.offered_qos_profiles],
-                    'type_description_hash': t.type_description_hash},
-                 'message_count': t.message_count}
-                for t in self.topics],
+                {
+                    'topic_metadata': {
+                        'name': t.name,
+                        'type': t.type,
+                        'serialization_format': t.serialization_format,
+                        'offered_qos_profiles': [q.to_dict() for q in t.offered_qos_profiles],
+                        'type_description_hash': t.type_description_hash,
+                    },
+                    'message_count': t.message_count,
+                }
+                for t in self.topics
+            ],
             'compression_format': '',
             'compression_mode': '',
             'relative_file_paths': [f.path for f in self.files],
             'files': [
-                {'path': f.path,
-                 'starting_time': {'nanoseconds_since_epoch': f.start_ns},
-                 'duration': {'nanoseconds': f.duration_ns},
-                 'message_count': f.message_count}
-                for f in self.files],
+                {
+                    'path': f.path,
+                    'starting_time': {'nanoseconds_since_epoch': f.start_ns},
+                    'duration': {'nanoseconds': f.duration_ns},
+                    'message_count': f.message_count,
+                }
+                for f in self.files
+            ],
             'custom_data': dict(self.custom_data) or None,
             'ros_distro': self.ros_distro,
         }
@@ -96,8 +104,9 @@ class BagInfo:
 
 def dump(value) -> str:
     """Block-style YAML of plain data, keys in their given order, ending in a newline."""
-    return yaml.safe_dump(value, default_flow_style=False, sort_keys=False, allow_unicode=False,
-                          width=1 << 16)
+    return yaml.safe_dump(
+        value, default_flow_style=False, sort_keys=False, allow_unicode=False, width=1 << 16
+    )
 
 
 def write_metadata_file(bag_dir: str, info: BagInfo):

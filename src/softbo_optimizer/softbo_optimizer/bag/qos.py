@@ -9,6 +9,7 @@ again when it republishes the topic, so a latched topic stays latched on replay.
 The profiles recorded here are the graph's contract (softbo_common.interfaces): the publishers
 are softbo's own nodes and use exactly those.
 """
+
 from dataclasses import asdict, dataclass
 
 from softbo_common import interfaces as contract
@@ -36,8 +37,12 @@ class Qos:
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self):
-        for name, allowed in (('history', HISTORY), ('reliability', RELIABILITY),
-                              ('durability', DURABILITY), ('liveliness', LIVELINESS)):
+        for name, allowed in (
+            ('history', HISTORY),
+            ('reliability', RELIABILITY),
+            ('durability', DURABILITY),
+            ('liveliness', LIVELINESS),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f'QoS {name} {getattr(self, name)!r} is not one of {allowed}')
 
@@ -50,15 +55,17 @@ class Qos:
     @classmethod
     def from_dict(cls, d: dict) -> 'Qos':
         """From a rosbag2 profile (version 9 strings, or the integers of versions <= 8)."""
+
         def policy(key, names):
             value = d.get(key, cls.__dataclass_fields__[key].default)
             if isinstance(value, int) and not isinstance(value, bool):
                 # rmw enum order: system_default, then the named policies.
-                by_int = {'history': ['system_default', 'keep_last', 'keep_all'],
-                          'reliability': ['system_default', 'reliable', 'best_effort'],
-                          'durability': ['system_default', 'transient_local', 'volatile'],
-                          'liveliness': ['system_default', 'automatic', 'automatic',
-                                         'manual_by_topic']}[key]
+                by_int = {
+                    'history': ['system_default', 'keep_last', 'keep_all'],
+                    'reliability': ['system_default', 'reliable', 'best_effort'],
+                    'durability': ['system_default', 'transient_local', 'volatile'],
+                    'liveliness': ['system_default', 'automatic', 'automatic', 'manual_by_topic'],
+                }[key]
                 return by_int[value] if 0 <= value < len(by_int) else 'unknown'
             return value if value in names else 'unknown'
 
@@ -66,26 +73,34 @@ class Qos:
             t = d.get(key) or INFINITE
             return (int(t.get('sec', 0)), int(t.get('nsec', 0)))
 
-        return cls(history=policy('history', HISTORY), depth=int(d.get('depth', 0)),
-                   reliability=policy('reliability', RELIABILITY),
-                   durability=policy('durability', DURABILITY),
-                   deadline=duration('deadline'), lifespan=duration('lifespan'),
-                   liveliness=policy('liveliness', LIVELINESS),
-                   liveliness_lease_duration=duration('liveliness_lease_duration'),
-                   avoid_ros_namespace_conventions=bool(
-                       d.get('avoid_ros_namespace_conventions', False)))
+        return cls(
+            history=policy('history', HISTORY),
+            depth=int(d.get('depth', 0)),
+            reliability=policy('reliability', RELIABILITY),
+            durability=policy('durability', DURABILITY),
+            deadline=duration('deadline'),
+            lifespan=duration('lifespan'),
+            liveliness=policy('liveliness', LIVELINESS),
+            liveliness_lease_duration=duration('liveliness_lease_duration'),
+            avoid_ros_namespace_conventions=bool(d.get('avoid_ros_namespace_conventions', False)),
+        )
 
 
 def channel_metadata_string(profiles) -> str:
     """The `offered_qos_profiles` string of an MCAP channel (a YAML list, as rosbag2 reads it)."""
     from .metadata import dump
+
     return dump([p.to_dict() for p in profiles]).rstrip('\n')
 
 
 def from_spec(spec) -> Qos:
     """rosbag2's form of a softbo_common.interfaces.QosSpec (the graph's contract)."""
-    return Qos(history='keep_last', depth=spec.depth, reliability=spec.reliability,
-               durability=spec.durability)
+    return Qos(
+        history='keep_last',
+        depth=spec.depth,
+        reliability=spec.reliability,
+        durability=spec.durability,
+    )
 
 
 # The contract, from softbo_common.interfaces (never restated here).

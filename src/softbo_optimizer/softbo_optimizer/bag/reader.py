@@ -10,6 +10,7 @@ Messages come back as raw CDR plus their topic, type and times; `decoded()` deco
 with mcap-ros2-support from the schema stored in the file (no rclpy, no installed types
 needed), so reports and resume work on any machine that has the bag.
 """
+
 import glob
 import io
 import os
@@ -37,8 +38,10 @@ class BagReadError(RuntimeError):
 def _read_metadata_file(meta_path: str) -> dict:
     """The `rosbag2_bagfile_information` mapping of a metadata.yaml, or one BagReadError
     saying what is wrong with the file (not UTF-8, not YAML, not a mapping, ...)."""
-    fix = ('; restore it from a copy, or move it away: softbo reads the .mcap files without it '
-           '(each holds its own rosbag2 metadata record)')
+    fix = (
+        '; restore it from a copy, or move it away: softbo reads the .mcap files without it '
+        '(each holds its own rosbag2 metadata record)'
+    )
     try:
         with open(meta_path, 'rb') as f:
             text = f.read().decode('utf-8')
@@ -46,23 +49,33 @@ def _read_metadata_file(meta_path: str) -> dict:
     except OSError as error:
         raise BagReadError(f'cannot read {meta_path}: {error.strerror}') from error
     except UnicodeDecodeError as error:
-        raise BagReadError(f'{meta_path} is not rosbag2 metadata: not UTF-8 text (byte '
-                           f'{error.start}){fix}') from error
+        raise BagReadError(
+            f'{meta_path} is not rosbag2 metadata: not UTF-8 text (byte {error.start}){fix}'
+        ) from error
     except yaml.YAMLError as error:
         mark = getattr(error, 'problem_mark', None)
         where = f' (line {mark.line + 1})' if mark is not None else ''
-        raise BagReadError(f'{meta_path} is not rosbag2 metadata: not valid YAML{where}{fix}') \
-            from error
+        raise BagReadError(
+            f'{meta_path} is not rosbag2 metadata: not valid YAML{where}{fix}'
+        ) from error
     info = doc.get('rosbag2_bagfile_information') if isinstance(doc, dict) else None
     if not isinstance(info, dict):
-        found = ('an empty file' if doc is None else 'a mapping without it' if isinstance(doc, dict)
-                 else f'a YAML {type(doc).__name__}')
-        raise BagReadError(f'{meta_path} is not rosbag2 metadata: expected a mapping with a '
-                           f'rosbag2_bagfile_information mapping, found {found}{fix}')
+        found = (
+            'an empty file'
+            if doc is None
+            else 'a mapping without it'
+            if isinstance(doc, dict)
+            else f'a YAML {type(doc).__name__}'
+        )
+        raise BagReadError(
+            f'{meta_path} is not rosbag2 metadata: expected a mapping with a '
+            f'rosbag2_bagfile_information mapping, found {found}{fix}'
+        )
     files = info.get('relative_file_paths')
     if files is not None and not isinstance(files, list):
-        raise BagReadError(f'{meta_path} is not rosbag2 metadata: relative_file_paths is not '
-                           f'a list{fix}')
+        raise BagReadError(
+            f'{meta_path} is not rosbag2 metadata: relative_file_paths is not a list{fix}'
+        )
     return info
 
 
@@ -84,14 +97,14 @@ class FileContent:
     path: str
     profile: str = ''
     library: str = ''
-    complete: bool = False               # footer read: the file was closed properly
-    truncated_at: Optional[int] = None   # byte offset of the first unusable record
+    complete: bool = False  # footer read: the file was closed properly
+    truncated_at: Optional[int] = None  # byte offset of the first unusable record
     schemas: Dict[int, Schema] = field(default_factory=dict)
     channels: Dict[int, Channel] = field(default_factory=dict)
     metadata: List[Metadata] = field(default_factory=list)
     messages: List[BagMessage] = field(default_factory=list)
     has_summary: bool = False
-    empty: bool = False                  # nothing after the magic (killed while opening)
+    empty: bool = False  # nothing after the magic (killed while opening)
 
 
 def _complete_prefix_length(f, size: int):
@@ -130,7 +143,7 @@ class _Limited(io.RawIOBase):
         if n <= 0:
             return 0
         data = self._f.read(n)
-        b[:len(data)] = data
+        b[: len(data)] = data
         self._left -= len(data)
         return len(data)
 
@@ -167,12 +180,19 @@ def read_mcap_file(path: str) -> FileContent:
                     if channel is None:
                         continue
                     schema = content.schemas.get(channel.schema_id)
-                    content.messages.append(BagMessage(
-                        topic=channel.topic, type_name=schema.name if schema else '',
-                        data=record.data, log_time_ns=record.log_time,
-                        publish_time_ns=record.publish_time, sequence=record.sequence,
-                        file=base, schema_key=(base, channel.schema_id),
-                        channel_id=record.channel_id))
+                    content.messages.append(
+                        BagMessage(
+                            topic=channel.topic,
+                            type_name=schema.name if schema else '',
+                            data=record.data,
+                            log_time_ns=record.log_time,
+                            publish_time_ns=record.publish_time,
+                            sequence=record.sequence,
+                            file=base,
+                            schema_key=(base, channel.schema_id),
+                            channel_id=record.channel_id,
+                        )
+                    )
                 elif isinstance(record, Metadata):
                     content.metadata.append(record)
                 elif isinstance(record, Footer):
@@ -218,7 +238,8 @@ class BagReader:
             if content.profile != 'ros2' and not content.empty:
                 raise BagReadError(
                     f'{content.path} has MCAP profile {content.profile!r}, not "ros2": '
-                    'not a ROS 2 bag')
+                    'not a ROS 2 bag'
+                )
         self._decoders = {}
 
     def _files_of_dir(self, bag_dir: str) -> List[str]:
@@ -229,15 +250,20 @@ class BagReader:
             listed = [str(p) for p in self.metadata_file.get('relative_file_paths') or []]
             storage = self.metadata_file.get('storage_identifier')
             if storage != 'mcap':
-                raise BagReadError(f'{bag_dir} is a rosbag2 bag with storage {storage!r}; '
-                                   'only MCAP bags can be read')
+                raise BagReadError(
+                    f'{bag_dir} is a rosbag2 bag with storage {storage!r}; '
+                    'only MCAP bags can be read'
+                )
         on_disk = [os.path.basename(p) for p in glob.glob(os.path.join(bag_dir, '*.mcap'))]
         # Listed files and files not (yet) listed (a process killed before it rewrote
         # metadata.yaml), in the order of their index, which is the order they were written.
         names = list(dict.fromkeys(listed + sorted(n for n in on_disk if n not in listed)))
         position = {n: i for i, n in enumerate(names)}
-        names.sort(key=lambda n: (0, int(_INDEXED.match(n).group('index')))
-                   if _INDEXED.match(n) else (1, position[n]))
+        names.sort(
+            key=lambda n: (0, int(_INDEXED.match(n).group('index')))
+            if _INDEXED.match(n)
+            else (1, position[n])
+        )
         return [os.path.join(bag_dir, n) for n in names if os.path.isfile(os.path.join(bag_dir, n))]
 
     # ------------------------------------------------------------------ contents
@@ -275,13 +301,16 @@ class BagReader:
                 if channel.topic in out:
                     continue
                 schema = content.schemas.get(channel.schema_id)
-                profiles = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '')
-                                          or '[]') or []
+                profiles = (
+                    yaml.safe_load(channel.metadata.get('offered_qos_profiles', '') or '[]') or []
+                )
                 out[channel.topic] = TopicStats(
-                    name=channel.topic, type=schema.name if schema else '',
+                    name=channel.topic,
+                    type=schema.name if schema else '',
                     offered_qos_profiles=[Qos.from_dict(p) for p in profiles],
                     type_description_hash=channel.metadata.get('topic_type_hash', ''),
-                    serialization_format=channel.message_encoding)
+                    serialization_format=channel.message_encoding,
+                )
             for message in content.messages:
                 out[message.topic].message_count += 1
         return out
@@ -314,8 +343,10 @@ class BagReader:
             schema = content.schemas[message.schema_key[1]]
             decoder = DecoderFactory().decoder_for('cdr', schema)
             if decoder is None:
-                raise BagReadError(f'cannot decode {message.topic}: schema {schema.name!r} '
-                                   f'has encoding {schema.encoding!r}')
+                raise BagReadError(
+                    f'cannot decode {message.topic}: schema {schema.name!r} '
+                    f'has encoding {schema.encoding!r}'
+                )
             self._decoders[message.schema_key] = decoder
         return decoder(message.data)
 

@@ -11,6 +11,7 @@ and compared message by message, and only then renamed over it (atomically, fsyn
 comparison fails the old file stays as it was. Only the bytes of a record that was still
 being written when the process died are dropped; they were never readable.
 """
+
 import os
 
 from mcap.writer import CompressionType, IndexType, Writer
@@ -30,10 +31,14 @@ class RepairError(RuntimeError):
 
 def _signature(content: FileContent):
     schemas = [(s.id, s.name, s.encoding, bytes(s.data)) for s in content.schemas.values()]
-    channels = [(c.id, c.schema_id, c.topic, c.message_encoding, dict(c.metadata))
-                for c in content.channels.values()]
-    messages = [(m.channel_id, m.log_time_ns, m.publish_time_ns, m.sequence, bytes(m.data))
-                for m in content.messages]
+    channels = [
+        (c.id, c.schema_id, c.topic, c.message_encoding, dict(c.metadata))
+        for c in content.channels.values()
+    ]
+    messages = [
+        (m.channel_id, m.log_time_ns, m.publish_time_ns, m.sequence, bytes(m.data))
+        for m in content.messages
+    ]
     return sorted(schemas), sorted(channels), messages
 
 
@@ -47,8 +52,12 @@ def complete_file(path: str) -> int:
     if os.path.exists(tmp):
         os.unlink(tmp)  # left by an earlier attempt that died before the rename
     with open(tmp, 'xb') as f:
-        w = Writer(f, chunk_size=CHUNK_SIZE_BYTES, compression=CompressionType.NONE,
-                   index_types=IndexType.ALL)
+        w = Writer(
+            f,
+            chunk_size=CHUNK_SIZE_BYTES,
+            compression=CompressionType.NONE,
+            index_types=IndexType.ALL,
+        )
         w.start(profile=content.profile, library=content.library)
         schema_ids, channel_ids = {}, {}
         for sid in sorted(content.schemas):
@@ -56,15 +65,22 @@ def complete_file(path: str) -> int:
             schema_ids[sid] = w.register_schema(name=s.name, encoding=s.encoding, data=s.data)
         for cid in sorted(content.channels):
             c = content.channels[cid]
-            channel_ids[cid] = w.register_channel(topic=c.topic,
-                                                  message_encoding=c.message_encoding,
-                                                  schema_id=schema_ids.get(c.schema_id, 0),
-                                                  metadata=dict(c.metadata))
+            channel_ids[cid] = w.register_channel(
+                topic=c.topic,
+                message_encoding=c.message_encoding,
+                schema_id=schema_ids.get(c.schema_id, 0),
+                metadata=dict(c.metadata),
+            )
         for record in content.metadata:
             w.add_metadata(record.name, dict(record.metadata))
         for m in content.messages:
-            w.add_message(channel_id=channel_ids[m.channel_id], log_time=m.log_time_ns,
-                          data=m.data, publish_time=m.publish_time_ns, sequence=m.sequence)
+            w.add_message(
+                channel_id=channel_ids[m.channel_id],
+                log_time=m.log_time_ns,
+                data=m.data,
+                publish_time=m.publish_time_ns,
+                sequence=m.sequence,
+            )
             if m.topic.endswith(TRIALS_SUFFIX):
                 w.flush()  # one chunk per trial, as the campaign wrote them
         w.finish()
@@ -72,11 +88,13 @@ def complete_file(path: str) -> int:
         os.fsync(f.fileno())
     copy = read_mcap_file(tmp)
     ids_kept = all(schema_ids[k] == k for k in schema_ids) and all(
-        channel_ids[k] == k for k in channel_ids)
+        channel_ids[k] == k for k in channel_ids
+    )
     if not (copy.complete and ids_kept and _signature(copy) == _signature(content)):
         os.unlink(tmp)
-        raise RepairError(f'the completed copy of {path} did not read back identical; '
-                          'the file was left as it was')
+        raise RepairError(
+            f'the completed copy of {path} did not read back identical; the file was left as it was'
+        )
     os.replace(tmp, path)
     fsync_dir(os.path.dirname(os.path.abspath(path)))
     return len(content.messages)

@@ -18,6 +18,7 @@ Nothing is ever overwritten: a new bag needs a directory that does not exist yet
 empty); a continued bag (resume) gets a new file with the next index, which is also how
 rosbag2 names the files of a split bag, so `ros2 bag play` plays them in order.
 """
+
 import fcntl
 import os
 import threading
@@ -31,7 +32,8 @@ from .qos import Qos, channel_metadata_string
 
 try:
     from importlib.metadata import version as _version
-    LIBRARY = f"softbo_optimizer (mcap-python {_version('mcap')})"
+
+    LIBRARY = f'softbo_optimizer (mcap-python {_version("mcap")})'
 except Exception:  # pragma: no cover
     LIBRARY = 'softbo_optimizer (mcap-python)'
 
@@ -58,9 +60,15 @@ class BagWriter:
     first record), instead of asking for an empty directory.
     """
 
-    def __init__(self, bag_dir: str, *, custom_data: Optional[Dict[str, str]] = None,
-                 previous_files: Iterable[FileStats] = (),
-                 previous_topics: Iterable[TopicStats] = (), continuing: Optional[bool] = None):
+    def __init__(
+        self,
+        bag_dir: str,
+        *,
+        custom_data: Optional[Dict[str, str]] = None,
+        previous_files: Iterable[FileStats] = (),
+        previous_topics: Iterable[TopicStats] = (),
+        continuing: Optional[bool] = None,
+    ):
         self.bag_dir = os.path.abspath(bag_dir)
         self._previous_files = list(previous_files)
         self._previous_topics = {t.name: t for t in previous_topics}
@@ -69,17 +77,20 @@ class BagWriter:
             if not os.path.isdir(self.bag_dir):
                 raise BagWriteError(f'cannot continue bag {self.bag_dir}: not a directory')
         else:
-            if os.path.exists(self.bag_dir) and (not os.path.isdir(self.bag_dir)
-                                                 or os.listdir(self.bag_dir)):
+            if os.path.exists(self.bag_dir) and (
+                not os.path.isdir(self.bag_dir) or os.listdir(self.bag_dir)
+            ):
                 raise BagWriteError(
                     f'bag directory {self.bag_dir} already exists and is not empty; '
-                    'choose a new bag_path (bags are never overwritten)')
+                    'choose a new bag_path (bags are never overwritten)'
+                )
             made_dir = not os.path.exists(self.bag_dir)
             try:
                 os.makedirs(self.bag_dir, exist_ok=True)
             except OSError as error:
-                raise BagWriteError(f'cannot create bag directory {self.bag_dir}: '
-                                    f'{error.strerror}') from error
+                raise BagWriteError(
+                    f'cannot create bag directory {self.bag_dir}: {error.strerror}'
+                ) from error
         # One writer per bag directory: a second campaign (or a resume while the first still
         # runs) would otherwise race for the next file name and metadata.yaml.
         self._dir_fd = os.open(self.bag_dir, os.O_RDONLY)
@@ -87,8 +98,9 @@ class BagWriter:
             fcntl.flock(self._dir_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(self._dir_fd)
-            raise BagWriteError(f'bag {self.bag_dir} is being written by another process; '
-                                'stop that one first') from None
+            raise BagWriteError(
+                f'bag {self.bag_dir} is being written by another process; stop that one first'
+            ) from None
         # The next free index: a file left empty by a process killed as it opened it is not
         # listed, but keeps its name.
         index = len(self._previous_files)
@@ -111,22 +123,29 @@ class BagWriter:
         self._file = FileStats(path=self.file_name)
         self._closed = False
         try:
-            self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE_BYTES,
-                                  compression=CompressionType.NONE, index_types=IndexType.ALL,
-                                  repeat_channels=True, repeat_schemas=True, use_chunking=True,
-                                  use_statistics=True, use_summary_offsets=True)
+            self._writer = Writer(
+                self._stream,
+                chunk_size=CHUNK_SIZE_BYTES,
+                compression=CompressionType.NONE,
+                index_types=IndexType.ALL,
+                repeat_channels=True,
+                repeat_schemas=True,
+                use_chunking=True,
+                use_statistics=True,
+                use_summary_offsets=True,
+            )
             self._writer.start(profile='ros2', library=LIBRARY)
             # rosbag2 writes its metadata record when it opens a file, and again on close.
-            self._writer.add_metadata('rosbag2',
-                                      {'serialized_metadata': self.info().serialized()})
+            self._writer.add_metadata('rosbag2', {'serialized_metadata': self.info().serialized()})
             self.flush()
         except OSError as error:
             # Nothing of this file is worth keeping, and a file left behind would block a
             # rerun with the same bag_path: take it (and a directory made for it) away.
             self._remove_new_file(created_dir=made_dir)
-            raise BagWriteError(f'cannot write {self.path}: {error.strerror or error}; nothing '
-                                'was recorded in it (free space, or choose another bag_path)') \
-                from error
+            raise BagWriteError(
+                f'cannot write {self.path}: {error.strerror or error}; nothing '
+                'was recorded in it (free space, or choose another bag_path)'
+            ) from error
 
     def _remove_new_file(self, created_dir: bool):
         self._closed = True
@@ -171,18 +190,33 @@ class BagWriter:
             if type_name not in self._schemas:
                 text = definitions.full_definition(type_name)
                 self._schemas[type_name] = self._writer.register_schema(
-                    name=type_name, encoding='ros2msg', data=text.encode('utf-8'))
+                    name=type_name, encoding='ros2msg', data=text.encode('utf-8')
+                )
             type_hash = definitions.type_hash(type_name)
             self._channels[topic] = self._writer.register_channel(
-                topic=topic, message_encoding='cdr', schema_id=self._schemas[type_name],
-                metadata={'offered_qos_profiles': channel_metadata_string(qos_profiles),
-                          'topic_type_hash': type_hash})
-            self._topics[topic] = TopicStats(name=topic, type=type_name,
-                                             offered_qos_profiles=list(qos_profiles),
-                                             type_description_hash=type_hash)
+                topic=topic,
+                message_encoding='cdr',
+                schema_id=self._schemas[type_name],
+                metadata={
+                    'offered_qos_profiles': channel_metadata_string(qos_profiles),
+                    'topic_type_hash': type_hash,
+                },
+            )
+            self._topics[topic] = TopicStats(
+                name=topic,
+                type=type_name,
+                offered_qos_profiles=list(qos_profiles),
+                type_description_hash=type_hash,
+            )
 
-    def write(self, topic: str, data: bytes, log_time_ns: int,
-              publish_time_ns: Optional[int] = None, sequence: int = 0):
+    def write(
+        self,
+        topic: str,
+        data: bytes,
+        log_time_ns: int,
+        publish_time_ns: Optional[int] = None,
+        sequence: int = 0,
+    ):
         """Append one CDR-serialised message (it reaches disk at the next flush)."""
         with self._lock:
             if self._closed:
@@ -190,11 +224,13 @@ class BagWriter:
             channel = self._channels.get(topic)
             if channel is None:
                 raise BagWriteError(f'topic {topic!r} was not added to the bag')
-            self._writer.add_message(channel_id=channel, log_time=int(log_time_ns),
-                                     data=bytes(data),
-                                     publish_time=int(publish_time_ns if publish_time_ns
-                                                      is not None else log_time_ns),
-                                     sequence=int(sequence) & 0xFFFFFFFF)
+            self._writer.add_message(
+                channel_id=channel,
+                log_time=int(log_time_ns),
+                data=bytes(data),
+                publish_time=int(publish_time_ns if publish_time_ns is not None else log_time_ns),
+                sequence=int(sequence) & 0xFFFFFFFF,
+            )
             self._topics[topic].message_count += 1
             self._file.add(int(log_time_ns))
 
@@ -242,5 +278,8 @@ class BagWriter:
                 topics[name].message_count += t.message_count
             else:
                 topics[name] = TopicStats(**vars(t))
-        return BagInfo(files=self._previous_files + [self._file], topics=list(topics.values()),
-                       custom_data=self._custom_data)
+        return BagInfo(
+            files=self._previous_files + [self._file],
+            topics=list(topics.values()),
+            custom_data=self._custom_data,
+        )

@@ -14,6 +14,7 @@ Noise S.D. at the optimum: drawn from 0.2-1.5 s unless given.
 
 generate(kind, seed) -> Landscape; suite(n, seed) -> [(name, Landscape)], cycling the kinds.
 """
+
 from __future__ import annotations
 
 from typing import List, Optional, Tuple
@@ -21,20 +22,21 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from ..core.domain import Domain
-from .landscape import Landscape
 from ..core.motion_time import path_time_s
+from .landscape import Landscape
 
-KINDS = ("random_optimum", "narrow_valley", "near_tie")
+KINDS = ('random_optimum', 'narrow_valley', 'near_tie')
 
 
-def generate(kind: str, seed: int, domain: Optional[Domain] = None,
-             noise_sd_s: Optional[float] = None) -> Landscape:
+def generate(
+    kind: str, seed: int, domain: Optional[Domain] = None, noise_sd_s: Optional[float] = None
+) -> Landscape:
     if kind not in KINDS:
-        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        raise ValueError(f'kind must be one of {KINDS}, got {kind!r}')
     d = domain or Domain.eq28()
     rng = np.random.default_rng([int(seed), KINDS.index(kind)])
     v, a = d.settings[:, 0], d.settings[:, 1]
-    u = d.with_scaling("unit").scaled()                       # (N, 2) in [0, 1]
+    u = d.with_scaling('unit').scaled()  # (N, 2) in [0, 1]
     nv, na = d.shape
     step = np.array([1.0 / max(nv - 1, 1), 1.0 / max(na - 1, 1)])
     x = v * a / np.max(v * a)
@@ -45,9 +47,11 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
         dist2 = np.sum(((u - centre) / (width_steps * step)) ** 2, axis=1)
         return depth * np.exp(-0.5 * dist2)
 
-    if kind == "random_optimum":
-        t_vib = t_vib - round_dip(u[rng.integers(d.size)], rng.uniform(1.0, 3.0), rng.uniform(0.8, 2.0))
-    elif kind == "narrow_valley":
+    if kind == 'random_optimum':
+        t_vib = t_vib - round_dip(
+            u[rng.integers(d.size)], rng.uniform(1.0, 3.0), rng.uniform(0.8, 2.0)
+        )
+    elif kind == 'narrow_valley':
         ratio = np.log(v / a)
         centre = rng.uniform(np.quantile(ratio, 0.3), np.quantile(ratio, 0.95))
         spacing = np.median(np.diff(np.unique(np.round(ratio, 6))))
@@ -56,7 +60,9 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
         t_vib = t_vib - round_dip(u[rng.integers(d.size)], rng.uniform(0.3, 1.0), 1.5)
     else:
         i = int(rng.integers(d.size))
-        t_vib = np.maximum(t_vib - round_dip(u[i], rng.uniform(1.5, 3.0), rng.uniform(0.8, 1.5)), 0.3)
+        t_vib = np.maximum(
+            t_vib - round_dip(u[i], rng.uniform(1.5, 3.0), rng.uniform(0.8, 1.5)), 0.3
+        )
         # A second dip far (>= half the grid) from the best setting so far, its bottom 0.05-0.2 s
         # above that best.
         now = t_op + t_vib
@@ -72,8 +78,8 @@ def generate(kind: str, seed: int, domain: Optional[Domain] = None,
     if rng.uniform() < 0.5:
         std = np.full(d.size, sd0)
     else:
-        std = sd0 * np.clip(t_vib / t_vib[np.argmin(mean)], 0.5, 3.0)   # grows with the ringing
-    return Landscape(d, np.round(mean, 4), np.round(std, 4), source=f"generated:{kind}:{seed}")
+        std = sd0 * np.clip(t_vib / t_vib[np.argmin(mean)], 0.5, 3.0)  # grows with the ringing
+    return Landscape(d, np.round(mean, 4), np.round(std, 4), source=f'generated:{kind}:{seed}')
 
 
 def suite(n: int, seed: int = 0, domain: Optional[Domain] = None) -> List[Tuple[str, Landscape]]:
@@ -81,5 +87,5 @@ def suite(n: int, seed: int = 0, domain: Optional[Domain] = None) -> List[Tuple[
     out = []
     for k in range(n):
         kind = KINDS[k % len(KINDS)]
-        out.append((f"{kind}_{seed + k}", generate(kind, seed + k, domain)))
+        out.append((f'{kind}_{seed + k}', generate(kind, seed + k, domain)))
     return out

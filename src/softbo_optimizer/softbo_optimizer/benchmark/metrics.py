@@ -13,6 +13,7 @@
 - regret_p90_s: the 90th percentile over experiments of that true regret (a bad day), and
   p_true_best: the fraction of experiments whose s_opt is the landscape's true best setting.
 """
+
 from __future__ import annotations
 
 from typing import Dict, List, Sequence
@@ -25,7 +26,7 @@ from .simulate import Experiment
 def n_inv_stats(exps: Sequence[Experiment]):
     n = np.array([e.n_inv for e in exps], dtype=float)
     mean = float(n.mean())
-    return mean, float(n.std() / mean) if mean > 0 else float("nan")
+    return mean, float(n.std() / mean) if mean > 0 else float('nan')
 
 
 def gs10_reference(gs10: Sequence[Experiment]):
@@ -50,26 +51,33 @@ def r_clust(exps: Sequence[Experiment], n_settings: int, k: int = 4) -> float:
     return float(np.mean([e.best_index in top for e in exps]))
 
 
-def table_rows(results: Dict[str, List[Experiment]], n_settings: int, true_optimum_s: float,
-               mu_gs10: float, sigma_gs10: float) -> List[dict]:
+def table_rows(
+    results: Dict[str, List[Experiment]],
+    n_settings: int,
+    true_optimum_s: float,
+    mu_gs10: float,
+    sigma_gs10: float,
+) -> List[dict]:
     rows = []
     for method, exps in results.items():
         n_mean, n_cv = n_inv_stats(exps)
         true_mean = float(np.mean([e.true_mean_s for e in exps]))
         regrets = np.array([e.true_mean_s for e in exps]) - true_optimum_s
         reported = np.array([e.reported_s for e in exps])
-        rows.append({
-            "method": method,
-            "n_inv_mean": n_mean,
-            "n_inv_cv": n_cv,
-            "r_near_gs10": r_near(exps, mu_gs10, sigma_gs10),
-            "r_clust": r_clust(exps, n_settings),
-            "true_mean_s": true_mean,
-            "regret_s": true_mean - true_optimum_s,
-            "reported_mean_s": float(reported.mean()),
-            "reported_std_s": float(reported.std(ddof=1)) if reported.size > 1 else 0.0,
-            "experiments": len(exps),
-            "regret_p90_s": float(np.quantile(regrets, 0.9)),
-            "p_true_best": float(np.mean(regrets <= 1e-12)),
-        })
+        rows.append(
+            {
+                'method': method,
+                'n_inv_mean': n_mean,
+                'n_inv_cv': n_cv,
+                'r_near_gs10': r_near(exps, mu_gs10, sigma_gs10),
+                'r_clust': r_clust(exps, n_settings),
+                'true_mean_s': true_mean,
+                'regret_s': true_mean - true_optimum_s,
+                'reported_mean_s': float(reported.mean()),
+                'reported_std_s': float(reported.std(ddof=1)) if reported.size > 1 else 0.0,
+                'experiments': len(exps),
+                'regret_p90_s': float(np.quantile(regrets, 0.9)),
+                'p_true_best': float(np.mean(regrets <= 1e-12)),
+            }
+        )
     return rows

@@ -13,6 +13,7 @@ directory stays one bag that `ros2 bag play` plays whole. The campaign id (in th
 and in custom_data `softbo.trial_ids`) is kept, and trial ids continue after every id an
 earlier session may have sent (ids.py).
 """
+
 from __future__ import annotations
 
 import json
@@ -32,6 +33,7 @@ DESCRIPTION_FORMAT = 1
 
 def _trial_fields():
     from softbo_msgs.msg import TrialRecord
+
     return tuple(name for name in message_fields(TrialRecord) if name != 'stamp')
 
 
@@ -45,11 +47,20 @@ class CampaignBagError(RuntimeError):
 
 
 def describe(method: str, seed, options: dict, initial_state: dict, campaign_id: str = '') -> str:
-    return json.dumps({'format': DESCRIPTION_FORMAT, 'method': method, 'seed': seed,
-                       'campaign_id': campaign_id,
-                       'domain': initial_state.get('domain'), 'options': options,
-                       'initial_state': initial_state},
-                      allow_nan=True, separators=(',', ':'), sort_keys=True)
+    return json.dumps(
+        {
+            'format': DESCRIPTION_FORMAT,
+            'method': method,
+            'seed': seed,
+            'campaign_id': campaign_id,
+            'domain': initial_state.get('domain'),
+            'options': options,
+            'initial_state': initial_state,
+        },
+        allow_nan=True,
+        separators=(',', ':'),
+        sort_keys=True,
+    )
 
 
 def _topic_key(name: str) -> str:
@@ -60,7 +71,7 @@ def _topic_key(name: str) -> str:
 class CampaignBag:
     reader: BagReader
     description: dict
-    trials: List[dict] = field(default_factory=list)    # TrialRecord fields, in order
+    trials: List[dict] = field(default_factory=list)  # TrialRecord fields, in order
 
     @property
     def method(self) -> str:
@@ -79,8 +90,7 @@ class CampaignBag:
     @property
     def campaign_id(self) -> str:
         """The recorded campaign id; a bag from before campaign ids gets a new one."""
-        cid = self.description.get('campaign_id') or read_reservation(
-            self.reader.custom_data())[0]
+        cid = self.description.get('campaign_id') or read_reservation(self.reader.custom_data())[0]
         if not cid:
             cid = self.description['campaign_id'] = new_campaign_id()
         return cid
@@ -137,17 +147,19 @@ def read_campaign_bag(path: str) -> CampaignBag:
         raise CampaignBagError(
             f'{path} holds nothing: {names} is empty (no MCAP header; its writer was killed or '
             'the disk was full as it was created), so no trial was recorded; there is nothing '
-            'to resume or replay: remove it and start a new campaign')
+            'to resume or replay: remove it and start a new campaign'
+        )
     if raw is None:
         raise CampaignBagError(
             f'{path} is a ROS 2 bag but not a softbo campaign (no {CAMPAIGN_KEY!r} in its '
-            'custom_data); record one with the optimize node')
+            'custom_data); record one with the optimize node'
+        )
     try:
         description = json.loads(raw)
         if not isinstance(description, dict):
             raise ValueError(f'a JSON {type(description).__name__}, not an object')
         if description.get('format') != DESCRIPTION_FORMAT:
-            raise ValueError(f"description format {description.get('format')!r}")
+            raise ValueError(f'description format {description.get("format")!r}')
         for key in ('method', 'domain', 'initial_state'):
             description[key]  # noqa: B018 (presence check)
     except (ValueError, KeyError, TypeError, AttributeError) as error:
@@ -156,8 +168,12 @@ def read_campaign_bag(path: str) -> CampaignBag:
     topic = bag.topic_name(TRIALS_TOPIC)
     if topic is not None:
         for message, decoded in reader.decoded([topic]):
-            bag.trials.append({name: getattr(decoded, name, MISSING_FIELD_DEFAULTS.get(name))
-                               for name in TRIAL_FIELDS})
+            bag.trials.append(
+                {
+                    name: getattr(decoded, name, MISSING_FIELD_DEFAULTS.get(name))
+                    for name in TRIAL_FIELDS
+                }
+            )
             bag.trials[-1]['log_time_ns'] = message.log_time_ns
     return bag
 
@@ -167,12 +183,14 @@ def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str):
     if bag.method != method:
         raise CampaignBagError(
             f'cannot resume {path}: it is a campaign of method {bag.method!r}, but this run is '
-            f'configured for {method!r} (set method: {bag.method}, or start a new bag)')
+            f'configured for {method!r} (set method: {bag.method}, or start a new bag)'
+        )
     if not _same_domain(bag.domain, domain):
         raise CampaignBagError(
             f'cannot resume {path}: its domain {_domain_text(bag.domain)} differs from the '
             f'configured domain {_domain_text(domain)} (resume with the recorded domain, or '
-            'start a new bag)')
+            'start a new bag)'
+        )
     lost = bag.lost_trials
     if lost:
         cut = ', '.join(os.path.basename(p) for p in bag.reader.truncated) or 'none'
@@ -181,15 +199,19 @@ def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str):
             f'n = {_ranges(lost)}: its metadata.yaml lists {bag.listed_trials} trial records, '
             f'its files hold {len(bag.trials)} (cut short: {cut}). Restore the cut file from a '
             'copy and resume again; resuming now would run those trials again and lose their '
-            'record (to do so anyway, start a new bag)')
+            'record (to do so anyway, start a new bag)'
+        )
     ns = [t['n'] for t in bag.trials]
     if ns != list(range(1, len(ns) + 1)):
-        raise CampaignBagError(f'cannot resume {path}: its trial records are not numbered '
-                               f'1..{len(ns)} in order (found {ns[:10]}...)')
+        raise CampaignBagError(
+            f'cannot resume {path}: its trial records are not numbered '
+            f'1..{len(ns)} in order (found {ns[:10]}...)'
+        )
     if bag.trials and bag.trials[-1]['done']:
         raise CampaignBagError(
             f'cannot resume {path}: the campaign already finished (its stopping rule fired '
-            f'after trial {bag.trials[-1]["n"]})')
+            f'after trial {bag.trials[-1]["n"]})'
+        )
 
 
 def _ranges(ns: List[int]) -> str:
@@ -206,23 +228,28 @@ def _ranges(ns: List[int]) -> str:
 
 def _same_domain(a: dict, b: dict) -> bool:
     try:
-        return (a.get('scaling', 'unit') == b.get('scaling', 'unit')
-                and _close(a['velocity_mm_s'], b['velocity_mm_s'])
-                and _close(a['acceleration_mm_s2'], b['acceleration_mm_s2']))
+        return (
+            a.get('scaling', 'unit') == b.get('scaling', 'unit')
+            and _close(a['velocity_mm_s'], b['velocity_mm_s'])
+            and _close(a['acceleration_mm_s2'], b['acceleration_mm_s2'])
+        )
     except (KeyError, TypeError, AttributeError):
         return False
 
 
 def _close(x, y) -> bool:
-    return len(x) == len(y) and all(math.isclose(float(p), float(q), abs_tol=1e-9)
-                                    for p, q in zip(x, y))
+    return len(x) == len(y) and all(
+        math.isclose(float(p), float(q), abs_tol=1e-9) for p, q in zip(x, y, strict=False)
+    )
 
 
 def _domain_text(d: dict) -> str:
     try:
         v, a = d['velocity_mm_s'], d['acceleration_mm_s2']
-        return (f'(v {min(v):g}..{max(v):g} mm/s x{len(v)}, a {min(a):g}..{max(a):g} mm/s^2 '
-                f'x{len(a)}, scaling {d.get("scaling", "unit")})')
+        return (
+            f'(v {min(v):g}..{max(v):g} mm/s x{len(v)}, a {min(a):g}..{max(a):g} mm/s^2 '
+            f'x{len(a)}, scaling {d.get("scaling", "unit")})'
+        )
     except (KeyError, TypeError, ValueError):
         return repr(d)
 

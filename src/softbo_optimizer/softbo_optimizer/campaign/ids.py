@@ -17,6 +17,7 @@ polls). So the counter is reserved ahead in blocks, in the bag's metadata (custo
 `softbo.trial_ids`, rewritten with metadata.yaml before the first id of each block is used);
 a resumed campaign starts after the reserved block, and skips every id already in the bag.
 """
+
 from __future__ import annotations
 
 import json
@@ -32,7 +33,7 @@ CUSTOM_DATA_KEY = 'softbo.trial_ids'
 
 def new_campaign_id() -> str:
     key = 0
-    while key == 0:          # 0 would make the first ids look like a pre-campaign-id bag's
+    while key == 0:  # 0 would make the first ids look like a pre-campaign-id bag's
         key = secrets.randbits(KEY_BITS)
     return f'{key:010x}'
 
@@ -62,8 +63,9 @@ def counter_of(campaign_id: str, tid: int) -> Optional[int]:
 
 
 def reservation_text(campaign_id: str, reserved_through: int) -> str:
-    return json.dumps({'campaign_id': campaign_id, 'reserved_through': int(reserved_through)},
-                      sort_keys=True)
+    return json.dumps(
+        {'campaign_id': campaign_id, 'reserved_through': int(reserved_through)}, sort_keys=True
+    )
 
 
 def read_reservation(custom_data: dict) -> tuple:
@@ -87,9 +89,15 @@ class TrialIds:
     writes it into the bag's metadata); `used` are ids never to hand out (those in the bag).
     """
 
-    def __init__(self, campaign_id: str, *, first_counter: int = 1,
-                 reserve: Callable[[str, int], None] = lambda cid, through: None,
-                 used: Iterable[int] = (), block: int = RESERVE_BLOCK):
+    def __init__(
+        self,
+        campaign_id: str,
+        *,
+        first_counter: int = 1,
+        reserve: Callable[[str, int], None] = lambda cid, through: None,
+        used: Iterable[int] = (),
+        block: int = RESERVE_BLOCK,
+    ):
         campaign_key(campaign_id)
         self.campaign_id = campaign_id
         self.next_counter = max(1, int(first_counter))
@@ -99,8 +107,9 @@ class TrialIds:
         self._block = int(block)
 
     @classmethod
-    def resuming(cls, campaign_id: str, reserved_through: int, recorded_ids: Iterable[int],
-                 **kw) -> 'TrialIds':
+    def resuming(
+        cls, campaign_id: str, reserved_through: int, recorded_ids: Iterable[int], **kw
+    ) -> 'TrialIds':
         recorded = [int(t) for t in recorded_ids]
         mine = [c for c in (counter_of(campaign_id, t) for t in recorded) if c is not None]
         first = max([int(reserved_through)] + mine) + 1

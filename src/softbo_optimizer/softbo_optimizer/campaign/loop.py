@@ -22,6 +22,7 @@ Stopping: the optimiser's own rule (`done`), a cap on trials (counting failed on
 campaign time, or a stop request (Ctrl-C), checked between trials only: a trial that has
 started is always finished and recorded.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,10 +30,10 @@ import math
 import time
 from typing import Callable, Iterator, List, Optional
 
-from .outcome import NAN, TrialRecordData, RunTrialAnswer, checked, finite_or_nan
-from .result import CampaignResult, campaign_result
 from softbo_common.status import RecordStatus, RunTrialStatus
 
+from .outcome import NAN, RunTrialAnswer, TrialRecordData, checked, finite_or_nan
+from .result import CampaignResult, campaign_result
 
 #: How far the optimiser's known motion time may be from the driver's before it is said (s).
 MOTION_TIME_TOLERANCE_S = 0.005
@@ -46,15 +47,21 @@ class AbortCampaign(Exception):
 # The numbers the loop runs by, and what each may be; `update()` changes them between trials
 # (the node applies `ros2 param set` through it), checked the same way as at construction.
 LIMITS = {
-    'max_trials': (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
-                   'an integer >= 0 (0 = no cap)'),
+    'max_trials': (
+        lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
+        'an integer >= 0 (0 = no cap)',
+    ),
     'max_time_s': (lambda v: _number(v) and v >= 0, 'a number >= 0 s (0 = no cap)'),
-    'retries': (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 100,
-                'an integer 0..100'),
+    'retries': (
+        lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 100,
+        'an integer 0..100',
+    ),
     'retry_delay_s': (lambda v: _number(v) and v >= 0, 'a number >= 0 s'),
     'pause_poll_s': (lambda v: _number(v) and v > 0, 'a number > 0 s'),
-    'max_pause_s': (lambda v: _number(v) and v >= 0, 'a number >= 0 s (0 = wait as long as '
-                    'it takes)'),
+    'max_pause_s': (
+        lambda v: _number(v) and v >= 0,
+        'a number >= 0 s (0 = wait as long as it takes)',
+    ),
 }
 
 
@@ -72,30 +79,46 @@ def check_limit(name: str, value):
 class Campaign:
     """Runs trials until a stopping rule fires; see the module docstring."""
 
-    def __init__(self, optimizer, run_trial: Callable[[int, object], RunTrialAnswer],
-                 record: Callable[[TrialRecordData], None], *, method: str,
-                 trial_ids: Iterator[int], first_n: int = 1, max_trials: int = 0,
-                 max_time_s: float = 0.0, retries: int = 2, retry_delay_s: float = 0.0,
-                 sleep: Callable[[float], object] = time.sleep,
-                 should_stop: Callable[[], bool] = lambda: False,
-                 on_failed_attempt: Callable[[int, int, int, RunTrialAnswer], None] = None,
-                 clock: Callable[[], float] = time.monotonic,
-                 wall_clock_ns: Callable[[], int] = time.time_ns,
-                 pause_poll_s: float = 2.0, max_pause_s: float = 0.0,
-                 on_pause: Callable[[int, RunTrialAnswer], None] = None,
-                 on_resume: Callable[[int, float], None] = None,
-                 on_motion_time_mismatch: Callable[[int, object, float, float], None] = None,
-                 campaign_id: str = ''):
+    def __init__(
+        self,
+        optimizer,
+        run_trial: Callable[[int, object], RunTrialAnswer],
+        record: Callable[[TrialRecordData], None],
+        *,
+        method: str,
+        trial_ids: Iterator[int],
+        first_n: int = 1,
+        max_trials: int = 0,
+        max_time_s: float = 0.0,
+        retries: int = 2,
+        retry_delay_s: float = 0.0,
+        sleep: Callable[[float], object] = time.sleep,
+        should_stop: Callable[[], bool] = lambda: False,
+        on_failed_attempt: Callable[[int, int, int, RunTrialAnswer], None] = None,
+        clock: Callable[[], float] = time.monotonic,
+        wall_clock_ns: Callable[[], int] = time.time_ns,
+        pause_poll_s: float = 2.0,
+        max_pause_s: float = 0.0,
+        on_pause: Callable[[int, RunTrialAnswer], None] = None,
+        on_resume: Callable[[int, float], None] = None,
+        on_motion_time_mismatch: Callable[[int, object, float, float], None] = None,
+        campaign_id: str = '',
+    ):
         self.optimizer = optimizer
         self.run_trial = run_trial
         self.record = record
         self.method = method
         self.trial_ids = trial_ids
         self.campaign_id = campaign_id
-        self.n = first_n - 1                 # index of the last recorded trial
-        self.update(max_trials=max_trials, max_time_s=max_time_s, retries=retries,
-                    retry_delay_s=retry_delay_s, pause_poll_s=pause_poll_s,
-                    max_pause_s=max_pause_s)
+        self.n = first_n - 1  # index of the last recorded trial
+        self.update(
+            max_trials=max_trials,
+            max_time_s=max_time_s,
+            retries=retries,
+            retry_delay_s=retry_delay_s,
+            pause_poll_s=pause_poll_s,
+            max_pause_s=max_pause_s,
+        )
         self.on_pause = on_pause
         self.on_resume = on_resume
         self.sleep = sleep
@@ -121,8 +144,11 @@ class Campaign:
             return
         self._motion_time_checked = True
         model_s = known(setting)
-        if (model_s is not None and abs(model_s - t_op_s) > MOTION_TIME_TOLERANCE_S
-                and self.on_motion_time_mismatch is not None):
+        if (
+            model_s is not None
+            and abs(model_s - t_op_s) > MOTION_TIME_TOLERANCE_S
+            and self.on_motion_time_mismatch is not None
+        ):
             self.on_motion_time_mismatch(n, setting, model_s, float(t_op_s))
 
     def update(self, **settings):
@@ -154,7 +180,9 @@ class Campaign:
             self.stop_reason = 'aborted'
             raise
         except Exception as error:  # a transport failure is a failed attempt, not a crash
-            return RunTrialAnswer(RunTrialStatus.INTERNAL, f'{type(error).__name__}: {error}', moved=True)
+            return RunTrialAnswer(
+                RunTrialStatus.INTERNAL, f'{type(error).__name__}: {error}', moved=True
+            )
 
     def step(self) -> Optional[TrialRecordData]:
         """Run and record one trial; None (and stop_reason set) when a rule says stop."""
@@ -176,8 +204,11 @@ class Campaign:
             attempts += 1
             asked_at = self.clock()
             result = self._attempt(trial_id, setting)
-            if result.is_pause and not (self.max_pause_s and paused_since is not None
-                                        and self.clock() - paused_since > self.max_pause_s):
+            if result.is_pause and not (
+                self.max_pause_s
+                and paused_since is not None
+                and self.clock() - paused_since > self.max_pause_s
+            ):
                 # The robot needs a person (a protective stop) or the driver is still busy
                 # with a trial of an earlier run: this is no attempt. Wait and ask again.
                 attempts -= 1
@@ -214,20 +245,26 @@ class Campaign:
             status = RecordStatus.REJECTED if result.rejected else RecordStatus.FAILED
             reason = result.message or 'failed without a reason'
             opt.tell_failed(setting, reason)
-        done = bool(opt.done)   # may decide the next setting; the state below then holds it
+        done = bool(opt.done)  # may decide the next setting; the state below then holds it
         state_json = json.dumps(opt.state_dict(), allow_nan=True, separators=(',', ':'))
         counts = opt.counts()
         index = opt.domain.index_of(setting)
         best = opt.best()
         delta = decision.get('delta')
         outcome = TrialRecordData(
-            n=n, trial_id=ids[-1], method=self.method, campaign_id=self.campaign_id,
-            velocity_mm_s=float(setting[0]), acceleration_mm_s2=float(setting[1]),
+            n=n,
+            trial_id=ids[-1],
+            method=self.method,
+            campaign_id=self.campaign_id,
+            velocity_mm_s=float(setting[0]),
+            acceleration_mm_s2=float(setting[1]),
             t_op_s=finite_or_nan(result.t_op_s),
             t_op_measured_s=finite_or_nan(result.t_op_measured_s),
             t_vib_s=finite_or_nan(result.t_vib_s) if result.success else NAN,
             t_cy_s=finite_or_nan(result.t_cy_s) if result.success else NAN,
-            status=status, reason=reason, attempts=attempts,
+            status=status,
+            reason=reason,
+            attempts=attempts,
             run_trial_status=int(result.status),
             acquisition_value=finite_or_nan(decision.get('acquisition_value')),
             theta=finite_or_nan(decision.get('theta')),
@@ -239,9 +276,12 @@ class Campaign:
             best_velocity_mm_s=float(best.setting[0]) if best else NAN,
             best_acceleration_mm_s2=float(best.setting[1]) if best else NAN,
             best_mean_t_cy_s=float(best.mean_s) if best else NAN,
-            done=done, optimizer_state_json=state_json, stamp_ns=int(self.wall_clock_ns()),
-            trial_ids=ids)
-        self.record(outcome)        # on disk before the next trial is asked for
+            done=done,
+            optimizer_state_json=state_json,
+            stamp_ns=int(self.wall_clock_ns()),
+            trial_ids=ids,
+        )
+        self.record(outcome)  # on disk before the next trial is asked for
         self.n = n
         self.outcomes.append(outcome)
         return outcome
@@ -253,5 +293,6 @@ class Campaign:
 
     # ------------------------------------------------------------------ the result
     def result(self) -> CampaignResult:
-        return campaign_result(self.optimizer, self.method, self.stop_reason or 'not finished',
-                               trials=self.n)
+        return campaign_result(
+            self.optimizer, self.method, self.stop_reason or 'not finished', trials=self.n
+        )

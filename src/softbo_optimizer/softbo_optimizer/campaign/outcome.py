@@ -17,6 +17,7 @@ The optimiser adds two of its own answers in the same codes: no RunTrial answer 
 out, driver gone) is ABORTED with moved = True (it may have moved), and an OK without a finite
 t_cy is INVALID_MEASUREMENT: neither is ever told to the optimiser as a cycle time.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,8 +28,9 @@ from softbo_common.interfaces import message_field_types
 from softbo_common.status import RecordStatus, RunTrialStatus, code_name
 from softbo_msgs.msg import TrialRecord
 
-PAUSE_STATUSES = frozenset({RunTrialStatus.BUSY, RunTrialStatus.NOT_READY,
-                            RunTrialStatus.PROTECTIVE_STOP})
+PAUSE_STATUSES = frozenset(
+    {RunTrialStatus.BUSY, RunTrialStatus.NOT_READY, RunTrialStatus.PROTECTIVE_STOP}
+)
 
 NAN = float('nan')
 
@@ -43,11 +45,12 @@ class RunTrialAnswer:
     t_op_measured_s: float = NAN
     t_vib_s: float = NAN
     t_cy_s: float = NAN
-    moved: bool = False      # the driver's flag: the robot may have moved for this request
+    moved: bool = False  # the driver's flag: the robot may have moved for this request
 
     @classmethod
-    def ok(cls, t_cy_s: float, t_op_s: float = NAN, t_vib_s: float = NAN,
-           t_op_measured_s: float = NAN) -> 'RunTrialAnswer':
+    def ok(
+        cls, t_cy_s: float, t_op_s: float = NAN, t_vib_s: float = NAN, t_op_measured_s: float = NAN
+    ) -> 'RunTrialAnswer':
         return cls(RunTrialStatus.OK, '', t_op_s, t_op_measured_s, t_vib_s, t_cy_s, moved=True)
 
     @property
@@ -60,7 +63,7 @@ class RunTrialAnswer:
 
     @property
     def is_pause(self) -> bool:
-        """"Not now" rather than "this trial failed": the driver is busy with another trial,
+        """ "Not now" rather than "this trial failed": the driver is busy with another trial,
         or the robot needs a person (not ready, protective or emergency stop), and nothing
         moved. A stop that ended a motion is a failed attempt (a setting that keeps tripping
         the stop then uses up its retries instead of pausing for ever)."""
@@ -70,9 +73,13 @@ class RunTrialAnswer:
 def checked(result: RunTrialAnswer) -> RunTrialAnswer:
     """An OK answer must carry a finite t_cy; anything else is an invalid measurement."""
     if result.success and not math.isfinite(finite_or_nan(result.t_cy_s)):
-        return RunTrialAnswer(RunTrialStatus.INVALID_MEASUREMENT, (
-            f'driver reported success without a finite t_cy ({result.t_cy_s!r})'),
-            t_op_s=result.t_op_s, t_op_measured_s=result.t_op_measured_s, moved=result.moved)
+        return RunTrialAnswer(
+            RunTrialStatus.INVALID_MEASUREMENT,
+            (f'driver reported success without a finite t_cy ({result.t_cy_s!r})'),
+            t_op_s=result.t_op_s,
+            t_op_measured_s=result.t_op_measured_s,
+            moved=result.moved,
+        )
     return result
 
 
@@ -88,14 +95,14 @@ def finite_or_nan(x) -> float:
 # stamp as stamp_ns, plus trial_ids (every id the trial used; not in the message).
 _REQUIRED = ('n', 'trial_id', 'method', 'velocity_mm_s', 'acceleration_mm_s2')
 _DEFAULTS = {'status': RecordStatus.OK, 'attempts': 1, 'run_trial_status': RunTrialStatus.OK}
-_EMPTY = {float: NAN, bool: False, str: '', int: 0}   # a value not known (yet)
+_EMPTY = {float: NAN, bool: False, str: '', int: 0}  # a value not known (yet)
 
 
 def _outcome_fields() -> list:
     required, optional = [], []
     for name, kind in message_field_types(TrialRecord).items():
         if name == 'stamp':
-            optional.append(('stamp_ns', int, 0))          # when the record was made, ns
+            optional.append(('stamp_ns', int, 0))  # when the record was made, ns
         elif name in _REQUIRED:
             required.append((name, kind))
         else:
@@ -105,23 +112,36 @@ def _outcome_fields() -> list:
 
 
 TrialRecordData = make_dataclass(
-    'TrialRecordData', _outcome_fields(),
-    namespace={'__doc__': 'Everything a TrialRecord holds (its field names, plain Python), '
-                          'stamp as stamp_ns, and trial_ids.',
-               'to_dict': lambda self: asdict(self)})
-TrialRecordData.__module__ = __name__   # pickles and reprs name this module
+    'TrialRecordData',
+    _outcome_fields(),
+    namespace={
+        '__doc__': 'Everything a TrialRecord holds (its field names, plain Python), '
+        'stamp as stamp_ns, and trial_ids.',
+        'to_dict': lambda self: asdict(self),
+    },
+)
+TrialRecordData.__module__ = __name__  # pickles and reprs name this module
 
 
 def progress_line(o: TrialRecordData) -> str:
     """The one line printed per trial (tests parse it: keep the key=value layout)."""
-    status = {RecordStatus.OK: 'ok', RecordStatus.FAILED: 'FAILED', RecordStatus.REJECTED: 'REJECTED'}[o.status]
+    status = {
+        RecordStatus.OK: 'ok',
+        RecordStatus.FAILED: 'FAILED',
+        RecordStatus.REJECTED: 'REJECTED',
+    }[o.status]
     t_cy = f'{o.t_cy_s:.3f}s' if math.isfinite(o.t_cy_s) else 'nan'
-    best = (f'best=({o.best_velocity_mm_s:g},{o.best_acceleration_mm_s2:g}) '
-            f'mean={o.best_mean_t_cy_s:.3f}s' if math.isfinite(o.best_mean_t_cy_s)
-            else 'best=none')
-    line = (f'trial n={o.n} id={o.trial_id} v={o.velocity_mm_s:g}mm/s '
-            f'a={o.acceleration_mm_s2:g}mm/s^2 t_cy={t_cy} |J(s)|={o.count_at_setting} {best} '
-            f'status={status}')
+    best = (
+        f'best=({o.best_velocity_mm_s:g},{o.best_acceleration_mm_s2:g}) '
+        f'mean={o.best_mean_t_cy_s:.3f}s'
+        if math.isfinite(o.best_mean_t_cy_s)
+        else 'best=none'
+    )
+    line = (
+        f'trial n={o.n} id={o.trial_id} v={o.velocity_mm_s:g}mm/s '
+        f'a={o.acceleration_mm_s2:g}mm/s^2 t_cy={t_cy} |J(s)|={o.count_at_setting} {best} '
+        f'status={status}'
+    )
     if o.status != RecordStatus.OK:
         line += f' run_trial={code_name(RunTrialStatus, o.run_trial_status)}'
     if o.attempts > 1:

@@ -1,5 +1,6 @@
 """The campaign's result JSON: where it goes, checked writable before any motion, saved
 atomically (a reader sees the old file or the new one, never half of one)."""
+
 from __future__ import annotations
 
 import json

@@ -4,6 +4,7 @@ Settings are always in physical units: TCP velocity in mm/s and acceleration (= 
 eq. 7) in mm/s^2. The GP works on *scaled* coordinates (see `scaled()`), because the paper's
 kernel width gamma = 0.7 only makes sense on a dimensionless scale (docs/optimizer.md).
 """
+
 from __future__ import annotations
 
 import math
@@ -20,7 +21,7 @@ import numpy as np
 #:           reading of "scaled"; ranges become 0.89 (v) and 0.59 (a) on eq. 28's grid.
 #:   "none"  raw mm/s and mm/s^2 (kept for completeness; with gamma = 0.7 every pair of distinct
 #:           settings is then uncorrelated).
-SCALINGS = ("unit", "index", "max", "none")
+SCALINGS = ('unit', 'index', 'max', 'none')
 
 
 class Setting(NamedTuple):
@@ -32,45 +33,47 @@ class Setting(NamedTuple):
 
 def _axis_values(name: str, spec) -> np.ndarray:
     if isinstance(spec, dict):
-        missing = [k for k in ("min", "max", "step") if k not in spec]
+        missing = [k for k in ('min', 'max', 'step') if k not in spec]
         if missing:
-            raise ValueError(f"{name}: missing key(s) {missing}; expected {{min, max, step}}")
+            raise ValueError(f'{name}: missing key(s) {missing}; expected {{min, max, step}}')
         try:
-            lo, hi, step = (float(spec["min"]), float(spec["max"]), float(spec["step"]))
+            lo, hi, step = (float(spec['min']), float(spec['max']), float(spec['step']))
         except (TypeError, ValueError):
-            raise ValueError(f"{name}: min, max and step must be numbers, got {spec}") from None
-        for key, val in (("min", lo), ("max", hi), ("step", step)):
+            raise ValueError(f'{name}: min, max and step must be numbers, got {spec}') from None
+        for key, val in (('min', lo), ('max', hi), ('step', step)):
             if not math.isfinite(val):
-                raise ValueError(f"{name}.{key} must be finite, got {val}")
+                raise ValueError(f'{name}.{key} must be finite, got {val}')
         if step <= 0:
-            raise ValueError(f"{name}.step must be > 0, got {step}")
+            raise ValueError(f'{name}.step must be > 0, got {step}')
         if hi < lo:
-            raise ValueError(f"{name}: empty range, max ({hi}) < min ({lo})")
+            raise ValueError(f'{name}: empty range, max ({hi}) < min ({lo})')
         n = int(math.floor((hi - lo) / step + 1e-9)) + 1
         if n > 100000:
-            raise ValueError(f"{name}: {n} grid values is too many (step {step} over [{lo}, {hi}])")
+            raise ValueError(f'{name}: {n} grid values is too many (step {step} over [{lo}, {hi}])')
         values = lo + step * np.arange(n)
         if abs(values[-1] - hi) > 1e-6 * max(1.0, abs(hi)):
-            raise ValueError(f"{name}: (max - min) = {hi - lo} is not a multiple of step = {step}")
+            raise ValueError(f'{name}: (max - min) = {hi - lo} is not a multiple of step = {step}')
         values[-1] = hi
         return values
     try:
         values = np.asarray([float(v) for v in spec], dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {{min, max, step}} or a list of numbers, got {spec!r}") from None
+        raise ValueError(
+            f'{name}: expected {{min, max, step}} or a list of numbers, got {spec!r}'
+        ) from None
     return values
 
 
 def _check_axis(name: str, values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float).ravel()
     if values.size == 0:
-        raise ValueError(f"{name}: no values (empty range)")
+        raise ValueError(f'{name}: no values (empty range)')
     if not np.all(np.isfinite(values)):
-        raise ValueError(f"{name}: values must be finite, got {values.tolist()}")
+        raise ValueError(f'{name}: values must be finite, got {values.tolist()}')
     if np.any(values <= 0):
-        raise ValueError(f"{name}: values must be > 0, got {values.tolist()}")
+        raise ValueError(f'{name}: values must be > 0, got {values.tolist()}')
     if np.unique(values).size != values.size:
-        raise ValueError(f"{name}: duplicate values {values.tolist()}")
+        raise ValueError(f'{name}: duplicate values {values.tolist()}')
     return np.sort(values)
 
 
@@ -80,14 +83,18 @@ class Domain:
     Settings are numbered velocity-major: index i = iv * n_acc + ia.
     """
 
-    def __init__(self, velocities_mm_s: Sequence[float], accelerations_mm_s2: Sequence[float],
-                 scaling: str = "unit"):
-        self.velocities_mm_s = _check_axis("velocity_mm_s", velocities_mm_s)
-        self.accelerations_mm_s2 = _check_axis("acceleration_mm_s2", accelerations_mm_s2)
+    def __init__(
+        self,
+        velocities_mm_s: Sequence[float],
+        accelerations_mm_s2: Sequence[float],
+        scaling: str = 'unit',
+    ):
+        self.velocities_mm_s = _check_axis('velocity_mm_s', velocities_mm_s)
+        self.accelerations_mm_s2 = _check_axis('acceleration_mm_s2', accelerations_mm_s2)
         if scaling not in SCALINGS:
-            raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+            raise ValueError(f'scaling must be one of {SCALINGS}, got {scaling!r}')
         self.scaling = scaling
-        vv, aa = np.meshgrid(self.velocities_mm_s, self.accelerations_mm_s2, indexing="ij")
+        vv, aa = np.meshgrid(self.velocities_mm_s, self.accelerations_mm_s2, indexing='ij')
         self.settings = np.column_stack([vv.ravel(), aa.ravel()])
         self.settings.flags.writeable = False
         self._list = [Setting(float(v), float(a)) for v, a in self.settings]
@@ -95,52 +102,61 @@ class Domain:
 
     # --- construction -------------------------------------------------------------------
     @classmethod
-    def eq28(cls) -> "Domain":
+    def eq28(cls) -> 'Domain':
         """The paper's domain (eq. 28): v = 100..900 mm/s step 100, a = 1500..3700 mm/s^2 step 200."""
         return cls(np.arange(100.0, 901.0, 100.0), np.arange(1500.0, 3701.0, 200.0))
 
     @classmethod
-    def from_mapping(cls, cfg: dict, source: str = "domain config") -> "Domain":
+    def from_mapping(cls, cfg: dict, source: str = 'domain config') -> 'Domain':
         if not isinstance(cfg, dict):
-            raise ValueError(f"{source}: expected a mapping with velocity_mm_s and acceleration_mm_s2")
-        if "domain" in cfg and isinstance(cfg["domain"], dict):
-            cfg = cfg["domain"]
-        missing = [k for k in ("velocity_mm_s", "acceleration_mm_s2") if k not in cfg]
+            raise ValueError(
+                f'{source}: expected a mapping with velocity_mm_s and acceleration_mm_s2'
+            )
+        if 'domain' in cfg and isinstance(cfg['domain'], dict):
+            cfg = cfg['domain']
+        missing = [k for k in ('velocity_mm_s', 'acceleration_mm_s2') if k not in cfg]
         if missing:
-            raise ValueError(f"{source}: missing {missing}; expected velocity_mm_s: {{min, max, step}} "
-                             f"and acceleration_mm_s2: {{min, max, step}}")
+            raise ValueError(
+                f'{source}: missing {missing}; expected velocity_mm_s: {{min, max, step}} '
+                f'and acceleration_mm_s2: {{min, max, step}}'
+            )
         try:
-            return cls(_axis_values("velocity_mm_s", cfg["velocity_mm_s"]),
-                       _axis_values("acceleration_mm_s2", cfg["acceleration_mm_s2"]),
-                       scaling=cfg.get("scaling", "unit"))
+            return cls(
+                _axis_values('velocity_mm_s', cfg['velocity_mm_s']),
+                _axis_values('acceleration_mm_s2', cfg['acceleration_mm_s2']),
+                scaling=cfg.get('scaling', 'unit'),
+            )
         except ValueError as e:
-            raise ValueError(f"{source}: {e}") from None
+            raise ValueError(f'{source}: {e}') from None
 
     @classmethod
-    def from_config(cls, path: Union[str, Path]) -> "Domain":
+    def from_config(cls, path: Union[str, Path]) -> 'Domain':
         """Read a YAML file `velocity_mm_s: {min, max, step}`, `acceleration_mm_s2: {min, max, step}`."""
         import yaml
+
         path = Path(path)
         try:
             text = path.read_text()
         except OSError as e:
-            raise ValueError(f"cannot read domain config {path}: {e.strerror}") from None
+            raise ValueError(f'cannot read domain config {path}: {e.strerror}') from None
         try:
             cfg = yaml.safe_load(text)
         except yaml.YAMLError as e:
-            raise ValueError(f"{path}: not valid YAML: {e}") from None
+            raise ValueError(f'{path}: not valid YAML: {e}') from None
         return cls.from_mapping(cfg, source=str(path))
 
     def to_dict(self) -> dict:
-        return {"velocity_mm_s": [float(v) for v in self.velocities_mm_s],
-                "acceleration_mm_s2": [float(a) for a in self.accelerations_mm_s2],
-                "scaling": self.scaling}
+        return {
+            'velocity_mm_s': [float(v) for v in self.velocities_mm_s],
+            'acceleration_mm_s2': [float(a) for a in self.accelerations_mm_s2],
+            'scaling': self.scaling,
+        }
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Domain":
-        return cls(d["velocity_mm_s"], d["acceleration_mm_s2"], scaling=d.get("scaling", "unit"))
+    def from_dict(cls, d: dict) -> 'Domain':
+        return cls(d['velocity_mm_s'], d['acceleration_mm_s2'], scaling=d.get('scaling', 'unit'))
 
-    def with_scaling(self, scaling: str) -> "Domain":
+    def with_scaling(self, scaling: str) -> 'Domain':
         return Domain(self.velocities_mm_s, self.accelerations_mm_s2, scaling=scaling)
 
     # --- queries ------------------------------------------------------------------------
@@ -157,19 +173,24 @@ class Domain:
         return self.size
 
     def __eq__(self, other) -> bool:
-        return (isinstance(other, Domain) and self.scaling == other.scaling
-                and np.array_equal(self.velocities_mm_s, other.velocities_mm_s)
-                and np.array_equal(self.accelerations_mm_s2, other.accelerations_mm_s2))
+        return (
+            isinstance(other, Domain)
+            and self.scaling == other.scaling
+            and np.array_equal(self.velocities_mm_s, other.velocities_mm_s)
+            and np.array_equal(self.accelerations_mm_s2, other.accelerations_mm_s2)
+        )
 
     def __repr__(self) -> str:
         v, a = self.velocities_mm_s, self.accelerations_mm_s2
-        return (f"Domain(v={v[0]:g}..{v[-1]:g} mm/s x{v.size}, a={a[0]:g}..{a[-1]:g} mm/s^2 x{a.size}, "
-                f"{self.size} settings)")
+        return (
+            f'Domain(v={v[0]:g}..{v[-1]:g} mm/s x{v.size}, a={a[0]:g}..{a[-1]:g} mm/s^2 x{a.size}, '
+            f'{self.size} settings)'
+        )
 
     def setting(self, i: int) -> Setting:
         i = int(i)
         if not 0 <= i < self.size:
-            raise IndexError(f"setting index {i} outside 0..{self.size - 1}")
+            raise IndexError(f'setting index {i} outside 0..{self.size - 1}')
         return self._list[i]
 
     def index_of(self, setting: Iterable[float]) -> int:
@@ -181,7 +202,9 @@ class Domain:
         try:
             v, a = (float(x) for x in setting)
         except (TypeError, ValueError):
-            raise ValueError(f"a setting is (velocity_mm_s, acceleration_mm_s2), got {setting!r}") from None
+            raise ValueError(
+                f'a setting is (velocity_mm_s, acceleration_mm_s2), got {setting!r}'
+            ) from None
         i = self._index.get((v, a))
         if i is None:
             # Tolerate float round-off from text formats, nothing more.
@@ -190,8 +213,9 @@ class Domain:
             if iv.size == 1 and ia.size == 1:
                 return int(iv[0] * self.accelerations_mm_s2.size + ia[0])
             raise ValueError(
-                f"setting (v={v:g} mm/s, a={a:g} mm/s^2) is not on the search grid; allowed "
-                f"velocity_mm_s {_fmt(self.velocities_mm_s)}, acceleration_mm_s2 {_fmt(self.accelerations_mm_s2)}")
+                f'setting (v={v:g} mm/s, a={a:g} mm/s^2) is not on the search grid; allowed '
+                f'velocity_mm_s {_fmt(self.velocities_mm_s)}, acceleration_mm_s2 {_fmt(self.accelerations_mm_s2)}'
+            )
         return i
 
     def contains(self, setting) -> bool:
@@ -204,12 +228,12 @@ class Domain:
     def scaled(self) -> np.ndarray:
         """(N, 2) GP coordinates of every setting; see SCALINGS."""
         s = self.settings
-        if self.scaling == "none":
+        if self.scaling == 'none':
             return s.copy()
         v, a = self.velocities_mm_s, self.accelerations_mm_s2
-        if self.scaling == "max":
+        if self.scaling == 'max':
             return s / np.array([v[-1], a[-1]])
-        if self.scaling == "index":
+        if self.scaling == 'index':
             iv = np.searchsorted(v, s[:, 0]).astype(float)
             ia = np.searchsorted(a, s[:, 1]).astype(float)
             return np.column_stack([iv, ia])
@@ -244,5 +268,5 @@ def _fmt(values: np.ndarray) -> str:
     if values.size > 3:
         d = np.diff(values)
         if np.allclose(d, d[0]):
-            return f"{values[0]:g}..{values[-1]:g} step {d[0]:g}"
-    return "[" + ", ".join(f"{x:g}" for x in values) + "]"
+            return f'{values[0]:g}..{values[-1]:g} step {d[0]:g}'
+    return '[' + ', '.join(f'{x:g}' for x in values) + ']'

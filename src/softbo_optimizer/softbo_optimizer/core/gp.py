@@ -20,35 +20,42 @@ exactly: c observations with mean y and noise sigma_w^2 are the same evidence as
 observation y with noise sigma_w^2 / c. The linear system is then (unique settings)^2, at most
 |S|, and the kernel over S is computed once.
 """
+
 from __future__ import annotations
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve, solve_triangular
 
-KERNEL_FORMS = ("paper", "squared")
-PRIOR_MEANS = ("zero", "data_mean")
+KERNEL_FORMS = ('paper', 'squared')
+PRIOR_MEANS = ('zero', 'data_mean')
 
 
-def kernel(xa: np.ndarray, xb: np.ndarray, gamma: float, kernel_form: str = "paper") -> np.ndarray:
+def kernel(xa: np.ndarray, xb: np.ndarray, gamma: float, kernel_form: str = 'paper') -> np.ndarray:
     """k(x_i, x_j) of eq. 19 between the rows of xa (n, d) and xb (m, d)."""
     if kernel_form not in KERNEL_FORMS:
-        raise ValueError(f"kernel_form must be one of {KERNEL_FORMS}, got {kernel_form!r}")
+        raise ValueError(f'kernel_form must be one of {KERNEL_FORMS}, got {kernel_form!r}')
     d2 = np.sum((xa[:, None, :] - xb[None, :, :]) ** 2, axis=-1)
-    r = np.sqrt(d2) if kernel_form == "paper" else d2
-    return np.exp(-r / (2.0 * gamma ** 2))
+    r = np.sqrt(d2) if kernel_form == 'paper' else d2
+    return np.exp(-r / (2.0 * gamma**2))
 
 
 class GridGP:
     """GP posterior over every point of a fixed grid, from per-point counts and sums of J."""
 
-    def __init__(self, x_scaled: np.ndarray, gamma: float = 0.7, noise_var: float = 0.1,
-                 kernel_form: str = "paper", prior_mean: str = "zero"):
+    def __init__(
+        self,
+        x_scaled: np.ndarray,
+        gamma: float = 0.7,
+        noise_var: float = 0.1,
+        kernel_form: str = 'paper',
+        prior_mean: str = 'zero',
+    ):
         if not (np.isfinite(gamma) and gamma > 0):
-            raise ValueError(f"gamma must be > 0, got {gamma}")
+            raise ValueError(f'gamma must be > 0, got {gamma}')
         if not (np.isfinite(noise_var) and noise_var > 0):
-            raise ValueError(f"noise_var (sigma_w^2) must be > 0, got {noise_var}")
+            raise ValueError(f'noise_var (sigma_w^2) must be > 0, got {noise_var}')
         if prior_mean not in PRIOR_MEANS:
-            raise ValueError(f"prior_mean must be one of {PRIOR_MEANS}, got {prior_mean!r}")
+            raise ValueError(f'prior_mean must be one of {PRIOR_MEANS}, got {prior_mean!r}')
         self.x = np.asarray(x_scaled, dtype=float)
         self.gamma, self.noise_var = float(gamma), float(noise_var)
         self.kernel_form, self.prior_mean = kernel_form, prior_mean
@@ -65,24 +72,30 @@ class GridGP:
             return np.zeros(n_points), np.ones(n_points)
         c = counts[obs].astype(float)
         ybar = sums[obs] / c
-        offset = float(np.sum(sums[obs]) / np.sum(c)) if self.prior_mean == "data_mean" else 0.0
+        offset = float(np.sum(sums[obs]) / np.sum(c)) if self.prior_mean == 'data_mean' else 0.0
         a = self.K[np.ix_(obs, obs)].copy()
         a[np.diag_indices_from(a)] += self.noise_var / c
         chol = cho_factor(a, lower=True, check_finite=False)
         alpha = cho_solve(chol, ybar - offset, check_finite=False)
-        ks = self.K[obs]                                   # (m, N): k_n(s)^T for every s
+        ks = self.K[obs]  # (m, N): k_n(s)^T for every s
         mean = offset + alpha @ ks
         v = solve_triangular(chol[0], ks, lower=True, check_finite=False)
-        var = 1.0 - np.einsum("ij,ij->j", v, v)
+        var = 1.0 - np.einsum('ij,ij->j', v, v)
         return mean, np.sqrt(np.clip(var, 0.0, None))
 
 
-def dense_posterior(x_obs: np.ndarray, y: np.ndarray, x_query: np.ndarray, gamma: float,
-                    noise_var: float, kernel_form: str = "paper"):
+def dense_posterior(
+    x_obs: np.ndarray,
+    y: np.ndarray,
+    x_query: np.ndarray,
+    gamma: float,
+    noise_var: float,
+    kernel_form: str = 'paper',
+):
     """Eq. 17-18 computed literally with one row per observation (reference for tests)."""
     kn = kernel(x_query, x_obs, gamma, kernel_form)
     big = kernel(x_obs, x_obs, gamma, kernel_form) + noise_var * np.eye(len(y))
     inv = np.linalg.inv(big)
     mean = kn @ inv @ y
-    var = 1.0 - np.einsum("ij,jk,ik->i", kn, inv, kn)
+    var = 1.0 - np.einsum('ij,jk,ik->i', kn, inv, kn)
     return mean, var

@@ -1,35 +1,51 @@
 """The registry of methods: names, construction and reconstruction from a saved state."""
+
 from __future__ import annotations
 
 from typing import Dict, Optional, Type
 
-from .baselines import (BAOptimizer, GS1Optimizer, GS10Optimizer, PSOOptimizer, SHAOptimizer,
-                        SSAOptimizer)
+from .baselines import (
+    BAOptimizer,
+    GS1Optimizer,
+    GS10Optimizer,
+    PSOOptimizer,
+    SHAOptimizer,
+    SSAOptimizer,
+)
 from .domain import Domain
 from .nbo import NBOOptimizer
 from .optimizer import Optimizer
 from .proposed import ProposedOptimizer
 
-METHODS = ("proposed", "gs1", "gs10", "ba", "pso", "sha", "ssa", "nbo")
+METHODS = ('proposed', 'gs1', 'gs10', 'ba', 'pso', 'sha', 'ssa', 'nbo')
 #: Comparators for the benchmark only: not in METHODS (a campaign cannot choose them), built on
 #: demand so their third-party imports (torch) are never needed by the default set-up.
-BENCHMARK_ONLY = ("botorch_qlognei",)
+BENCHMARK_ONLY = ('botorch_qlognei',)
 
 _CLASSES: Dict[str, Type[Optimizer]] = {
-    "proposed": ProposedOptimizer, "gs1": GS1Optimizer, "gs10": GS10Optimizer, "ba": BAOptimizer,
-    "pso": PSOOptimizer, "sha": SHAOptimizer, "ssa": SSAOptimizer, "nbo": NBOOptimizer,
+    'proposed': ProposedOptimizer,
+    'gs1': GS1Optimizer,
+    'gs10': GS10Optimizer,
+    'ba': BAOptimizer,
+    'pso': PSOOptimizer,
+    'sha': SHAOptimizer,
+    'ssa': SSAOptimizer,
+    'nbo': NBOOptimizer,
 }
 
 
 def optimizer_class(method: str) -> Type[Optimizer]:
-    if method == "botorch_qlognei":
+    if method == 'botorch_qlognei':
         from .comparators.botorch_qlognei import BoTorchQLogNEI
+
         return BoTorchQLogNEI
     try:
         return _CLASSES[method]
     except KeyError:
-        raise ValueError(f"unknown method {method!r}; allowed: {', '.join(METHODS)} "
-                         f"(benchmark only: {', '.join(BENCHMARK_ONLY)})") from None
+        raise ValueError(
+            f'unknown method {method!r}; allowed: {", ".join(METHODS)} '
+            f'(benchmark only: {", ".join(BENCHMARK_ONLY)})'
+        ) from None
 
 
 def default_options(method: str) -> dict:
@@ -44,6 +60,6 @@ def make_optimizer(method: str, domain: Domain, seed: Optional[int] = None, **op
 
 def load_optimizer(state: dict) -> Optimizer:
     """Rebuild an optimiser from state_dict(); its next ask() is the original's next ask()."""
-    if not isinstance(state, dict) or "method" not in state:
+    if not isinstance(state, dict) or 'method' not in state:
         raise ValueError("not an optimiser state: expected a dict with a 'method' key")
-    return optimizer_class(state["method"]).from_state(state)
+    return optimizer_class(state['method']).from_state(state)

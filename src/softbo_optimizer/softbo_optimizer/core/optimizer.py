@@ -21,6 +21,7 @@ observation and failure, the numpy Generator's bit_generator state, the pending 
 told) decision and the method's own internal state; load_optimizer() rebuilds an object whose next
 ask() and every later decision are identical to the original's (resume after kill -9).
 """
+
 from __future__ import annotations
 
 import math
@@ -41,9 +42,14 @@ class Best(NamedTuple):
     count: int
 
 
-_EMPTY_DECISION = {"acquisition_value": float("nan"), "theta": float("nan"), "delta": None,
-                   "tau_th": float("nan"), "posterior_mean_s": float("nan"),
-                   "posterior_std_s": float("nan")}
+_EMPTY_DECISION = {
+    'acquisition_value': float('nan'),
+    'theta': float('nan'),
+    'delta': None,
+    'tau_th': float('nan'),
+    'posterior_mean_s': float('nan'),
+    'posterior_std_s': float('nan'),
+}
 
 
 def empty_decision() -> dict:
@@ -54,21 +60,21 @@ def empty_decision() -> dict:
 class Optimizer:
     """Base class: bookkeeping, failures, ask caching, state. Subclasses implement _propose()."""
 
-    method = "base"
+    method = 'base'
     #: Options every method accepts, with defaults; subclasses extend DEFAULTS.
-    COMMON_DEFAULTS = {"max_failures_per_setting": 3, "max_trials": None}
+    COMMON_DEFAULTS = {'max_failures_per_setting': 3, 'max_trials': None}
     DEFAULTS: Dict[str, object] = {}
 
     def __init__(self, domain: Domain, seed: Optional[int] = None, **options):
         if not isinstance(domain, Domain):
-            raise TypeError(f"domain must be a Domain, got {type(domain).__name__}")
+            raise TypeError(f'domain must be a Domain, got {type(domain).__name__}')
         known = {**self.COMMON_DEFAULTS, **self.DEFAULTS}
         unknown = sorted(set(options) - set(known))
         if unknown:
-            raise ValueError(f"{self.method}: unknown option(s) {unknown}; allowed {sorted(known)}")
+            raise ValueError(f'{self.method}: unknown option(s) {unknown}; allowed {sorted(known)}')
         self.options = {**known, **options}
-        if int(self.options["max_failures_per_setting"]) < 1:
-            raise ValueError("max_failures_per_setting must be >= 1")
+        if int(self.options['max_failures_per_setting']) < 1:
+            raise ValueError('max_failures_per_setting must be >= 1')
         self.domain = domain
         self.seed = seed
         self.rng = np.random.default_rng(seed)
@@ -107,6 +113,7 @@ class Optimizer:
 
     def _best_index(self) -> int:
         from .stopping import most_investigated
+
         return most_investigated(self._counts, self._sums)
 
     def _reported_value(self, index: int) -> float:
@@ -128,12 +135,12 @@ class Optimizer:
     def done(self) -> bool:
         if self.stop_reason is not None:
             return True
-        cap = self.options["max_trials"]
+        cap = self.options['max_trials']
         if cap is not None and len(self._obs_index) >= int(cap):
-            self.stop_reason = f"max_trials ({int(cap)}) reached"
+            self.stop_reason = f'max_trials ({int(cap)}) reached'
             return True
         if self._n_allowed == 0:
-            self.stop_reason = "all settings excluded after repeated failures"
+            self.stop_reason = 'all settings excluded after repeated failures'
             return True
         if self._method_done():
             return True
@@ -146,10 +153,10 @@ class Optimizer:
         index, decision = self._propose()
         if index is None:
             if self.stop_reason is None:
-                self.stop_reason = "method stopped"
+                self.stop_reason = 'method stopped'
             return
         if not self._allowed[index]:
-            raise AssertionError(f"{self.method} proposed excluded setting {index}")
+            raise AssertionError(f'{self.method} proposed excluded setting {index}')
         self._pending = int(index)
         self._pending_decision = {**_EMPTY_DECISION, **decision} if decision else _EMPTY_DECISION
 
@@ -157,12 +164,14 @@ class Optimizer:
         """The next setting to try; the same one until it is told (or told failed)."""
         if self._pending is None:
             if self.done:
-                raise RuntimeError(f"{self.method}: optimisation is done ({self.stop_reason}); "
-                                   "ask() has nothing more to try")
+                raise RuntimeError(
+                    f'{self.method}: optimisation is done ({self.stop_reason}); '
+                    'ask() has nothing more to try'
+                )
             if self._pending is None:
                 self._decide()
             if self._pending is None:
-                raise RuntimeError(f"{self.method}: optimisation is done ({self.stop_reason})")
+                raise RuntimeError(f'{self.method}: optimisation is done ({self.stop_reason})')
         self.last_decision = dict(self._pending_decision)
         return self.domain.setting(self._pending)
 
@@ -171,11 +180,15 @@ class Optimizer:
         index = self.domain.index_of(setting)
         value = float(t_cy_s)
         if not math.isfinite(value) or value < 0:
-            raise ValueError(f"t_cy_s must be finite and >= 0 s, got {t_cy_s!r}; "
-                             "tell a trial without a valid cycle time with tell_failed()")
+            raise ValueError(
+                f't_cy_s must be finite and >= 0 s, got {t_cy_s!r}; '
+                'tell a trial without a valid cycle time with tell_failed()'
+            )
         if self.stop_reason is not None:
-            raise RuntimeError(f"{self.method}: optimisation is done ({self.stop_reason}); "
-                               "no more results accepted")
+            raise RuntimeError(
+                f'{self.method}: optimisation is done ({self.stop_reason}); '
+                'no more results accepted'
+            )
         self._add(index, value)
         self._pending = None
         self._after_tell(index, value)
@@ -191,7 +204,9 @@ class Optimizer:
     def _add_failure(self, index: int, reason: str) -> None:
         self._failures[index] += 1
         self._failure_log.append((index, str(reason)))
-        if self._allowed[index] and self._failures[index] >= int(self.options["max_failures_per_setting"]):
+        if self._allowed[index] and self._failures[index] >= int(
+            self.options['max_failures_per_setting']
+        ):
             self._allowed[index] = False
             self._n_allowed -= 1
 
@@ -219,11 +234,14 @@ class Optimizer:
         return self._failures.copy()
 
     def observations(self) -> List[Tuple[Setting, float]]:
-        return [(self.domain.setting(i), v) for i, v in zip(self._obs_index, self._obs_value)]
+        return [
+            (self.domain.setting(i), v)
+            for i, v in zip(self._obs_index, self._obs_value, strict=False)
+        ]
 
     def means(self) -> np.ndarray:
         """Mean of J(s) per setting (s), NaN where never investigated."""
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid='ignore', divide='ignore'):
             return np.where(self._counts > 0, self._sums / np.maximum(self._counts, 1), np.nan)
 
     def best(self) -> Optional[Best]:
@@ -238,41 +256,47 @@ class Optimizer:
     # --- state ----------------------------------------------------------------------------
     def state_dict(self) -> dict:
         return {
-            "format": STATE_FORMAT,
-            "method": self.method,
-            "domain": self.domain.to_dict(),
-            "seed": self.seed,
-            "options": dict(self.options),
-            "observations": [[float(self.domain.settings[i][0]), float(self.domain.settings[i][1]), v]
-                             for i, v in zip(self._obs_index, self._obs_value)],
-            "failures": [[float(self.domain.settings[i][0]), float(self.domain.settings[i][1]), r]
-                         for i, r in self._failure_log],
-            "rng": _jsonable(self.rng.bit_generator.state),
-            "pending": None if self._pending is None else list(self.domain.setting(self._pending)),
-            "pending_decision": _jsonable(self._pending_decision),
-            "last_decision": _jsonable(self.last_decision),
-            "stop_reason": self.stop_reason,
-            "extra": _jsonable(self._extra_state()),
+            'format': STATE_FORMAT,
+            'method': self.method,
+            'domain': self.domain.to_dict(),
+            'seed': self.seed,
+            'options': dict(self.options),
+            'observations': [
+                [float(self.domain.settings[i][0]), float(self.domain.settings[i][1]), v]
+                for i, v in zip(self._obs_index, self._obs_value, strict=False)
+            ],
+            'failures': [
+                [float(self.domain.settings[i][0]), float(self.domain.settings[i][1]), r]
+                for i, r in self._failure_log
+            ],
+            'rng': _jsonable(self.rng.bit_generator.state),
+            'pending': None if self._pending is None else list(self.domain.setting(self._pending)),
+            'pending_decision': _jsonable(self._pending_decision),
+            'last_decision': _jsonable(self.last_decision),
+            'stop_reason': self.stop_reason,
+            'extra': _jsonable(self._extra_state()),
         }
 
     @classmethod
-    def from_state(cls, state: dict) -> "Optimizer":
-        if state.get("format") != STATE_FORMAT:
-            raise ValueError(f"unsupported optimiser state format {state.get('format')!r} "
-                             f"(this version reads {STATE_FORMAT})")
-        if state.get("method") != cls.method:
-            raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
-        opt = cls(Domain.from_dict(state["domain"]), state.get("seed"), **state["options"])
-        for v, a, value in state["observations"]:
+    def from_state(cls, state: dict) -> 'Optimizer':
+        if state.get('format') != STATE_FORMAT:
+            raise ValueError(
+                f'unsupported optimiser state format {state.get("format")!r} '
+                f'(this version reads {STATE_FORMAT})'
+            )
+        if state.get('method') != cls.method:
+            raise ValueError(f'state is for method {state.get("method")!r}, not {cls.method!r}')
+        opt = cls(Domain.from_dict(state['domain']), state.get('seed'), **state['options'])
+        for v, a, value in state['observations']:
             opt._add(opt.domain.index_of((v, a)), float(value))
-        for v, a, reason in state["failures"]:
+        for v, a, reason in state['failures']:
             opt._add_failure(opt.domain.index_of((v, a)), reason)
-        opt.rng.bit_generator.state = state["rng"]
-        opt._pending = None if state["pending"] is None else opt.domain.index_of(state["pending"])
-        opt._pending_decision = _decision_from_json(state.get("pending_decision"))
-        opt.last_decision = _decision_from_json(state.get("last_decision"))
-        opt.stop_reason = state.get("stop_reason")
-        opt._load_extra(state.get("extra", {}))
+        opt.rng.bit_generator.state = state['rng']
+        opt._pending = None if state['pending'] is None else opt.domain.index_of(state['pending'])
+        opt._pending_decision = _decision_from_json(state.get('pending_decision'))
+        opt.last_decision = _decision_from_json(state.get('last_decision'))
+        opt.stop_reason = state.get('stop_reason')
+        opt._load_extra(state.get('extra', {}))
         return opt
 
 
@@ -298,9 +322,9 @@ def _jsonable(obj):
 def _decision_from_json(d: dict) -> dict:
     out = dict(_EMPTY_DECISION)
     for k, v in (d or {}).items():
-        out[k] = v if (v is not None or k == "delta") else float("nan")
+        out[k] = v if (v is not None or k == 'delta') else float('nan')
     return out
 
 
 def _inf_if_none(v) -> float:
-    return float("inf") if v is None else float(v)
+    return float('inf') if v is None else float(v)

@@ -5,6 +5,7 @@
   see docs/optimizer.md), ties broken by the lower mean of J(s).
 - BA (section VI.B.2): stop when the acquisition picks a setting that was already investigated.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -20,19 +20,20 @@ frequency_hz, damping_ratio), ...]} ([] = the plain trapezoid). `tell` takes t_c
 for a failed trial) and the trial's ringing estimate (a dict with ok, frequency_hz,
 damping_ratio; only the probe uses it).
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from ..core.domain import Domain
 from ..core.methods import make_optimizer
 
-SECOND_MODE_DAMPING = 0.07   # a well damped bellows mode; ZVD is robust to this number
-PROBE, SCREEN, SEARCH, REPEAT, DONE = "probe", "screen", "search", "repeat", "done"
+SECOND_MODE_DAMPING = 0.07  # a well damped bellows mode; ZVD is robust to this number
+PROBE, SCREEN, SEARCH, REPEAT, DONE = 'probe', 'screen', 'search', 'repeat', 'done'
 
 
 @dataclass(frozen=True)
@@ -42,26 +43,28 @@ class ExtendedConfig:
     probe_trials: int = 2
     screen_trials: int = 2
     second_mode_hz: Tuple[float, ...] = (12.0, 15.0, 18.0)
-    method: str = "proposed"
+    method: str = 'proposed'
     budget: int = 60
     min_repeats: int = 10
     seed: int = 0
 
     def __post_init__(self):
         if self.probe_trials < 1 or self.screen_trials < 1 or self.min_repeats < 1:
-            raise ValueError("probe_trials, screen_trials and min_repeats must be >= 1")
+            raise ValueError('probe_trials, screen_trials and min_repeats must be >= 1')
         fixed = self.probe_trials + self.screen_trials * (1 + len(self.second_mode_hz))
         if self.budget < fixed + self.min_repeats:
-            raise ValueError(f"budget {self.budget} is below the probe and screen ({fixed} trials) "
-                             f"plus min_repeats ({self.min_repeats})")
+            raise ValueError(
+                f'budget {self.budget} is below the probe and screen ({fixed} trials) '
+                f'plus min_repeats ({self.min_repeats})'
+            )
 
 
 def _shapers(swing, second_hz) -> List[Tuple[str, float, float]]:
     if swing is None:
         return []
-    out = [("zvd", swing[0], swing[1])]
+    out = [('zvd', swing[0], swing[1])]
     if second_hz is not None:
-        out.append(("zvd", float(second_hz), SECOND_MODE_DAMPING))
+        out.append(('zvd', float(second_hz), SECOND_MODE_DAMPING))
     return out
 
 
@@ -74,17 +77,17 @@ class ExtendedSearch:
         self.domain = Domain(c.velocities_mm_s, c.accelerations_mm_s2)
         self.hard = (max(c.velocities_mm_s), max(c.accelerations_mm_s2))
         self.stage = PROBE
-        self.trials: List[dict] = []          # every trial told: request, t_cy_s, stage
+        self.trials: List[dict] = []  # every trial told: request, t_cy_s, stage
         self.estimates: List[dict] = []
-        self.swing: Optional[Tuple[float, float]] = None      # (frequency_hz, damping_ratio)
+        self.swing: Optional[Tuple[float, float]] = None  # (frequency_hz, damping_ratio)
         self.screen: Dict[str, List[float]] = {}
-        self.family: List[Tuple[str, float, float]] = []      # chosen shapers ([] = plain)
-        self.family_name = "trapezoid"
+        self.family: List[Tuple[str, float, float]] = []  # chosen shapers ([] = plain)
+        self.family_name = 'trapezoid'
         self.optimizer = None
         self._queue: List[dict] = []
         self._pending: Optional[dict] = None
         self.best: Optional[dict] = None
-        self.stop_reason = ""
+        self.stop_reason = ''
 
     # -- the ask/tell loop -------------------------------------------------------------------
     @property
@@ -104,23 +107,23 @@ class ExtendedSearch:
     def tell(self, t_cy_s: Optional[float], ringing: Optional[dict] = None) -> None:
         req = self._pending
         if req is None:
-            raise RuntimeError("tell() without a pending ask()")
+            raise RuntimeError('tell() without a pending ask()')
         self._pending = None
         self._queue.pop(0)
         ok = t_cy_s is not None and math.isfinite(t_cy_s)
-        self.trials.append({**req, "t_cy_s": t_cy_s if ok else None})
-        if req["stage"] == PROBE and ringing is not None:
+        self.trials.append({**req, 't_cy_s': t_cy_s if ok else None})
+        if req['stage'] == PROBE and ringing is not None:
             self.estimates.append(dict(ringing))
-        if req["stage"] in (PROBE, SCREEN) and ok:
-            self.screen.setdefault(req["family"], []).append(float(t_cy_s))
-        if req["stage"] == SEARCH:
-            s = (req["velocity_mm_s"], req["acceleration_mm_s2"])
+        if req['stage'] in (PROBE, SCREEN) and ok:
+            self.screen.setdefault(req['family'], []).append(float(t_cy_s))
+        if req['stage'] == SEARCH:
+            s = (req['velocity_mm_s'], req['acceleration_mm_s2'])
             if ok:
                 self.optimizer.tell(s, float(t_cy_s))
             else:
-                self.optimizer.tell_failed(s, "trial failed")
-        if req["stage"] == REPEAT and ok:
-            self.best["t_cy_s"].append(float(t_cy_s))
+                self.optimizer.tell_failed(s, 'trial failed')
+        if req['stage'] == REPEAT and ok:
+            self.best['t_cy_s'].append(float(t_cy_s))
 
     @property
     def used(self) -> int:
@@ -128,34 +131,43 @@ class ExtendedSearch:
 
     # -- stages ---------------------------------------------------------------------------------
     def _request(self, stage, family, shapers, setting) -> dict:
-        return {"stage": stage, "family": family, "velocity_mm_s": float(setting[0]),
-                "acceleration_mm_s2": float(setting[1]), "shapers": list(shapers)}
+        return {
+            'stage': stage,
+            'family': family,
+            'velocity_mm_s': float(setting[0]),
+            'acceleration_mm_s2': float(setting[1]),
+            'shapers': list(shapers),
+        }
 
     def _advance(self) -> None:
         c = self.config
         if self.stage == PROBE and not self.trials:
-            self._queue = [self._request(PROBE, "trapezoid", [], self.hard)] * c.probe_trials
-            self.stage = PROBE + "-running"
-        elif self.stage == PROBE + "-running":
-            good = [e for e in self.estimates if e.get("ok")]
+            self._queue = [self._request(PROBE, 'trapezoid', [], self.hard)] * c.probe_trials
+            self.stage = PROBE + '-running'
+        elif self.stage == PROBE + '-running':
+            good = [e for e in self.estimates if e.get('ok')]
             if good:
-                self.swing = (float(np.median([e["frequency_hz"] for e in good])),
-                              float(np.median([e["damping_ratio"] for e in good])))
+                self.swing = (
+                    float(np.median([e['frequency_hz'] for e in good])),
+                    float(np.median([e['damping_ratio'] for e in good])),
+                )
             self.stage = SCREEN
             if self.swing is not None:
                 for second in (None,) + tuple(c.second_mode_hz):
-                    name = "swing" if second is None else f"swing+{second:g}Hz"
-                    self._queue += [self._request(SCREEN, name, _shapers(self.swing, second), self.hard)] \
-                        * c.screen_trials
+                    name = 'swing' if second is None else f'swing+{second:g}Hz'
+                    self._queue += [
+                        self._request(SCREEN, name, _shapers(self.swing, second), self.hard)
+                    ] * c.screen_trials
         elif self.stage == SCREEN:
             means = {k: float(np.mean(v)) for k, v in self.screen.items() if v}
-            self.family_name = min(means, key=means.get) if means else "trapezoid"
+            self.family_name = min(means, key=means.get) if means else 'trapezoid'
             second = None
-            if self.family_name.startswith("swing+"):
-                second = float(self.family_name[len("swing+"):-2])
-            self.family = [] if self.family_name == "trapezoid" else _shapers(self.swing, second)
-            self.optimizer = make_optimizer(c.method, self.domain, seed=c.seed,
-                                            max_trials=max(1, c.budget - self.used - 1))
+            if self.family_name.startswith('swing+'):
+                second = float(self.family_name[len('swing+') : -2])
+            self.family = [] if self.family_name == 'trapezoid' else _shapers(self.swing, second)
+            self.optimizer = make_optimizer(
+                c.method, self.domain, seed=c.seed, max_trials=max(1, c.budget - self.used - 1)
+            )
             self.stage = SEARCH
         elif self.stage == SEARCH:
             best = self.optimizer.best()
@@ -170,21 +182,34 @@ class ExtendedSearch:
                 return
             self._queue = [self._request(SEARCH, self.family_name, self.family, s)]
         elif self.stage == REPEAT:
-            self.stage, self.stop_reason = DONE, self.stop_reason or "recommendation replicated"
+            self.stage, self.stop_reason = DONE, self.stop_reason or 'recommendation replicated'
 
     def _recommend(self) -> None:
         c = self.config
         b = self.optimizer.best()
         if b is None:
-            self.stage, self.stop_reason = DONE, "no trial of the search gave a cycle time"
+            self.stage, self.stop_reason = DONE, 'no trial of the search gave a cycle time'
             return
         setting = (float(b.setting[0]), float(b.setting[1]))
-        own = [t["t_cy_s"] for t in self.trials if t["stage"] == SEARCH and t["t_cy_s"] is not None
-               and (t["velocity_mm_s"], t["acceleration_mm_s2"]) == setting]
-        self.best = {"velocity_mm_s": setting[0], "acceleration_mm_s2": setting[1], "family": self.family_name,
-                     "shapers": list(self.family), "t_cy_s": own}
-        self.stop_reason = (f"optimiser stopped ({self.optimizer.stop_reason})" if self.optimizer.done else
-                            f"budget: the {c.budget - self.used} trials left replicate the best")
+        own = [
+            t['t_cy_s']
+            for t in self.trials
+            if t['stage'] == SEARCH
+            and t['t_cy_s'] is not None
+            and (t['velocity_mm_s'], t['acceleration_mm_s2']) == setting
+        ]
+        self.best = {
+            'velocity_mm_s': setting[0],
+            'acceleration_mm_s2': setting[1],
+            'family': self.family_name,
+            'shapers': list(self.family),
+            't_cy_s': own,
+        }
+        self.stop_reason = (
+            f'optimiser stopped ({self.optimizer.stop_reason})'
+            if self.optimizer.done
+            else f'budget: the {c.budget - self.used} trials left replicate the best'
+        )
         more = max(0, min(c.min_repeats - len(own), c.budget - self.used))
         self._queue = [self._request(REPEAT, self.family_name, self.family, setting)] * more
         self.stage = REPEAT
@@ -192,12 +217,20 @@ class ExtendedSearch:
     def result(self) -> dict:
         """The recommendation: setting, family, its mean t_cy and count, and how it was found."""
         b = self.best or {}
-        t = b.get("t_cy_s", [])
-        return {"best_velocity_mm_s": b.get("velocity_mm_s"), "best_acceleration_mm_s2": b.get("acceleration_mm_s2"),
-                "best_family": b.get("family"), "best_shapers": b.get("shapers"),
-                "best_mean_t_cy_s": float(np.mean(t)) if t else None, "best_count": len(t),
-                "trials": self.used, "stop_reason": self.stop_reason,
-                "swing_estimate": None if self.swing is None else
-                {"frequency_hz": self.swing[0], "damping_ratio": self.swing[1]},
-                "screen_mean_t_cy_s": {k: float(np.mean(v)) for k, v in self.screen.items() if v},
-                "method": self.config.method, "seed": self.config.seed}
+        t = b.get('t_cy_s', [])
+        return {
+            'best_velocity_mm_s': b.get('velocity_mm_s'),
+            'best_acceleration_mm_s2': b.get('acceleration_mm_s2'),
+            'best_family': b.get('family'),
+            'best_shapers': b.get('shapers'),
+            'best_mean_t_cy_s': float(np.mean(t)) if t else None,
+            'best_count': len(t),
+            'trials': self.used,
+            'stop_reason': self.stop_reason,
+            'swing_estimate': None
+            if self.swing is None
+            else {'frequency_hz': self.swing[0], 'damping_ratio': self.swing[1]},
+            'screen_mean_t_cy_s': {k: float(np.mean(v)) for k, v in self.screen.items() if v},
+            'method': self.config.method,
+            'seed': self.config.seed,
+        }

@@ -5,14 +5,16 @@ trial, pauses and resumes, retries, the summary. Everything printed goes through
 the wording lives in one file; diagnostics for the ROS log go through the node's logger.
 Errors go to stderr, one line each, starting with `optimize:`.
 """
+
 from __future__ import annotations
 
 import sys
 
-from ..campaign.outcome import TrialRecordData, RunTrialAnswer, progress_line
 from softbo_common.status import RunTrialStatus, code_name
 
-NOT_SENT = 'not sent: '   # a pause this node decided on, before asking the driver
+from ..campaign.outcome import RunTrialAnswer, TrialRecordData, progress_line
+
+NOT_SENT = 'not sent: '  # a pause this node decided on, before asking the driver
 
 
 class Reporter:
@@ -27,56 +29,69 @@ class Reporter:
         print(f'optimize: {text}', file=self._err, flush=True)
 
     # ------------------------------------------------------------------ the campaign
-    def started(self, method, domain, seed, bag_dir, file_name, resumed_after: int,
-                campaign_id: str):
-        self.say(f'optimize: {method} over {domain!r}, seed {seed}; bag {bag_dir} '
-                 f'(file {file_name}), campaign {campaign_id}'
-                 + (f', resuming after trial {resumed_after}' if resumed_after else ''))
+    def started(
+        self, method, domain, seed, bag_dir, file_name, resumed_after: int, campaign_id: str
+    ):
+        self.say(
+            f'optimize: {method} over {domain!r}, seed {seed}; bag {bag_dir} '
+            f'(file {file_name}), campaign {campaign_id}'
+            + (f', resuming after trial {resumed_after}' if resumed_after else '')
+        )
 
     def completed_cut_file(self, name: str, kept: int):
-        self.say(f'optimize: {name} was cut short by a crash; completed it with its summary '
-                 f'({kept} messages, all kept)')
+        self.say(
+            f'optimize: {name} was cut short by a crash; completed it with its summary '
+            f'({kept} messages, all kept)'
+        )
 
     def trial(self, outcome: TrialRecordData):
         self.say(progress_line(outcome))
 
     def failed_attempt(self, n, attempt, trial_id, result: RunTrialAnswer, retries, retry_delay_s):
-        more = (f'; retrying in {retry_delay_s:g} s' if attempt <= retries else '; no retry left')
-        self.say(f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}'
-                 f'{more} (status {code_name(RunTrialStatus, result.status)})')
+        more = f'; retrying in {retry_delay_s:g} s' if attempt <= retries else '; no retry left'
+        self.say(
+            f'attempt {attempt} of trial n={n} (id {trial_id}) failed: {result.message}'
+            f'{more} (status {code_name(RunTrialStatus, result.status)})'
+        )
 
     def motion_time_mismatch(self, n, setting, model_s, driver_s):
-        self.say(f'optimize: warning: trial n={n} at v = {setting[0]:g} mm/s, a = {setting[1]:g} '
-                 f'mm/s^2 moved for {driver_s:.3f} s by the driver\'s path, but the optimiser '
-                 f'takes {model_s:.3f} s as known (options.path_d1_mm, options.path_d2_mm). Set '
-                 'them to the driver\'s d1_mm and d2_mm, or options.known_motion_time:=false; '
-                 'until then its model starts from a wrong motion time (it still learns).')
+        self.say(
+            f'optimize: warning: trial n={n} at v = {setting[0]:g} mm/s, a = {setting[1]:g} '
+            f"mm/s^2 moved for {driver_s:.3f} s by the driver's path, but the optimiser "
+            f'takes {model_s:.3f} s as known (options.path_d1_mm, options.path_d2_mm). Set '
+            "them to the driver's d1_mm and d2_mm, or options.known_motion_time:=false; "
+            'until then its model starts from a wrong motion time (it still learns).'
+        )
 
     def paused(self, n, result: RunTrialAnswer, pause_poll_s, max_pause_s, servers=1):
         # A busy driver is finishing a trial of its own (one a killed optimiser left behind):
         # nothing to do at the robot, unlike a stop. NOT_READY is also the camera's (not armed,
         # an untrusted publisher, a clock offset), so its hint cannot send people to the robot.
-        todo = {RunTrialStatus.BUSY: 'Waiting for it to finish that trial',
-                RunTrialStatus.PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)'}.get(
-            result.status, 'Fix what it names (the robot, the camera or the graph)')
+        todo = {
+            RunTrialStatus.BUSY: 'Waiting for it to finish that trial',
+            RunTrialStatus.PROTECTIVE_STOP: 'Clear it at the robot (release the protective stop)',
+        }.get(result.status, 'Fix what it names (the robot, the camera or the graph)')
         # "Nothing moved" only where it is known: a request two servers got may have moved
         # the robot of the one whose answer was not the first.
         if result.message.startswith(NOT_SENT):
             said, moved = result.message, 'Nothing was sent, so nothing moved.'
         elif servers > 1:
             said = f'the driver says "{result.message}"'
-            moved = (f'The driver that answered moved nothing, but {servers} nodes serve '
-                     'softbo/run_trial, so whether the robot moved is not known here.')
+            moved = (
+                f'The driver that answered moved nothing, but {servers} nodes serve '
+                'softbo/run_trial, so whether the robot moved is not known here.'
+            )
         else:
             said, moved = f'the driver says "{result.message}"', 'Nothing moved.'
-        self.say(f'campaign paused before trial n={n}: {said}. '
-                 f'{moved} {todo}; asking again every {pause_poll_s:g} s'
-                 + (f' for up to {max_pause_s:g} s' if max_pause_s else '')
-                 + f' (status {code_name(RunTrialStatus, result.status)}).')
+        self.say(
+            f'campaign paused before trial n={n}: {said}. '
+            f'{moved} {todo}; asking again every {pause_poll_s:g} s'
+            + (f' for up to {max_pause_s:g} s' if max_pause_s else '')
+            + f' (status {code_name(RunTrialStatus, result.status)}).'
+        )
 
     def resumed(self, n, paused_s):
-        self.say(f'campaign resumed: the driver accepted trial n={n} after {paused_s:.1f} s '
-                 'paused')
+        self.say(f'campaign resumed: the driver accepted trial n={n} after {paused_s:.1f} s paused')
 
     def parameter_changed(self, name, value):
         self.say(f'optimize: {name} set to {value!r}; applies from the next trial')
@@ -90,8 +105,7 @@ class Reporter:
 
     # ------------------------------------------------------------------ signals
     def stopping(self, signal_name):
-        self.say(f'optimize: {signal_name}: stopping after the current trial (again to abandon '
-                 'it)')
+        self.say(f'optimize: {signal_name}: stopping after the current trial (again to abandon it)')
 
     def abandoning(self, signal_name):
         self.say(f'optimize: {signal_name} again: abandoning the trial in progress')

@@ -14,38 +14,41 @@ and recorded; a second signal abandons the trial in progress (it is not recorded
 repeats the decision). Exit codes: 0 finished or stopped on request, 2 bad parameters, bag or
 output path, 3 driver not available, 1 anything else.
 """
+
 import sys
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
 from softbo_common import node_uniqueness
 from softbo_common.interfaces import OPTIMIZE_NODE
 from softbo_common.teardown import end_process
 
-from .session import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, run_campaign
 from .console import Reporter
 from .parameters import NodeParameters
-from .runtime import Spinner, StopFlags, install_signal_handlers
 from .recorder import Recorder
+from .runtime import Spinner, StopFlags, install_signal_handlers
+from .session import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, run_campaign
 from .trial_client import TrialClient
 
 
 class OptimizeNode(Node):
-
     def __init__(self, reporter: Reporter = None, **kwargs):
         # Every override is declared first, so that the node sees exactly what rcl merged
         # (parameters.py re-declares its own with descriptors and names the unknown).
-        super().__init__(OPTIMIZE_NODE, automatically_declare_parameters_from_overrides=True,
-                         **kwargs)
+        super().__init__(
+            OPTIMIZE_NODE, automatically_declare_parameters_from_overrides=True, **kwargs
+        )
         self.reporter = reporter or Reporter()
         self.flags = StopFlags()
         self.parameters = NodeParameters(self)
         group = ReentrantCallbackGroup()
         self.recorder = Recorder(self, group)
-        self.trials = TrialClient(self, group, self.parameters.live, self.flags.stop_requested,
-                                  self.flags.abort_requested)
+        self.trials = TrialClient(
+            self, group, self.parameters.live, self.flags.stop_requested, self.flags.abort_requested
+        )
         self.uniqueness = node_uniqueness.watch(self, 'optimize')
 
 
@@ -55,8 +58,10 @@ def main(args=None):
     reporter = Reporter()
     if any(a in ('-h', '--help') for a in args[1:]) and '--ros-args' not in args:
         reporter.say(__doc__.strip().replace('\n    ', '\n  '))
-        reporter.say('\nusage: optimize [--ros-args -p NAME:=VALUE ... | --params-file FILE]\n'
-                     'parameters: see config/optimize.yaml and docs/campaigns.md')
+        reporter.say(
+            '\nusage: optimize [--ros-args -p NAME:=VALUE ... | --params-file FILE]\n'
+            'parameters: see config/optimize.yaml and docs/campaigns.md'
+        )
         return EXIT_OK
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -66,7 +71,7 @@ def main(args=None):
         return end_process(None, EXIT_CONFIG, name='optimize')
     install_signal_handlers(node.flags, reporter)
     spinner = Spinner(node)
-    code = EXIT_FAILURE   # what the teardown exits with if the campaign does not return
+    code = EXIT_FAILURE  # what the teardown exits with if the campaign does not return
     try:
         code = run_campaign(node)
     except Exception as error:  # last resort: say what happened, keep the bag closed

@@ -14,6 +14,7 @@ event or energy frame only if it was published after this recording started.
 A write that fails (a full disk) raises RecordingFailed naming the file; what is flushed stays
 readable and resumable.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -24,14 +25,15 @@ import time
 from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image
+
 from softbo_common import interfaces as contract
 from softbo_msgs.msg import MotionEvent, Settled, TrialRecord, VibrationEnergy
 
-from ..bag import BagWriter, BagWriteError
+from ..bag import BagWriteError, BagWriter
 from ..bag import qos as bag_qos
-from . import recording_gate
-from ..campaign.loop import AbortCampaign
 from ..campaign.ids import CUSTOM_DATA_KEY, reservation_text
+from ..campaign.loop import AbortCampaign
+from . import recording_gate
 
 _TRIAL_TYPES = contract.message_field_types(TrialRecord)
 
@@ -51,8 +53,8 @@ def to_trial_record(o) -> TrialRecord:
 
 def new_bag_dir(bag_path: str) -> str:
     return bag_path or os.path.join(
-        'runs', datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ'),
-        'campaign')
+        'runs', datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ'), 'campaign'
+    )
 
 
 class Recorder:
@@ -61,24 +63,29 @@ class Recorder:
         self._group = callback_group
         self.writer = None
         self._topic_of = {}
-        self._subs = {}               # resolved topic -> (subscription, its QoS profile)
+        self._subs = {}  # resolved topic -> (subscription, its QoS profile)
         self._lock = threading.Lock()
-        self.session_ids = set()      # trial ids this session sent (for the Settled filter)
+        self.session_ids = set()  # trial ids this session sent (for the Settled filter)
         # Created at once, so that subscribers have matched by the first trial.
-        self.trials_pub = node.create_publisher(TrialRecord, contract.TRIALS_TOPIC,
-                                                contract.TRIALS_QOS.to_rclpy())
-        self.latest_pub = node.create_publisher(TrialRecord, contract.LATEST_TRIAL_TOPIC,
-                                                contract.LATEST_TRIAL_QOS.to_rclpy())
+        self.trials_pub = node.create_publisher(
+            TrialRecord, contract.TRIALS_TOPIC, contract.TRIALS_QOS.to_rclpy()
+        )
+        self.latest_pub = node.create_publisher(
+            TrialRecord, contract.LATEST_TRIAL_TOPIC, contract.LATEST_TRIAL_QOS.to_rclpy()
+        )
 
     # ------------------------------------------------------------------ the bag
     def open(self, bag_dir: str, previous=None, custom_data=None) -> str:
         """Create the bag (or its next file); BagWriteError says why not."""
         if previous is not None:
             reader = previous.reader
-            self.writer = BagWriter(reader.bag_dir, custom_data=reader.custom_data(),
-                                    previous_files=reader.file_stats(),
-                                    previous_topics=list(reader.topics().values()),
-                                    continuing=True)
+            self.writer = BagWriter(
+                reader.bag_dir,
+                custom_data=reader.custom_data(),
+                previous_files=reader.file_stats(),
+                previous_topics=list(reader.topics().values()),
+                continuing=True,
+            )
         else:
             self.writer = BagWriter(bag_dir, custom_data=custom_data)
         return self.writer.bag_dir
@@ -86,11 +93,12 @@ class Recorder:
     def start(self, record_images: bool, image_topic: str, image_qos: str):
         self._started_ns = time.time_ns()
         self.trials_topic = self.trials_pub.topic_name
-        self.writer.add_topic(self.trials_topic, 'softbo_msgs/msg/TrialRecord',
-                              [bag_qos.TRIALS])
-        topics = [(contract.MOTION_EVENT_TOPIC, MotionEvent, bag_qos.MOTION_EVENT),
-                  (contract.ENERGY_TOPIC, VibrationEnergy, bag_qos.ENERGY),
-                  (contract.SETTLED_TOPIC, Settled, bag_qos.SETTLED)]
+        self.writer.add_topic(self.trials_topic, 'softbo_msgs/msg/TrialRecord', [bag_qos.TRIALS])
+        topics = [
+            (contract.MOTION_EVENT_TOPIC, MotionEvent, bag_qos.MOTION_EVENT),
+            (contract.ENERGY_TOPIC, VibrationEnergy, bag_qos.ENERGY),
+            (contract.SETTLED_TOPIC, Settled, bag_qos.SETTLED),
+        ]
         if record_images:
             topics.append((image_topic, Image, bag_qos.IMAGE[image_qos]))
         for name, cls, q in topics:
@@ -101,29 +109,42 @@ class Recorder:
             topic = self._node.resolve_topic_name(name)
             self.writer.add_topic(topic, type_name, [q])
             self._topic_of[name] = topic
-            profile = contract.QosSpec(depth=q.depth, reliability=q.reliability,
-                                       durability=q.durability).to_rclpy()
-            self._subs[topic] = (self._node.create_subscription(
-                cls, name, self._recorder(name, cls, q), profile, raw=True,
-                callback_group=self._group), profile)
+            profile = contract.QosSpec(
+                depth=q.depth, reliability=q.reliability, durability=q.durability
+            ).to_rclpy()
+            self._subs[topic] = (
+                self._node.create_subscription(
+                    cls,
+                    name,
+                    self._recorder(name, cls, q),
+                    profile,
+                    raw=True,
+                    callback_group=self._group,
+                ),
+                profile,
+            )
 
     def not_ready(self) -> dict:
         """The recorded topics that would lose a trial's messages now (recording_gate.py)."""
         return recording_gate.not_ready(
-            self._subs, lambda topic: self._subs[topic][0].get_publisher_count(),
-            self._compatible_publishers)
+            self._subs,
+            lambda topic: self._subs[topic][0].get_publisher_count(),
+            self._compatible_publishers,
+        )
 
     def _compatible_publishers(self, topic: str) -> int:
         # An incompatible publisher (say best-effort against this reliable subscription) can
         # never match; rclpy already warns about it, and waiting for it would be waiting forever.
         profile = self._subs[topic][1]
-        return sum(1 for info in self._node.get_publishers_info_by_topic(topic)
-                   if qos_check_compatible(info.qos_profile, profile)[0]
-                   != QoSCompatibility.ERROR)
+        return sum(
+            1
+            for info in self._node.get_publishers_info_by_topic(topic)
+            if qos_check_compatible(info.qos_profile, profile)[0] != QoSCompatibility.ERROR
+        )
 
     def _recorder(self, name, cls, qos):
         settled = cls is Settled
-        durable = qos.durability == 'transient_local'   # hands a late subscriber its history
+        durable = qos.durability == 'transient_local'  # hands a late subscriber its history
 
         def on_message(data, info):
             writer = self.writer
@@ -135,10 +156,12 @@ class Recorder:
             if durable and publish_ns and publish_ns < self._started_ns:
                 return  # an earlier session's; the orphaned trial's frames sent since are kept
             try:
-                writer.write(self._topic_of[name], data, time.time_ns(),
-                             publish_time_ns=publish_ns or None)
+                writer.write(
+                    self._topic_of[name], data, time.time_ns(), publish_time_ns=publish_ns or None
+                )
             except (BagWriteError, OSError):
                 pass  # closed while a late message arrived, or a full disk: record() says so
+
         return on_message
 
     def _guarded(self, what, action):
@@ -146,14 +169,15 @@ class Recorder:
             return action()
         except (BagWriteError, OSError) as error:
             reason = getattr(error, 'strerror', None) or str(error)
-            raise RecordingFailed(f'cannot write {what} to {self.writer.path}: {reason}') \
-                from error
+            raise RecordingFailed(f'cannot write {what} to {self.writer.path}: {reason}') from error
 
     def reserve_ids(self, campaign_id: str, through: int):
         """Persist the trial-id reservation (campaign/ids.py) before those ids are used."""
+
         def action():
             self.writer.set_custom_data(CUSTOM_DATA_KEY, reservation_text(campaign_id, through))
             self.writer.flush()
+
         self._guarded('the trial-id reservation', action)
 
     def issued(self, ids):
@@ -169,6 +193,7 @@ class Recorder:
         def action():
             self.writer.write(self.trials_topic, data, outcome.stamp_ns)
             self.writer.flush()  # on disk (fsync) before the next trial
+
         self._guarded(f'trial n={outcome.n}', action)
         self.trials_pub.publish(msg)
         self.latest_pub.publish(msg)

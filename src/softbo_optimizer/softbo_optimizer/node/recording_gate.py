@@ -13,13 +13,14 @@ still missing at the deadline is named once, and later trials do not wait for it
 has been matched (a campaign against a driver whose camera is down is not slowed down on every
 pause poll). No rclpy here: `sources()` is the recorder's graph query.
 """
+
 from __future__ import annotations
 
 import time
 from typing import Callable, Dict, Iterable
 
-ABSENT = 'no publisher'          # nothing in the graph publishes it (yet)
-UNMATCHED = 'not matched yet'    # publishers in the graph this subscription has not matched
+ABSENT = 'no publisher'  # nothing in the graph publishes it (yet)
+UNMATCHED = 'not matched yet'  # publishers in the graph this subscription has not matched
 POLL_S = 0.05
 
 
@@ -34,9 +35,14 @@ class RecordingGate:
     warn(text) says which traces a trial may lack.
     """
 
-    def __init__(self, sources: Callable[[], Dict[str, str]], wait_s: Callable[[], float],
-                 sleep: Callable[[float], bool], warn: Callable[[str], None],
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        sources: Callable[[], Dict[str, str]],
+        wait_s: Callable[[], float],
+        sleep: Callable[[float], bool],
+        warn: Callable[[str], None],
+        clock: Callable[[], float] = time.monotonic,
+    ):
         self._sources = sources
         self._wait_s = wait_s
         self._sleep = sleep
@@ -64,13 +70,18 @@ class RecordingGate:
 
 def describe(pending: Dict[str, str], waited_s: float) -> str:
     parts = ', '.join(f'{topic} ({why})' for topic, why in sorted(pending.items()))
-    return (f'recording: after {waited_s:g} s, {parts}; the trial goes on, but the bag may lack '
-            'its traces there (its t_vib and t_cy come in the driver\'s answer). Later trials '
-            'do not wait for these topics again until their publishers match')
+    return (
+        f'recording: after {waited_s:g} s, {parts}; the trial goes on, but the bag may lack '
+        "its traces there (its t_vib and t_cy come in the driver's answer). Later trials "
+        'do not wait for these topics again until their publishers match'
+    )
 
 
-def not_ready(topics: Iterable[str], matched_count: Callable[[str], int],
-              compatible_publishers: Callable[[str], int]) -> Dict[str, str]:
+def not_ready(
+    topics: Iterable[str],
+    matched_count: Callable[[str], int],
+    compatible_publishers: Callable[[str], int],
+) -> Dict[str, str]:
     """{topic: ABSENT | UNMATCHED} from the two counts the graph gives for each topic."""
     missing = {}
     for topic in topics:

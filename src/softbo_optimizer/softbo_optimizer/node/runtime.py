@@ -6,6 +6,7 @@ progress (recorded), a second abandons that trial (not recorded; resume repeats 
 Callbacks (service answers, recorded topics) run on a MultiThreadedExecutor in a thread, the
 campaign loop in the main thread.
 """
+
 from __future__ import annotations
 
 import signal
@@ -29,6 +30,7 @@ def install_signal_handlers(flags: StopFlags, reporter):
         else:
             flags.stop_requested.set()
             reporter.stopping(name)
+
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 

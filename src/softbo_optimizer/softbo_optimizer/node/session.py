@@ -7,28 +7,30 @@ Exit codes: 0 finished or stopped on request, 2 bad parameters or bag or output 
 3 driver not available, 1 anything else (a full disk among them: the message names the file
 and says how to resume).
 """
+
 from __future__ import annotations
 
 import os
 import time
 
-from ..campaign import bag_contents as campaign_bag
+from softbo_common.status import RunTrialStatus
+
 from ..bag import BagWriteError
 from ..bag.repair import RepairError, complete_file
+from ..campaign import bag_contents as campaign_bag
+from ..campaign.ids import TrialIds, new_campaign_id
 from ..campaign.loop import Campaign
+from ..campaign.outcome import RunTrialAnswer
 from ..campaign.result import campaign_result
+from ..campaign.result_file import check_writable, result_path, save_atomically
 from .console import NOT_SENT
 from .parameters import ConfigError
 from .recorder import RecordingFailed, new_bag_dir
 from .recording_gate import RecordingGate, StoppedWaiting
-from ..campaign.result_file import check_writable, result_path, save_atomically
 from .trial_client import Aborted, DriverUnavailable
-from ..campaign.ids import TrialIds, new_campaign_id
-from ..campaign.outcome import RunTrialAnswer
-from softbo_common.status import RunTrialStatus
 
 EXIT_OK, EXIT_FAILURE, EXIT_CONFIG, EXIT_NO_DRIVER = 0, 1, 2, 3
-LATE_MESSAGES_S = 0.2    # the camera's energy trace of the last trial may still be arriving
+LATE_MESSAGES_S = 0.2  # the camera's energy trace of the last trial may still be arriving
 
 
 def check_bag_path(bag_dir: str, resume: bool) -> str:
@@ -40,10 +42,15 @@ def check_bag_path(bag_dir: str, resume: bool) -> str:
         return ''
     if os.path.exists(bag_dir):
         if not os.path.isdir(bag_dir) or os.listdir(bag_dir):
-            return (f'bag directory {bag_dir} already exists and is not empty; choose a new '
-                    'bag_path (bags are never overwritten)')
-        return '' if os.access(bag_dir, os.W_OK | os.X_OK) else (
-            f'cannot write into the bag directory {bag_dir} (read-only?)')
+            return (
+                f'bag directory {bag_dir} already exists and is not empty; choose a new '
+                'bag_path (bags are never overwritten)'
+            )
+        return (
+            ''
+            if os.access(bag_dir, os.W_OK | os.X_OK)
+            else (f'cannot write into the bag directory {bag_dir} (read-only?)')
+        )
     parent = os.path.dirname(bag_dir)
     while parent and not os.path.isdir(parent):
         parent = os.path.dirname(parent)
@@ -71,12 +78,16 @@ def _complete_cut_files(previous, path, node):
 def _prepare(node, cfg):
     """(optimizer, previous bag or None, first n, custom data, campaign id); ConfigError."""
     from ..core.methods import load_optimizer, make_optimizer
+
     method, domain = cfg['method'], cfg['domain']
     if not cfg['resume_bag']:
         campaign_id = new_campaign_id()
         optimizer = make_optimizer(method, domain, seed=cfg['seed'], **cfg['options'])
-        custom = {campaign_bag.CAMPAIGN_KEY: campaign_bag.describe(
-            method, cfg['seed'], cfg['options'], optimizer.state_dict(), campaign_id)}
+        custom = {
+            campaign_bag.CAMPAIGN_KEY: campaign_bag.describe(
+                method, cfg['seed'], cfg['options'], optimizer.state_dict(), campaign_id
+            )
+        }
         return optimizer, None, 1, custom, campaign_id
     try:
         previous = campaign_bag.read_campaign_bag(cfg['resume_bag'])
@@ -89,7 +100,8 @@ def _prepare(node, cfg):
         node.get_logger().warning(
             f'resume_bag was recorded with seed {recorded.get("seed")!r} and options '
             f'{recorded.get("options")!r}; continuing with the recorded ones (the configured '
-            f'seed {cfg["seed"]!r} and options {cfg["options"]!r} are ignored)')
+            f'seed {cfg["seed"]!r} and options {cfg["options"]!r} are ignored)'
+        )
     return optimizer, previous, len(previous.trials) + 1, None, previous.campaign_id
 
 
@@ -102,8 +114,7 @@ def run_campaign(node) -> int:
         text = str(error)
         reporter.error(text if text.startswith('cannot resume') else f'bad parameter: {text}')
         return EXIT_CONFIG
-    bag_dir = previous.reader.bag_dir if previous else os.path.abspath(
-        new_bag_dir(cfg['bag_path']))
+    bag_dir = previous.reader.bag_dir if previous else os.path.abspath(new_bag_dir(cfg['bag_path']))
     result_at = result_path(cfg['result_file'], bag_dir)
     problem = check_bag_path(bag_dir, resume=previous is not None) or check_writable(result_at)
     if problem:
@@ -128,37 +139,60 @@ def run_campaign(node) -> int:
         reporter.error(f'cannot write the bag: {error}')
         return EXIT_CONFIG
     recorder.start(cfg['record_images'], cfg['image_topic'], cfg['image_qos'])
-    reporter.started(cfg['method'], cfg['domain'], cfg['seed'] if previous is None
-                     else previous.description.get('seed'), bag_dir, recorder.writer.file_name,
-                     first_n - 1, campaign_id)
+    reporter.started(
+        cfg['method'],
+        cfg['domain'],
+        cfg['seed'] if previous is None else previous.description.get('seed'),
+        bag_dir,
+        recorder.writer.file_name,
+        first_n - 1,
+        campaign_id,
+    )
     if previous is not None and previous.trials:
         recorder.announce_latest(previous.trials[-1], previous.trials[-1]['log_time_ns'])
     if previous is None:
         ids = TrialIds(campaign_id, reserve=recorder.reserve_ids)
     else:
-        ids = TrialIds.resuming(campaign_id, previous.reserved_through, previous.trial_ids,
-                                reserve=recorder.reserve_ids)
+        ids = TrialIds.resuming(
+            campaign_id, previous.reserved_through, previous.trial_ids, reserve=recorder.reserve_ids
+        )
     live = node.parameters.live()
     gate = RecordingGate(
-        recorder.not_ready, lambda: node.parameters.live()['recording_wait_s'],
+        recorder.not_ready,
+        lambda: node.parameters.live()['recording_wait_s'],
         sleep=lambda s: node.flags.abort_requested.wait(s) or node.flags.stop_requested.is_set(),
-        warn=node.get_logger().warning)
+        warn=node.get_logger().warning,
+    )
     campaign = Campaign(
-        optimizer, _recorded(gate, _one_of_each(node, node.trials.run)),
+        optimizer,
+        _recorded(gate, _one_of_each(node, node.trials.run)),
         _announcing(recorder.record, reporter),
-        method=cfg['method'], campaign_id=campaign_id, trial_ids=recorder.issued(ids),
-        first_n=first_n, max_trials=live['max_trials'], max_time_s=live['max_time_s'],
-        retries=live['retries'], retry_delay_s=live['retry_delay_s'],
-        pause_poll_s=live['pause_poll_s'], max_pause_s=live['max_pause_s'],
-        sleep=node.flags.abort_requested.wait, should_stop=node.flags.stop_requested.is_set,
-        on_pause=lambda n, r: reporter.paused(n, r, campaign.pause_poll_s, campaign.max_pause_s,
-                                              node.count_services(node.trials.client.srv_name)),
+        method=cfg['method'],
+        campaign_id=campaign_id,
+        trial_ids=recorder.issued(ids),
+        first_n=first_n,
+        max_trials=live['max_trials'],
+        max_time_s=live['max_time_s'],
+        retries=live['retries'],
+        retry_delay_s=live['retry_delay_s'],
+        pause_poll_s=live['pause_poll_s'],
+        max_pause_s=live['max_pause_s'],
+        sleep=node.flags.abort_requested.wait,
+        should_stop=node.flags.stop_requested.is_set,
+        on_pause=lambda n, r: reporter.paused(
+            n,
+            r,
+            campaign.pause_poll_s,
+            campaign.max_pause_s,
+            node.count_services(node.trials.client.srv_name),
+        ),
         on_resume=reporter.resumed,
         on_motion_time_mismatch=reporter.motion_time_mismatch,
         on_failed_attempt=lambda n, k, i, r: reporter.failed_attempt(
-            n, k, i, r, campaign.retries, campaign.retry_delay_s))
-    node.parameters.on_live_change(lambda name, value: _apply_live(campaign, reporter, name,
-                                                                   value))
+            n, k, i, r, campaign.retries, campaign.retry_delay_s
+        ),
+    )
+    node.parameters.on_live_change(lambda name, value: _apply_live(campaign, reporter, name, value))
     code = EXIT_OK
     try:
         campaign.run()
@@ -171,10 +205,12 @@ def run_campaign(node) -> int:
         code = EXIT_NO_DRIVER
     except RecordingFailed as error:
         stop_reason = f'recording failed: {error}'
-        reporter.error(f'{error}. Trials 1..{campaign.n} are safe in the bag (trial '
-                       f'{campaign.n + 1} is kept if its record reached the disk); free space, then '
-                       'resume the campaign with: ros2 run softbo_optimizer optimize --ros-args '
-                       f'-p resume_bag:={bag_dir}')
+        reporter.error(
+            f'{error}. Trials 1..{campaign.n} are safe in the bag (trial '
+            f'{campaign.n + 1} is kept if its record reached the disk); free space, then '
+            'resume the campaign with: ros2 run softbo_optimizer optimize --ros-args '
+            f'-p resume_bag:={bag_dir}'
+        )
         code = EXIT_FAILURE
     finally:
         time.sleep(LATE_MESSAGES_S)
@@ -184,8 +220,12 @@ def run_campaign(node) -> int:
 
     result = campaign_result(optimizer, cfg['method'], stop_reason, trials=campaign.n)
     data = result.to_dict()
-    data.update(bag=bag_dir, campaign_id=campaign_id, domain=cfg['domain'].to_dict(),
-                seed=cfg['seed'] if previous is None else previous.description.get('seed'))
+    data.update(
+        bag=bag_dir,
+        campaign_id=campaign_id,
+        domain=cfg['domain'].to_dict(),
+        seed=cfg['seed'] if previous is None else previous.description.get('seed'),
+    )
     reporter.summary(result.summary_lines())
     try:
         save_atomically(result_at, data)
@@ -198,38 +238,51 @@ def run_campaign(node) -> int:
 
 def _recorded(gate, run_trial):
     """run_trial, once the bag will hear the trial's motion events, energy and Settled."""
+
     def run_when_recorded(trial_id, setting):
         try:
             gate.wait()
         except StoppedWaiting as stopped:
             raise Aborted(str(stopped)) from None
         return run_trial(trial_id, setting)
+
     return run_when_recorded
 
 
 def _one_of_each(node, run_trial):
     """run_trial, while this is the only optimize node and one node serves RunTrial (a
     request two drivers get may move two robots); else a pause that sent nothing."""
+
     def run_if_alone(trial_id, setting):
         servers = node.count_services(node.trials.client.srv_name)
         why = node.uniqueness.after_discovery(node.flags.abort_requested.wait) or (
             f'{servers} nodes serve {node.trials.client.srv_name} (two drivers in one graph?)'
-            if servers > 1 else '')
+            if servers > 1
+            else ''
+        )
         if why:
             return RunTrialAnswer(RunTrialStatus.NOT_READY, f'{NOT_SENT}{why}', moved=False)
         return run_trial(trial_id, setting)
+
     return run_if_alone
 
 
 def _announcing(record, reporter):
     def record_and_print(outcome):
-        record(outcome)             # on disk before it is printed
+        record(outcome)  # on disk before it is printed
         reporter.trial(outcome)
+
     return record_and_print
 
 
 def _apply_live(campaign, reporter, name, value):
-    if name in ('max_trials', 'max_time_s', 'retries', 'retry_delay_s', 'pause_poll_s',
-                'max_pause_s'):   # the others (timeouts, recording_wait_s) are read when used
+    if name in (
+        'max_trials',
+        'max_time_s',
+        'retries',
+        'retry_delay_s',
+        'pause_poll_s',
+        'max_pause_s',
+    ):  # the others (timeouts, recording_wait_s) are read when used
         campaign.update(**{name: value})
     reporter.parameter_changed(name, value)

@@ -10,6 +10,7 @@ restarted (its motion-event publisher is back under a new endpoint gid). A lost 
 ABORTED with moved = True: the robot may have moved (campaign/outcome.py). The answer itself is
 taken as the driver typed it: `status`, `moved` and the times; `message` only for people.
 """
+
 from __future__ import annotations
 
 import threading
@@ -23,7 +24,7 @@ from softbo_msgs.srv import RunTrial
 from ..campaign.loop import AbortCampaign
 from ..campaign.outcome import RunTrialAnswer
 
-POLL_S = 0.1         # how often a wait looks at the stop signals, s
+POLL_S = 0.1  # how often a wait looks at the stop signals, s
 GRAPH_CHECK_S = 1.0  # how often it looks at the ROS graph, s
 
 
@@ -38,14 +39,19 @@ class Aborted(AbortCampaign):
 class TrialClient:
     """settings() -> the live values of service_wait_s, trial_timeout_s, driver_lost_s."""
 
-    def __init__(self, node, callback_group, settings, stop_requested: threading.Event,
-                 abort_requested: threading.Event):
+    def __init__(
+        self,
+        node,
+        callback_group,
+        settings,
+        stop_requested: threading.Event,
+        abort_requested: threading.Event,
+    ):
         self._node = node
         self._settings = settings
         self._stop = stop_requested
         self._abort = abort_requested
-        self.client = node.create_client(RunTrial, RUN_TRIAL_SERVICE,
-                                         callback_group=callback_group)
+        self.client = node.create_client(RunTrial, RUN_TRIAL_SERVICE, callback_group=callback_group)
 
     def wait_for_driver(self, timeout_s: float = None):
         timeout_s = self._settings()['service_wait_s'] if timeout_s is None else timeout_s
@@ -56,16 +62,21 @@ class TrialClient:
             if self.client.wait_for_service(timeout_sec=0.2):
                 return
         raise DriverUnavailable(
-            f'the driver\'s service {self.client.srv_name} did not appear within {timeout_s:g} s '
-            '(is the driver running, in the same ROS_DOMAIN_ID and namespace?)')
+            f"the driver's service {self.client.srv_name} did not appear within {timeout_s:g} s "
+            '(is the driver running, in the same ROS_DOMAIN_ID and namespace?)'
+        )
 
     def run(self, trial_id: int, setting) -> RunTrialAnswer:
         if not self.client.service_is_ready():
             self.wait_for_driver()  # DriverUnavailable ends the campaign
         drivers_before = self._drivers()
-        future = self.client.call_async(RunTrial.Request(
-            trial_id=int(trial_id), velocity_mm_s=float(setting[0]),
-            acceleration_mm_s2=float(setting[1])))
+        future = self.client.call_async(
+            RunTrial.Request(
+                trial_id=int(trial_id),
+                velocity_mm_s=float(setting[0]),
+                acceleration_mm_s2=float(setting[1]),
+            )
+        )
         try:
             lost = self._wait(future, trial_id, drivers_before)
         except Aborted:
@@ -76,8 +87,9 @@ class TrialClient:
             return RunTrialAnswer(RunTrialStatus.ABORTED, lost, moved=True)
         response = future.result()
         if response is None:
-            return RunTrialAnswer(RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)',
-                                  moved=True)
+            return RunTrialAnswer(
+                RunTrialStatus.INTERNAL, 'RunTrial call failed (no response)', moved=True
+            )
         return from_response(response)
 
     def _wait(self, future, trial_id: int, drivers_before) -> str:
@@ -100,10 +112,14 @@ class TrialClient:
             no_server_since = None if self.client.service_is_ready() else no_server_since or now
             who = restarted(drivers_before, self._drivers())
             if who:
-                return f'the driver node {who} restarted during trial {trial_id}: its answer is lost'
+                return (
+                    f'the driver node {who} restarted during trial {trial_id}: its answer is lost'
+                )
             if no_server_since and now - no_server_since >= self._settings()['driver_lost_s']:
-                return (f'the driver\'s RunTrial server went away during trial {trial_id}: its '
-                        'answer is lost')
+                return (
+                    f"the driver's RunTrial server went away during trial {trial_id}: its "
+                    'answer is lost'
+                )
         return ''
 
     def _drivers(self) -> Dict[str, Set[bytes]]:
@@ -111,7 +127,8 @@ class TrialClient:
         out: Dict[str, Set[bytes]] = {}
         try:
             infos = self._node.get_publishers_info_by_topic(
-                self._node.resolve_topic_name(MOTION_EVENT_TOPIC))
+                self._node.resolve_topic_name(MOTION_EVENT_TOPIC)
+            )
         except Exception:  # the graph is advisory here; never fail a trial because of it
             return out
         for info in infos:
@@ -142,9 +159,17 @@ def from_response(response) -> RunTrialAnswer:
     status = int(response.status)
     message = response.message
     if (status == RunTrialStatus.OK) != bool(response.success):
-        message = (f'the driver answered status {status} with success={response.success} '
-                   f'(a driver older than the status contract?): {message}')
+        message = (
+            f'the driver answered status {status} with success={response.success} '
+            f'(a driver older than the status contract?): {message}'
+        )
         status = RunTrialStatus.INTERNAL
-    return RunTrialAnswer(status, message, t_op_s=response.t_op_s,
-                          t_op_measured_s=response.t_op_measured_s, t_vib_s=response.t_vib_s,
-                          t_cy_s=response.t_cy_s, moved=bool(response.moved))
+    return RunTrialAnswer(
+        status,
+        message,
+        t_op_s=response.t_op_s,
+        t_op_measured_s=response.t_op_measured_s,
+        t_vib_s=response.t_vib_s,
+        t_cy_s=response.t_cy_s,
+        moved=bool(response.moved),
+    )

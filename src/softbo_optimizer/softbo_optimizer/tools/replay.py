@@ -16,36 +16,56 @@ Prints the verdict; exits 0 when every decision matches, 1 at the first mismatch
 
 Exit codes: 0 ok, 1 mismatch (offline), 2 bad input (no bag, foreign bag, bad option).
 """
+
 import argparse
 import json
 import math
 import sys
 import time
 
+from softbo_common.status import RecordStatus
+
 from ..bag.reader import BagReader, BagReadError
 from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
-from softbo_common.status import RecordStatus
 
 EXIT_OK, EXIT_MISMATCH, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def parse_args(argv):
     p = argparse.ArgumentParser(
-        prog='replay', description='Play a softbo (or any rosbag2 MCAP) bag back onto the ROS '
-        'graph with its original timing, or re-run its campaign offline (--offline).')
+        prog='replay',
+        description='Play a softbo (or any rosbag2 MCAP) bag back onto the ROS '
+        'graph with its original timing, or re-run its campaign offline (--offline).',
+    )
     p.add_argument('bag', help='bag directory (or one .mcap file)')
     p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (> 0)')
-    p.add_argument('--topics', nargs='+', metavar='TOPIC',
-                   help='play only these topics (recorded names; the leading / is optional)')
+    p.add_argument(
+        '--topics',
+        nargs='+',
+        metavar='TOPIC',
+        help='play only these topics (recorded names; the leading / is optional)',
+    )
     p.add_argument('--loop', action='store_true', help='play again and again until Ctrl-C')
-    p.add_argument('--delay-s', type=float, default=1.0,
-                   help='wait this long after creating the publishers, for discovery (s)')
-    p.add_argument('--wait-for-subscribers', type=float, metavar='TIMEOUT_S', default=0.0,
-                   help='before playing, wait up to TIMEOUT_S for every played topic to have a '
-                   'subscriber (so none misses the first messages)')
-    p.add_argument('--offline', action='store_true',
-                   help='re-run the optimiser against the recorded results and check every '
-                   'decision matches the recording')
+    p.add_argument(
+        '--delay-s',
+        type=float,
+        default=1.0,
+        help='wait this long after creating the publishers, for discovery (s)',
+    )
+    p.add_argument(
+        '--wait-for-subscribers',
+        type=float,
+        metavar='TIMEOUT_S',
+        default=0.0,
+        help='before playing, wait up to TIMEOUT_S for every played topic to have a '
+        'subscriber (so none misses the first messages)',
+    )
+    p.add_argument(
+        '--offline',
+        action='store_true',
+        help='re-run the optimiser against the recorded results and check every '
+        'decision matches the recording',
+    )
     args = p.parse_args(argv)
     if not (math.isfinite(args.rate) and args.rate > 0):
         p.error(f'--rate must be a number > 0, got {args.rate}')
@@ -57,6 +77,7 @@ def parse_args(argv):
 # ---------------------------------------------------------------------------- offline
 def offline_check(path: str, out=sys.stdout) -> int:
     from ..core.methods import load_optimizer
+
     try:
         bag = read_campaign_bag(path)
     except CampaignBagError as error:
@@ -74,41 +95,65 @@ def offline_check(path: str, out=sys.stdout) -> int:
         n = t['n']
         recorded = (t['velocity_mm_s'], t['acceleration_mm_s2'])
         if opt.done:
-            print(f'MISMATCH at trial {n}: the re-run optimiser had stopped '
-                  f'({opt.stop_reason}) but the campaign recorded v={recorded[0]:g} mm/s, '
-                  f'a={recorded[1]:g} mm/s^2', file=out)
+            print(
+                f'MISMATCH at trial {n}: the re-run optimiser had stopped '
+                f'({opt.stop_reason}) but the campaign recorded v={recorded[0]:g} mm/s, '
+                f'a={recorded[1]:g} mm/s^2',
+                file=out,
+            )
             return EXIT_MISMATCH
         chosen = opt.ask()
-        if not (math.isclose(chosen[0], recorded[0], abs_tol=1e-9)
-                and math.isclose(chosen[1], recorded[1], abs_tol=1e-9)):
-            print(f'MISMATCH at trial {n}: recorded v={recorded[0]:g} mm/s, '
-                  f'a={recorded[1]:g} mm/s^2; the re-run chose v={chosen[0]:g} mm/s, '
-                  f'a={chosen[1]:g} mm/s^2', file=out)
+        if not (
+            math.isclose(chosen[0], recorded[0], abs_tol=1e-9)
+            and math.isclose(chosen[1], recorded[1], abs_tol=1e-9)
+        ):
+            print(
+                f'MISMATCH at trial {n}: recorded v={recorded[0]:g} mm/s, '
+                f'a={recorded[1]:g} mm/s^2; the re-run chose v={chosen[0]:g} mm/s, '
+                f'a={chosen[1]:g} mm/s^2',
+                file=out,
+            )
             return EXIT_MISMATCH
         value = opt.last_decision.get('acquisition_value', math.nan)
         if not _same_float(value, t['acquisition_value']):
-            print(f'MISMATCH at trial {n}: same setting, but acquisition value '
-                  f'{value!r} != recorded {t["acquisition_value"]!r}', file=out)
+            print(
+                f'MISMATCH at trial {n}: same setting, but acquisition value '
+                f'{value!r} != recorded {t["acquisition_value"]!r}',
+                file=out,
+            )
             return EXIT_MISMATCH
         if t['status'] == RecordStatus.OK:
             opt.tell(chosen, t['t_cy_s'])
         else:
             opt.tell_failed(chosen, t['reason'])
         if bool(opt.done) != bool(t['done']):
-            print(f'MISMATCH at trial {n}: the recording says the stopping rule '
-                  f'{"fired" if t["done"] else "did not fire"}, the re-run says '
-                  f'{"it did" if opt.done else "it did not"}', file=out)
+            print(
+                f'MISMATCH at trial {n}: the recording says the stopping rule '
+                f'{"fired" if t["done"] else "did not fire"}, the re-run says '
+                f'{"it did" if opt.done else "it did not"}',
+                file=out,
+            )
             return EXIT_MISMATCH
         state = json.loads(t['optimizer_state_json'])
         if state.get('observations') != opt.state_dict().get('observations'):
-            print(f'MISMATCH at trial {n}: the recorded optimiser state holds other '
-                  'observations than the re-run', file=out)
+            print(
+                f'MISMATCH at trial {n}: the recorded optimiser state holds other '
+                'observations than the re-run',
+                file=out,
+            )
             return EXIT_MISMATCH
     best = opt.best()
-    print(f'reproducible: all {len(bag.trials)} decisions of the {bag.method} campaign in '
-          f'{path} match the recording' + (
-              f'; s_opt v={best.setting[0]:g} mm/s, a={best.setting[1]:g} mm/s^2, mean '
-              f'{best.mean_s:.3f} s' if best else ''), file=out)
+    print(
+        f'reproducible: all {len(bag.trials)} decisions of the {bag.method} campaign in '
+        f'{path} match the recording'
+        + (
+            f'; s_opt v={best.setting[0]:g} mm/s, a={best.setting[1]:g} mm/s^2, mean '
+            f'{best.mean_s:.3f} s'
+            if best
+            else ''
+        ),
+        file=out,
+    )
     return EXIT_OK
 
 
@@ -122,6 +167,7 @@ def _same_float(a, b) -> bool:
 # ---------------------------------------------------------------------------- online
 def _message_class(type_name: str):
     import importlib
+
     package, namespace, name = type_name.split('/')
     return getattr(importlib.import_module(f'{package}.{namespace}'), name)
 
@@ -137,8 +183,10 @@ def play(args) -> int:
         wanted = {'/' + t.lstrip('/') for t in args.topics}
         unknown = sorted(wanted - {'/' + n.lstrip('/') for n in topics})
         if unknown:
-            print(f'replay: topic(s) {unknown} are not in {args.bag}; it has '
-                  f'{sorted(topics)}', file=sys.stderr)
+            print(
+                f'replay: topic(s) {unknown} are not in {args.bag}; it has {sorted(topics)}',
+                file=sys.stderr,
+            )
             return EXIT_BAD_INPUT
         topics = {n: t for n, t in topics.items() if '/' + n.lstrip('/') in wanted}
     messages = sorted(reader.messages(list(topics)), key=lambda m: m.log_time_ns)
@@ -150,14 +198,16 @@ def play(args) -> int:
         try:
             classes[name] = _message_class(t.type)
         except (ImportError, AttributeError, ValueError):
-            print(f'replay: message type {t.type} of {name} is not installed here',
-                  file=sys.stderr)
+            print(f'replay: message type {t.type} of {name} is not installed here', file=sys.stderr)
             return EXIT_BAD_INPUT
 
     import rclpy
     from rclpy.node import Node
+
     from softbo_common.teardown import end_process
+
     from ..bag.qos import Qos
+
     rclpy.init()
     node = Node('softbo_replay')
     pubs = {}
@@ -165,19 +215,26 @@ def play(args) -> int:
         q = t.offered_qos_profiles[0] if t.offered_qos_profiles else Qos()
         pubs[name] = node.create_publisher(classes[name], '/' + name.lstrip('/'), to_ros_qos(q))
     span_s = (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
-    print(f'replay: {len(messages)} messages on {len(pubs)} topics, {span_s:.3f} s recorded, '
-          f'at rate {args.rate:g}', flush=True)
+    print(
+        f'replay: {len(messages)} messages on {len(pubs)} topics, {span_s:.3f} s recorded, '
+        f'at rate {args.rate:g}',
+        flush=True,
+    )
     code = EXIT_OK
     try:
         if args.wait_for_subscribers > 0:
             deadline = time.monotonic() + args.wait_for_subscribers
             while time.monotonic() < deadline and any(
-                    p.get_subscription_count() == 0 for p in pubs.values()):
+                p.get_subscription_count() == 0 for p in pubs.values()
+            ):
                 time.sleep(0.05)
             missing = sorted(n for n, p in pubs.items() if p.get_subscription_count() == 0)
             if missing:
-                print(f'replay: no subscriber on {missing} after '
-                      f'{args.wait_for_subscribers:g} s; playing anyway', flush=True)
+                print(
+                    f'replay: no subscriber on {missing} after '
+                    f'{args.wait_for_subscribers:g} s; playing anyway',
+                    flush=True,
+                )
         time.sleep(args.delay_s)
         while True:
             start_wall = time.monotonic()
@@ -210,15 +267,22 @@ def main(argv=None) -> int:
 def to_ros_qos(q):
     """The rclpy profile of a recorded (rosbag2) QoS, keep_all included."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
     return QoSProfile(
         history=HistoryPolicy.KEEP_ALL if q.history == 'keep_all' else HistoryPolicy.KEEP_LAST,
         depth=max(1, q.depth),
-        reliability=(ReliabilityPolicy.BEST_EFFORT if q.reliability == 'best_effort'
-                     else ReliabilityPolicy.RELIABLE),
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if q.durability == 'transient_local'
-                    else DurabilityPolicy.VOLATILE))
+        reliability=(
+            ReliabilityPolicy.BEST_EFFORT
+            if q.reliability == 'best_effort'
+            else ReliabilityPolicy.RELIABLE
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL
+            if q.durability == 'transient_local'
+            else DurabilityPolicy.VOLATILE
+        ),
+    )
 
 
 if __name__ == '__main__':
     sys.exit(main())
-

@@ -13,6 +13,7 @@ For methods without a GP of their own (grid search, PSO, ...) the surface is the
 (the proposed method's defaults) fitted to the campaign's trials, and the figure says so.
 Exit codes: 0 ok, 2 bad input (no bag, foreign bag, bad option).
 """
+
 import argparse
 import json
 import math
@@ -21,35 +22,50 @@ import sys
 from collections import defaultdict
 
 from softbo_common.interfaces import ENERGY_TOPIC, SETTLED_TOPIC
-
-from ..campaign.result import cycles_per_day
-from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
 from softbo_common.status import RecordStatus
+
+from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
+from ..campaign.result import cycles_per_day
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
 def parse_args(argv):
-    p = argparse.ArgumentParser(prog='report', description='PNG figures (GP mean, cycle times, '
-                                'E_t traces) and a Markdown summary of a softbo campaign bag.')
+    p = argparse.ArgumentParser(
+        prog='report',
+        description='PNG figures (GP mean, cycle times, '
+        'E_t traces) and a Markdown summary of a softbo campaign bag.',
+    )
     p.add_argument('bag', help='campaign bag directory (or one .mcap file)')
     p.add_argument('--out', help='output directory (default: <bag>_report beside the bag)')
-    p.add_argument('--trials', nargs='+', type=int, metavar='N',
-                   help='trial numbers n whose E_t trace to plot (default: first, best, last)')
+    p.add_argument(
+        '--trials',
+        nargs='+',
+        type=int,
+        metavar='N',
+        help='trial numbers n whose E_t trace to plot (default: first, best, last)',
+    )
     return p.parse_args(argv)
 
 
 def _posterior(bag, opt):
     """(mean_s, std_s, label) over opt.domain.settings."""
     import numpy as np
+
     if hasattr(opt, 'posterior'):
         mean, std = opt.posterior()
         return np.asarray(mean), np.asarray(std), f'GP posterior of the {bag.method} method'
     from ..core.gp import GridGP
     from ..core.methods import default_options
+
     o = default_options('proposed')
-    gp = GridGP(opt.domain.scaled(), gamma=o['gamma'], noise_var=o['noise_var'],
-                kernel_form=o['kernel_form'], prior_mean=o['prior_mean'])
+    gp = GridGP(
+        opt.domain.scaled(),
+        gamma=o['gamma'],
+        noise_var=o['noise_var'],
+        kernel_form=o['kernel_form'],
+        prior_mean=o['prior_mean'],
+    )
     counts = opt.counts()
     sums = np.nan_to_num(opt.means()) * counts
     mean, std = gp.posterior(counts, sums)
@@ -58,16 +74,17 @@ def _posterior(bag, opt):
 
 def figure_gp_mean(bag, opt, path):
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     domain = opt.domain
     mean, _std, label = _posterior(bag, opt)
     nv, na = domain.shape
     grid = mean.reshape(nv, na)
     v, a = domain.velocities_mm_s, domain.accelerations_mm_s2
     fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
-    im = ax.imshow(grid.T, origin='lower', aspect='auto', cmap='viridis',
-                   extent=_extent(v, a))
+    im = ax.imshow(grid.T, origin='lower', aspect='auto', cmap='viridis', extent=_extent(v, a))
     fig.colorbar(im, ax=ax, label='posterior mean of t_cy (s)')
     counts = opt.counts()
     best = opt.best()
@@ -75,12 +92,23 @@ def figure_gp_mean(bag, opt, path):
         if c:
             s = domain.setting(i)
             ax.plot(s[0], s[1], 'o', ms=4 + 1.5 * math.sqrt(c), mfc='none', mec='white')
-            ax.annotate(str(int(c)), (s[0], s[1]), textcoords='offset points', xytext=(5, 4),
-                        color='white', fontsize=7)
+            ax.annotate(
+                str(int(c)),
+                (s[0], s[1]),
+                textcoords='offset points',
+                xytext=(5, 4),
+                color='white',
+                fontsize=7,
+            )
     if best is not None:
-        ax.plot(best.setting[0], best.setting[1], '*', ms=14, color='red',
-                label=f's_opt ({best.setting[0]:g}, {best.setting[1]:g}), '
-                f'{best.mean_s:.2f} s')
+        ax.plot(
+            best.setting[0],
+            best.setting[1],
+            '*',
+            ms=14,
+            color='red',
+            label=f's_opt ({best.setting[0]:g}, {best.setting[1]:g}), {best.mean_s:.2f} s',
+        )
         ax.legend(loc='upper left', fontsize=8)
     ax.set_xlabel('velocity (mm/s)')
     ax.set_ylabel('acceleration (mm/s$^2$)')
@@ -98,19 +126,30 @@ def _extent(v, a):
 
 def figure_cycle_times(bag, path):
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     trials = bag.trials
     fig, ax = plt.subplots(figsize=(7.5, 4.0), dpi=120)
     ok = [t for t in trials if t['status'] == RecordStatus.OK]
     ax.plot([t['n'] for t in ok], [t['t_cy_s'] for t in ok], 'o', ms=4, label='t_cy of trial n')
     failed = [t for t in trials if t['status'] != 0]
     if failed:
-        ax.plot([t['n'] for t in failed], [min(t2['t_cy_s'] for t2 in ok) if ok else 0
-                                           for t in failed], 'x', color='red',
-                label='failed trial (no t_cy)')
-    ax.step([t['n'] for t in trials], [t['best_mean_t_cy_s'] for t in trials], where='post',
-            color='black', label='mean of J(s_opt) after trial n')
+        ax.plot(
+            [t['n'] for t in failed],
+            [min(t2['t_cy_s'] for t2 in ok) if ok else 0 for t in failed],
+            'x',
+            color='red',
+            label='failed trial (no t_cy)',
+        )
+    ax.step(
+        [t['n'] for t in trials],
+        [t['best_mean_t_cy_s'] for t in trials],
+        where='post',
+        color='black',
+        label='mean of J(s_opt) after trial n',
+    )
     ax.set_xlabel('trial n')
     ax.set_ylabel('cycle time (s)')
     ax.set_title(f'{bag.method}: {len(trials)} trials', fontsize=9)
@@ -155,8 +194,10 @@ def chosen_trials(bag, wanted):
 
 def figure_energy(bag, trials, path):
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     traces, settled = energy_traces(bag)
     fig, ax = plt.subplots(figsize=(7.5, 4.0), dpi=120)
     plotted = 0
@@ -165,8 +206,14 @@ def figure_energy(bag, trials, path):
         xs, ys = traces.get(t['trial_id'], ([], []))
         if not xs:
             continue
-        line, = ax.plot(xs, ys, '-', lw=1, label=f"n={t['n']} ({t['velocity_mm_s']:g}, "
-                        f"{t['acceleration_mm_s2']:g}), t_vib={t['t_vib_s']:.2f} s")
+        (line,) = ax.plot(
+            xs,
+            ys,
+            '-',
+            lw=1,
+            label=f'n={t["n"]} ({t["velocity_mm_s"]:g}, '
+            f'{t["acceleration_mm_s2"]:g}), t_vib={t["t_vib_s"]:.2f} s',
+        )
         s = settled.get(t['trial_id'])
         if s is not None and math.isfinite(s.t_vib_s):
             ax.axvline(s.t_vib_s, color=line.get_color(), ls=':', lw=1)
@@ -176,8 +223,14 @@ def figure_energy(bag, trials, path):
     for th in sorted(thresholds):
         ax.axhline(th, color='grey', ls='--', lw=1, label=f'E_th = {th:.4g}')
     if not plotted:
-        ax.text(0.5, 0.5, 'no VibrationEnergy recorded for these trials', ha='center',
-                va='center', transform=ax.transAxes)
+        ax.text(
+            0.5,
+            0.5,
+            'no VibrationEnergy recorded for these trials',
+            ha='center',
+            va='center',
+            transform=ax.transAxes,
+        )
     ax.set_xlabel('time since arrival at P_E (s)')
     ax.set_ylabel('E_t (grey levels)')
     ax.set_title('vibration energy after arrival (dotted: settling frame)', fontsize=9)
@@ -195,45 +248,69 @@ def markdown(bag, opt, chosen, energy_plotted) -> str:
     best = opt.best()
     domain = opt.domain
     v, a = domain.velocities_mm_s, domain.accelerations_mm_s2
-    lines = [f'# softbo campaign: {bag.method}', '',
-             f'- bag: `{bag.reader.bag_dir}` ({len(bag.reader.files)} file(s)'
-             + (f'; cut short: {", ".join(os.path.basename(p) for p in bag.reader.truncated)}'
-                if bag.reader.truncated else '') + ')',
-             f'- seed: {d.get("seed")}; options: `{json.dumps(d.get("options") or {})}`',
-             f'- domain: v {v[0]:g}..{v[-1]:g} mm/s ({len(v)} values), a {a[0]:g}..{a[-1]:g} '
-             f'mm/s^2 ({len(a)} values), {domain.size} settings',
-             f'- trials: {len(bag.trials)} ({opt.n_told} with a cycle time)']
+    lines = [
+        f'# softbo campaign: {bag.method}',
+        '',
+        f'- bag: `{bag.reader.bag_dir}` ({len(bag.reader.files)} file(s)'
+        + (
+            f'; cut short: {", ".join(os.path.basename(p) for p in bag.reader.truncated)}'
+            if bag.reader.truncated
+            else ''
+        )
+        + ')',
+        f'- seed: {d.get("seed")}; options: `{json.dumps(d.get("options") or {})}`',
+        f'- domain: v {v[0]:g}..{v[-1]:g} mm/s ({len(v)} values), a {a[0]:g}..{a[-1]:g} '
+        f'mm/s^2 ({len(a)} values), {domain.size} settings',
+        f'- trials: {len(bag.trials)} ({opt.n_told} with a cycle time)',
+    ]
     if bag.trials:
         last = bag.trials[-1]
         lines.append(f'- stopping rule fired: {"yes" if last["done"] else "no"}')
     if best is not None:
-        lines += [f'- s_opt: v = {best.setting[0]:g} mm/s, a = {best.setting[1]:g} mm/s^2; '
-                  f'mean t_cy {best.mean_s:.3f} s over {best.count} trials',
-                  f'- cycles per day at s_opt (eq. 32): {cycles_per_day(best.mean_s):,.0f}']
+        lines += [
+            f'- s_opt: v = {best.setting[0]:g} mm/s, a = {best.setting[1]:g} mm/s^2; '
+            f'mean t_cy {best.mean_s:.3f} s over {best.count} trials',
+            f'- cycles per day at s_opt (eq. 32): {cycles_per_day(best.mean_s):,.0f}',
+        ]
     flat = [val for s, val in opt.observations() if s[0] == v[-1] and s[1] == a[-1]]
     if flat:
         m = sum(flat) / len(flat)
-        lines.append(f'- cycles per day flat out ({v[-1]:g}, {a[-1]:g}): '
-                     f'{cycles_per_day(m):,.0f} (mean {m:.3f} s over {len(flat)} trials)')
+        lines.append(
+            f'- cycles per day flat out ({v[-1]:g}, {a[-1]:g}): '
+            f'{cycles_per_day(m):,.0f} (mean {m:.3f} s over {len(flat)} trials)'
+        )
     else:
-        lines.append(f'- cycles per day flat out ({v[-1]:g}, {a[-1]:g}): unknown '
-                     '(never measured in this campaign)')
-    lines += ['', '## Figures', '', '![GP mean](gp_mean.png)', '',
-              '![cycle times](cycle_times.png)', '']
+        lines.append(
+            f'- cycles per day flat out ({v[-1]:g}, {a[-1]:g}): unknown '
+            '(never measured in this campaign)'
+        )
+    lines += [
+        '',
+        '## Figures',
+        '',
+        '![GP mean](gp_mean.png)',
+        '',
+        '![cycle times](cycle_times.png)',
+        '',
+    ]
     if energy_plotted:
         lines += ['![E_t traces](energy.png)', '']
-    lines += ['## Trials', '',
-              '| n | trial id | v (mm/s) | a (mm/s^2) | t_op (s) | t_vib (s) | t_cy (s) | '
-              '\\|J(s)\\| | status | best mean (s) |',
-              '|---|---|---|---|---|---|---|---|---|---|']
+    lines += [
+        '## Trials',
+        '',
+        '| n | trial id | v (mm/s) | a (mm/s^2) | t_op (s) | t_vib (s) | t_cy (s) | '
+        '\\|J(s)\\| | status | best mean (s) |',
+        '|---|---|---|---|---|---|---|---|---|---|',
+    ]
     status = {0: 'ok', 1: 'failed', 2: 'rejected'}
     for t in bag.trials:
         lines.append(
-            f"| {t['n']} | {t['trial_id']} | {t['velocity_mm_s']:g} | "
-            f"{t['acceleration_mm_s2']:g} | {_f(t['t_op_s'])} | {_f(t['t_vib_s'])} | "
-            f"{_f(t['t_cy_s'])} | {t['count_at_setting']} | "
-            f"{status.get(t['status'], t['status'])}{': ' + t['reason'] if t['reason'] else ''}"
-            f" | {_f(t['best_mean_t_cy_s'])} |")
+            f'| {t["n"]} | {t["trial_id"]} | {t["velocity_mm_s"]:g} | '
+            f'{t["acceleration_mm_s2"]:g} | {_f(t["t_op_s"])} | {_f(t["t_vib_s"])} | '
+            f'{_f(t["t_cy_s"])} | {t["count_at_setting"]} | '
+            f'{status.get(t["status"], t["status"])}{": " + t["reason"] if t["reason"] else ""}'
+            f' | {_f(t["best_mean_t_cy_s"])} |'
+        )
     return '\n'.join(lines) + '\n'
 
 
@@ -249,15 +326,14 @@ def main(argv=None) -> int:
         print(f'report: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     if not bag.trials:
-        print(f'report: {args.bag} holds no trial records yet: nothing to report',
-              file=sys.stderr)
+        print(f'report: {args.bag} holds no trial records yet: nothing to report', file=sys.stderr)
         return EXIT_BAD_INPUT
     from ..core.methods import load_optimizer
+
     try:
         opt = load_optimizer(bag.last_state)
     except (ValueError, KeyError, TypeError) as error:
-        print(f'report: cannot rebuild the optimiser state of {args.bag}: {error}',
-              file=sys.stderr)
+        print(f'report: cannot rebuild the optimiser state of {args.bag}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         chosen = chosen_trials(bag, args.trials)

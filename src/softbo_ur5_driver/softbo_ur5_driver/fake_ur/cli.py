@@ -5,6 +5,7 @@ the control port (commands: see commands.COMMANDS). --firmware picks the softwar
 speaks (its byte layouts, e-Series Local/Remote control); --replay streams a captured
 ROBOT_STATE message (a file holding one, e.g. a real controller's bytes) instead of its own.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,84 +18,138 @@ from .server import FakeController
 
 
 def _triple(text: str):
-    vals = [float(x) for x in text.split(",")]
+    vals = [float(x) for x in text.split(',')]
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-        raise argparse.ArgumentTypeError(f"expected three finite numbers x,y,z, got {text!r}")
+        raise argparse.ArgumentTypeError(f'expected three finite numbers x,y,z, got {text!r}')
     return vals
 
 
 def _firmware(text: str):
     try:
-        parts = [int(x) for x in text.split(".")]
+        parts = [int(x) for x in text.split('.')]
     except ValueError:
         parts = []
     if not 2 <= len(parts) <= 3 or not all(0 <= p < 256 for p in parts):
-        raise argparse.ArgumentTypeError(f"expected a version major.minor[.bugfix], got {text!r}")
+        raise argparse.ArgumentTypeError(f'expected a version major.minor[.bugfix], got {text!r}')
     return tuple(parts + [0] * (3 - len(parts)))
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="fake_controller",
-                                 description="A fake UR controller on 127.0.0.1 (secondary interface, "
-                                             f"program playback). Control port commands: {COMMANDS}")
-    ap.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
-    ap.add_argument("--primary-port", type=int, default=None,
-                    help="primary interface: programs, state, robot messages (0: any free; "
-                         "default 30001, or any free when --secondary-port is 0)")
-    ap.add_argument("--secondary-port", type=int, default=30002, help="program/state port (0: any free)")
-    ap.add_argument("--dashboard-port", type=int, default=None,
-                    help="dashboard server (0: any free; default 29999, or any free when "
-                         "--secondary-port is 0)")
-    ap.add_argument("--firmware", type=_firmware, default=(3, 15, 0),
-                    help="controller software version major.minor[.bugfix] (default 3.15: CB3; "
-                         "5.x: e-Series; 1.8: a CB2, which the driver refuses)")
-    ap.add_argument("--replay", metavar="FILE",
-                    help="stream this file's ROBOT_STATE message verbatim at --state-hz")
-    ap.add_argument("--control-port", type=int, default=30020, help="control port (0: any free)")
-    ap.add_argument("--tcp-mm", type=_triple, default=[250.0, -400.0, 150.0],
-                    help="initial TCP position x,y,z in mm (put it at the driver's P_S)")
-    ap.add_argument("--rotvec-rad", type=_triple, default=[0.0, math.pi, 0.0],
-                    help="initial tool rotation vector, rad")
-    ap.add_argument("--state-hz", type=float, default=10.0, help="robot-state rate, Hz (real: 10)")
-    ap.add_argument("--tick-s", type=float, default=0.008,
-                    help="controller tick, s (CB3 UR5: 0.008 = 125 Hz; e-Series: 0.002)")
-    ap.add_argument("--speed-fraction", type=float, default=1.0,
-                    help="the teach pendant's speed slider at start, 0 < f <= 1 (1 = 100 %%)")
+    ap = argparse.ArgumentParser(
+        prog='fake_controller',
+        description='A fake UR controller on 127.0.0.1 (secondary interface, '
+        f'program playback). Control port commands: {COMMANDS}',
+    )
+    ap.add_argument('--host', default='127.0.0.1', help='address to listen on (default 127.0.0.1)')
+    ap.add_argument(
+        '--primary-port',
+        type=int,
+        default=None,
+        help='primary interface: programs, state, robot messages (0: any free; '
+        'default 30001, or any free when --secondary-port is 0)',
+    )
+    ap.add_argument(
+        '--secondary-port', type=int, default=30002, help='program/state port (0: any free)'
+    )
+    ap.add_argument(
+        '--dashboard-port',
+        type=int,
+        default=None,
+        help='dashboard server (0: any free; default 29999, or any free when '
+        '--secondary-port is 0)',
+    )
+    ap.add_argument(
+        '--firmware',
+        type=_firmware,
+        default=(3, 15, 0),
+        help='controller software version major.minor[.bugfix] (default 3.15: CB3; '
+        '5.x: e-Series; 1.8: a CB2, which the driver refuses)',
+    )
+    ap.add_argument(
+        '--replay',
+        metavar='FILE',
+        help="stream this file's ROBOT_STATE message verbatim at --state-hz",
+    )
+    ap.add_argument('--control-port', type=int, default=30020, help='control port (0: any free)')
+    ap.add_argument(
+        '--tcp-mm',
+        type=_triple,
+        default=[250.0, -400.0, 150.0],
+        help="initial TCP position x,y,z in mm (put it at the driver's P_S)",
+    )
+    ap.add_argument(
+        '--rotvec-rad',
+        type=_triple,
+        default=[0.0, math.pi, 0.0],
+        help='initial tool rotation vector, rad',
+    )
+    ap.add_argument('--state-hz', type=float, default=10.0, help='robot-state rate, Hz (real: 10)')
+    ap.add_argument(
+        '--tick-s',
+        type=float,
+        default=0.008,
+        help='controller tick, s (CB3 UR5: 0.008 = 125 Hz; e-Series: 0.002)',
+    )
+    ap.add_argument(
+        '--speed-fraction',
+        type=float,
+        default=1.0,
+        help="the teach pendant's speed slider at start, 0 < f <= 1 (1 = 100 %%)",
+    )
     args = ap.parse_args(argv)
     if not (math.isfinite(args.state_hz) and 0 < args.state_hz <= 1000):
-        ap.error("--state-hz must be in (0, 1000]")
+        ap.error('--state-hz must be in (0, 1000]')
     if not (math.isfinite(args.tick_s) and 0.0005 <= args.tick_s <= 0.1):
-        ap.error("--tick-s must be in [0.0005, 0.1]")
+        ap.error('--tick-s must be in [0.0005, 0.1]')
     if not (math.isfinite(args.speed_fraction) and 0 < args.speed_fraction <= 1):
-        ap.error("--speed-fraction must be in (0, 1]")
-    for name, real in (("primary_port", 30001), ("dashboard_port", 29999)):
+        ap.error('--speed-fraction must be in (0, 1]')
+    for name, real in (('primary_port', 30001), ('dashboard_port', 29999)):
         if getattr(args, name) is None:
             setattr(args, name, 0 if args.secondary_port == 0 else real)
-    for name in ("primary_port", "secondary_port", "dashboard_port", "control_port"):
+    for name in ('primary_port', 'secondary_port', 'dashboard_port', 'control_port'):
         if not 0 <= getattr(args, name) <= 65535:
-            ap.error(f"--{name.replace('_', '-')} must be in 0..65535")
+            ap.error(f'--{name.replace("_", "-")} must be in 0..65535')
     replay = None
     if args.replay:
         try:
-            with open(args.replay, "rb") as f:
+            with open(args.replay, 'rb') as f:
                 replay = f.read()
         except OSError as exc:
-            ap.error(f"--replay: cannot read {args.replay}: {exc}")
-        if len(replay) < 5 or replay[4] != 16 or int.from_bytes(replay[:4], "big") != len(replay):
-            ap.error(f"--replay: {args.replay} is not one ROBOT_STATE message "
-                     f"(type 16, length first)")
+            ap.error(f'--replay: cannot read {args.replay}: {exc}')
+        if len(replay) < 5 or replay[4] != 16 or int.from_bytes(replay[:4], 'big') != len(replay):
+            ap.error(
+                f'--replay: {args.replay} is not one ROBOT_STATE message (type 16, length first)'
+            )
     try:
-        fake = FakeController(args.host, args.secondary_port, args.control_port, args.tcp_mm,
-                              args.rotvec_rad, args.state_hz, tick_s=args.tick_s,
-                              speed_fraction=args.speed_fraction, primary_port=args.primary_port,
-                              dashboard_port=args.dashboard_port, firmware=args.firmware,
-                              replay=replay).start()
+        fake = FakeController(
+            args.host,
+            args.secondary_port,
+            args.control_port,
+            args.tcp_mm,
+            args.rotvec_rad,
+            args.state_hz,
+            tick_s=args.tick_s,
+            speed_fraction=args.speed_fraction,
+            primary_port=args.primary_port,
+            dashboard_port=args.dashboard_port,
+            firmware=args.firmware,
+            replay=replay,
+        ).start()
     except OSError as exc:
-        print(f"fake_controller: cannot listen on {args.host}: {exc}", file=sys.stderr)
+        print(f'fake_controller: cannot listen on {args.host}: {exc}', file=sys.stderr)
         return 1
-    print(json.dumps({"listening": args.host, "primary_port": fake.primary_port,
-                      "secondary_port": fake.secondary_port, "dashboard_port": fake.dashboard_port,
-                      "control_port": fake.control_port}), flush=True)
+    print(
+        json.dumps(
+            {
+                'listening': args.host,
+                'primary_port': fake.primary_port,
+                'secondary_port': fake.secondary_port,
+                'dashboard_port': fake.dashboard_port,
+                'control_port': fake.control_port,
+            }
+        ),
+        flush=True,
+    )
     try:
         fake.wait()
     except KeyboardInterrupt:

@@ -7,15 +7,33 @@ know it), `robotmode` ("Robotmode: RUNNING"), `safetystatus` ("Safetystatus: NOR
 `programState` ("PLAYING <name>" / "STOPPED"), `PolyscopeVersion`, `stop` (stops the running
 program: "Stopped"; refused in Local control on an e-Series), `quit`.
 """
+
 from __future__ import annotations
 
 import socket
 import threading
 
-ROBOT_MODE_NAMES = {0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING", 3: "POWER_OFF",
-                    4: "POWER_ON", 5: "IDLE", 6: "BACKDRIVE", 7: "RUNNING"}
-SAFETY_NAMES = {1: "NORMAL", 2: "REDUCED", 3: "PROTECTIVE_STOP", 4: "RECOVERY", 5: "SAFEGUARD_STOP",
-                6: "SYSTEM_EMERGENCY_STOP", 7: "ROBOT_EMERGENCY_STOP", 8: "VIOLATION", 9: "FAULT"}
+ROBOT_MODE_NAMES = {
+    0: 'DISCONNECTED',
+    1: 'CONFIRM_SAFETY',
+    2: 'BOOTING',
+    3: 'POWER_OFF',
+    4: 'POWER_ON',
+    5: 'IDLE',
+    6: 'BACKDRIVE',
+    7: 'RUNNING',
+}
+SAFETY_NAMES = {
+    1: 'NORMAL',
+    2: 'REDUCED',
+    3: 'PROTECTIVE_STOP',
+    4: 'RECOVERY',
+    5: 'SAFEGUARD_STOP',
+    6: 'SYSTEM_EMERGENCY_STOP',
+    7: 'ROBOT_EMERGENCY_STOP',
+    8: 'VIOLATION',
+    9: 'FAULT',
+}
 
 
 class Dashboard:
@@ -44,16 +62,16 @@ class Dashboard:
             threading.Thread(target=self._session, args=(conn,), daemon=True).start()
 
     def _session(self, conn: socket.socket):
-        with conn, conn.makefile("rwb") as f:
+        with conn, conn.makefile('rwb') as f:
             try:
-                f.write(b"Connected: Universal Robots Dashboard Server\n")
+                f.write(b'Connected: Universal Robots Dashboard Server\n')
                 f.flush()
                 for raw in f:
-                    cmd = raw.decode(errors="replace").strip()
+                    cmd = raw.decode(errors='replace').strip()
                     answer = self.answer(cmd)
-                    f.write((answer + "\n").encode())
+                    f.write((answer + '\n').encode())
                     f.flush()
-                    if cmd == "quit":
+                    if cmd == 'quit':
                         return
             except OSError:
                 return
@@ -64,23 +82,23 @@ class Dashboard:
         with r.lock:
             remote, mode, safety = r.remote, r.robot_mode, r.safety_mode
             running = r.program_running
-        if cmd == "is in remote control" and (major, minor) >= (5, 6):
-            return "true" if remote else "false"
-        if cmd == "robotmode":
-            return f"Robotmode: {ROBOT_MODE_NAMES.get(mode, mode)}"
-        if cmd in ("safetystatus", "safetymode"):
-            return f"Safetystatus: {SAFETY_NAMES.get(safety, safety)}"
-        if cmd == "PolyscopeVersion":
-            return f"URSoftware {'.'.join(str(x) for x in fake.firmware)} (fake controller)"
-        if cmd == "programState":
-            return "PLAYING softbo" if running else "STOPPED"
-        if cmd == "stop":
+        if cmd == 'is in remote control' and (major, minor) >= (5, 6):
+            return 'true' if remote else 'false'
+        if cmd == 'robotmode':
+            return f'Robotmode: {ROBOT_MODE_NAMES.get(mode, mode)}'
+        if cmd in ('safetystatus', 'safetymode'):
+            return f'Safetystatus: {SAFETY_NAMES.get(safety, safety)}'
+        if cmd == 'PolyscopeVersion':
+            return f'URSoftware {".".join(str(x) for x in fake.firmware)} (fake controller)'
+        if cmd == 'programState':
+            return 'PLAYING softbo' if running else 'STOPPED'
+        if cmd == 'stop':
             if fake.e_series and not remote:
-                return "Command is not allowed due to the robot being in local control"
+                return 'Command is not allowed due to the robot being in local control'
             if not running:
-                return "Failed to execute: stop"
+                return 'Failed to execute: stop'
             fake.stop_program()
-            return "Stopped"
-        if cmd == "quit":
-            return "Disconnected"
+            return 'Stopped'
+        if cmd == 'quit':
+            return 'Disconnected'
         return f"could not understand: '{cmd}'"

@@ -12,6 +12,7 @@ advances f*dt, so at f = 0.5 every move takes twice as long.
 Deliberately written without the driver's profile.py/geometry.py: t_op measured against
 this fake is an independent check of the driver's computed t_op. Units: m, m/s, s.
 """
+
 from __future__ import annotations
 
 import math
@@ -44,7 +45,7 @@ class LinearMove:
 
     def __post_init__(self):
         if not (self.a > 0 and self.v > 0 and math.isfinite(self.a) and math.isfinite(self.v)):
-            raise ValueError(f"movel needs finite a > 0 and v > 0, got a={self.a!r}, v={self.v!r}")
+            raise ValueError(f'movel needs finite a > 0 and v > 0, got a={self.a!r}, v={self.v!r}')
 
     @property
     def length(self) -> float:
@@ -60,7 +61,7 @@ class LinearMove:
         """Time spent accelerating (= braking) (s)."""
         if self.reaches_v:
             return self.v / self.a
-        return math.sqrt(self.length / self.a)        # triangle: peak at L/2
+        return math.sqrt(self.length / self.a)  # triangle: peak at L/2
 
     @property
     def duration_s(self) -> float:

@@ -9,6 +9,7 @@ speed at the reduced-mode limit by slowing the trajectory (the speed scaling it 
 One lock guards everything; the state stream, the control port and the program runner all
 read or change it from their own threads.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,9 +20,15 @@ from .motion_model import Vec
 
 ROBOT_RUNNING = 7
 SAFETY_NORMAL, SAFETY_REDUCED, SAFETY_PROTECTIVE = 1, 2, 3
-SAFETY_WORDS = {3: "protective stop", 4: "recovery", 5: "safeguard stop",
-                6: "system emergency stop", 7: "robot emergency stop", 8: "safety violation",
-                9: "safety fault"}
+SAFETY_WORDS = {
+    3: 'protective stop',
+    4: 'recovery',
+    5: 'safeguard stop',
+    6: 'system emergency stop',
+    7: 'robot emergency stop',
+    8: 'safety violation',
+    9: 'safety fault',
+}
 
 
 class Robot:
@@ -29,19 +36,19 @@ class Robot:
         self.lock = threading.RLock()
         self.position_m: Vec = tuple(float(c) for c in position_m)
         self.rotvec_rad = tuple(float(r) for r in rotvec_rad)
-        self.unit: Vec = (0.0, 0.0, 0.0)      # direction of motion
-        self.speed_m_s = 0.0                  # TCP speed along `unit`
-        self.speed_fraction = 1.0             # the teach pendant's speed slider, 0 < f <= 1
+        self.unit: Vec = (0.0, 0.0, 0.0)  # direction of motion
+        self.speed_m_s = 0.0  # TCP speed along `unit`
+        self.speed_fraction = 1.0  # the teach pendant's speed slider, 0 < f <= 1
         self.protective_stopped = False
         self.emergency_stopped = False
         self.program_running = False
         self.robot_mode = ROBOT_RUNNING
         self.safety_mode = SAFETY_NORMAL
-        self.reduced_speed_m_s = 0.25           # the reduced-mode TCP speed limit
-        self.remote = True                      # e-Series: Remote control (False: Local)
-        self.tcp_offset = (0.0,) * 6            # installation TCP (m, rad)
-        self.payload = (0.0, (0.0, 0.0, 0.0))   # the last set_payload (kg, cog m)
-        self.scaling = 1.0                      # the controller's own slow-down (reduced mode)
+        self.reduced_speed_m_s = 0.25  # the reduced-mode TCP speed limit
+        self.remote = True  # e-Series: Remote control (False: Local)
+        self.tcp_offset = (0.0,) * 6  # installation TCP (m, rad)
+        self.payload = (0.0, (0.0, 0.0, 0.0))  # the last set_payload (kg, cog m)
+        self.scaling = 1.0  # the controller's own slow-down (reduced mode)
 
     def pose(self) -> Tuple[float, ...]:
         with self.lock:
@@ -50,14 +57,14 @@ class Robot:
     def stop_reason(self) -> str:
         with self.lock:
             if self.emergency_stopped:
-                return "emergency stop"
+                return 'emergency stop'
             if self.protective_stopped:
-                return "protective stop"
+                return 'protective stop'
             if self.safety_mode not in (SAFETY_NORMAL, SAFETY_REDUCED):
-                return SAFETY_WORDS.get(self.safety_mode, f"safety mode {self.safety_mode}")
+                return SAFETY_WORDS.get(self.safety_mode, f'safety mode {self.safety_mode}')
             if self.robot_mode != ROBOT_RUNNING:
-                return f"robot mode {self.robot_mode}"
-            return ""
+                return f'robot mode {self.robot_mode}'
+            return ''
 
     def speed_scaling(self) -> float:
         """What the controller reports as speed scaling: 0.0 with no program running (as
@@ -78,6 +85,6 @@ class Robot:
 
     def set_speed_fraction(self, fraction: float):
         if not (math.isfinite(fraction) and 0.0 < fraction <= 1.0):
-            raise ValueError(f"speed fraction must be in (0, 1], got {fraction!r}")
+            raise ValueError(f'speed fraction must be in (0, 1], got {fraction!r}')
         with self.lock:
             self.speed_fraction = float(fraction)

@@ -9,6 +9,7 @@ numbers, strings, True/False, poses p[...], names, calls, `not`, `and`, `or`, co
 + - * / with the usual precedence, unary minus, parentheses. `parse_any` tries script_parser's
 parser first (its programs, its error messages) and this one only when that one refuses.
 """
+
 from __future__ import annotations
 
 import re
@@ -20,23 +21,34 @@ from .script_parser import Call, Halt, ScriptError
 
 # From the URScript manual (servoj's a and v are "not used in the current version").
 SERVO_FUNCTIONS = {
-    "servoj": (("q", "a", "v", "t", "lookahead_time", "gain"),
-               {"a": 0.0, "v": 0.0, "t": 0.002, "lookahead_time": 0.1, "gain": 300.0}),
-    "stopj": (("a",), {}),
-    "get_inverse_kin": (("x", "qnear", "maxPositionError", "maxOrientationError", "tcp_offset"),
-                        {"qnear": None, "maxPositionError": 1e-10, "maxOrientationError": 1e-10,
-                         "tcp_offset": None}),
-    "get_actual_joint_positions": ((), {}),
-    "sqrt": (("f",), {}),
-    "get_steptime": ((), {}),
+    'servoj': (
+        ('q', 'a', 'v', 't', 'lookahead_time', 'gain'),
+        {'a': 0.0, 'v': 0.0, 't': 0.002, 'lookahead_time': 0.1, 'gain': 300.0},
+    ),
+    'stopj': (('a',), {}),
+    'get_inverse_kin': (
+        ('x', 'qnear', 'maxPositionError', 'maxOrientationError', 'tcp_offset'),
+        {
+            'qnear': None,
+            'maxPositionError': 1e-10,
+            'maxOrientationError': 1e-10,
+            'tcp_offset': None,
+        },
+    ),
+    'get_actual_joint_positions': ((), {}),
+    'sqrt': (('f',), {}),
+    'get_steptime': ((), {}),
 }
 FUNCTIONS = {**base.FUNCTIONS, **SERVO_FUNCTIONS}
-_TOKEN = re.compile(r"""\s*(?:
+_TOKEN = re.compile(
+    r"""\s*(?:
     (?P<num>\d+\.\d*(?:[eE][-+]?\d+)?|\d+(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)
   | "(?P<str>[^"\\\n]*)"
   | (?P<name>[A-Za-z_][A-Za-z_0-9]*)
   | (?P<op>>=|<=|==|!=|[()\[\],:=<>\-+*/])
-)""", re.VERBOSE)
+)""",
+    re.VERBOSE,
+)
 
 
 @dataclass(frozen=True)
@@ -55,7 +67,7 @@ class While:
 
 @dataclass(frozen=True)
 class IfChain:
-    branches: List[Tuple[tuple, list]]   # (condition, body); the else branch has condition None
+    branches: List[Tuple[tuple, list]]  # (condition, body); the else branch has condition None
     line: int
 
 
@@ -85,10 +97,10 @@ def _tokenize(text: str, line: int):
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            raise ScriptError(f"line {line}: cannot read {text[pos:pos + 40]!r}")
+            raise ScriptError(f'line {line}: cannot read {text[pos : pos + 40]!r}')
         pos = m.end()
         kind = m.lastgroup
-        out.append((kind, float(m.group(kind)) if kind == "num" else m.group(kind)))
+        out.append((kind, float(m.group(kind)) if kind == 'num' else m.group(kind)))
     return out
 
 
@@ -101,202 +113,213 @@ class _Line(base._Line):
 
     def expr(self):
         left = self.conj()
-        while self.peek() == ("name", "or"):
+        while self.peek() == ('name', 'or'):
             self.take()
-            left = ("or", left, self.conj())
+            left = ('or', left, self.conj())
         return left
 
     def conj(self):
         left = self.negation()
-        while self.peek() == ("name", "and"):
+        while self.peek() == ('name', 'and'):
             self.take()
-            left = ("and", left, self.negation())
+            left = ('and', left, self.negation())
         return left
 
     def negation(self):
-        if self.peek() == ("name", "not"):
+        if self.peek() == ('name', 'not'):
             self.take()
-            return ("not", self.negation())
+            return ('not', self.negation())
         left = self.sum()
-        if self.peek()[0] == "op" and self.peek()[1] in (">", "<", ">=", "<=", "==", "!="):
+        if self.peek()[0] == 'op' and self.peek()[1] in ('>', '<', '>=', '<=', '==', '!='):
             op = self.take()[1]
-            return ("cmp", op, left, self.sum())
+            return ('cmp', op, left, self.sum())
         return left
 
     def sum(self):
         left = self.term()
-        while self.peek()[0] == "op" and self.peek()[1] in ("+", "-"):
+        while self.peek()[0] == 'op' and self.peek()[1] in ('+', '-'):
             op = self.take()[1]
-            left = ("bin", op, left, self.term())
+            left = ('bin', op, left, self.term())
         return left
 
     def term(self):
         left = self.unary()
-        while self.peek()[0] == "op" and self.peek()[1] in ("*", "/"):
+        while self.peek()[0] == 'op' and self.peek()[1] in ('*', '/'):
             op = self.take()[1]
-            left = ("bin", op, left, self.unary())
+            left = ('bin', op, left, self.unary())
         return left
 
     def atom(self):
         kind, value = self.peek()
-        if kind == "name" and self.peek(1) == ("op", "(") and value in self.local:
-            return ("ucall", self.user_call())
-        if kind == "name" and value not in ("True", "False", "p", "not", "and", "or") \
-                and self.peek(1) != ("op", "("):
+        if kind == 'name' and self.peek(1) == ('op', '(') and value in self.local:
+            return ('ucall', self.user_call())
+        if (
+            kind == 'name'
+            and value not in ('True', 'False', 'p', 'not', 'and', 'or')
+            and self.peek(1) != ('op', '(')
+        ):
             self.take()
-            return ("var", value)
+            return ('var', value)
         return super().atom()
 
     def user_call(self):
-        name = self.take("name")[1]
-        self.take("op", "(")
+        name = self.take('name')[1]
+        self.take('op', '(')
         args = []
-        while self.peek() != ("op", ")"):
+        while self.peek() != ('op', ')'):
             if args:
-                self.take("op", ",")
+                self.take('op', ',')
             args.append(self.expr())
-        self.take("op", ")")
+        self.take('op', ')')
         if len(args) != len(self.local[name].params):
-            raise ScriptError(f"line {self.line}: {name}() takes {len(self.local[name].params)} arguments")
+            raise ScriptError(
+                f'line {self.line}: {name}() takes {len(self.local[name].params)} arguments'
+            )
         return (name, args)
 
     def call(self):
-        name = self.take("name")[1]
+        name = self.take('name')[1]
         if name not in FUNCTIONS:
-            raise ScriptError(f"line {self.line}: {name}() is not a function this controller runs")
+            raise ScriptError(f'line {self.line}: {name}() is not a function this controller runs')
         params, defaults = FUNCTIONS[name]
-        self.take("op", "(")
+        self.take('op', '(')
         given: Dict[str, tuple] = {}
-        while self.peek() != ("op", ")"):
+        while self.peek() != ('op', ')'):
             if given:
-                self.take("op", ",")
-            if self.peek()[0] == "name" and self.peek(1) == ("op", "="):
+                self.take('op', ',')
+            if self.peek()[0] == 'name' and self.peek(1) == ('op', '='):
                 key = self.take()[1]
-                self.take("op", "=")
+                self.take('op', '=')
                 if key not in params:
-                    raise ScriptError(f"line {self.line}: {name}() has no argument {key!r}")
-            elif any(k != p for k, p in zip(given, params)):
-                raise ScriptError(f"line {self.line}: positional argument after a keyword in {name}()")
+                    raise ScriptError(f'line {self.line}: {name}() has no argument {key!r}')
+            elif any(k != p for k, p in zip(given, params, strict=False)):
+                raise ScriptError(
+                    f'line {self.line}: positional argument after a keyword in {name}()'
+                )
             else:
                 if len(given) >= len(params):
-                    raise ScriptError(f"line {self.line}: too many arguments to {name}()")
+                    raise ScriptError(f'line {self.line}: too many arguments to {name}()')
                 key = params[len(given)]
             if key in given:
-                raise ScriptError(f"line {self.line}: {name}() got {key!r} twice")
+                raise ScriptError(f'line {self.line}: {name}() got {key!r} twice')
             given[key] = self.expr()
-        self.take("op", ")")
+        self.take('op', ')')
         for key in params:
             if key not in given:
                 if key not in defaults:
-                    raise ScriptError(f"line {self.line}: {name}() needs {key!r}")
-                given[key] = ("default", defaults[key])
+                    raise ScriptError(f'line {self.line}: {name}() needs {key!r}')
+                given[key] = ('default', defaults[key])
         return Call(name, given, self.line)
 
 
 def parse_ext(text: str) -> ExtProgram:
     """Parse one program of the extended subset; ScriptError for anything outside it."""
-    lines = [(n, ln) for n, ln in enumerate(text.split("\n"), 1) if ln.strip() and not ln.strip().startswith("#")]
+    lines = [
+        (n, ln)
+        for n, ln in enumerate(text.split('\n'), 1)
+        if ln.strip() and not ln.strip().startswith('#')
+    ]
     if not lines:
-        raise ScriptError("empty program")
+        raise ScriptError('empty program')
     n, first = lines[0]
-    m = re.fullmatch(r"def ([A-Za-z_][A-Za-z_0-9]*)\(\):", first.strip())
+    m = re.fullmatch(r'def ([A-Za-z_][A-Za-z_0-9]*)\(\):', first.strip())
     if not m:
-        raise ScriptError(f"line {n}: a program starts with def name():")
+        raise ScriptError(f'line {n}: a program starts with def name():')
     prog = ExtProgram(m.group(1))
     # stack of frames: (kind, statement list being filled, extra)
-    stack: List[list] = [["program", prog.body, None]]
+    stack: List[list] = [['program', prog.body, None]]
     finished = False
     for n, raw in lines[1:]:
         if finished:
             raise ScriptError(f"line {n}: text after the program's end")
         text_line = raw.strip()
-        fdef = re.fullmatch(r"def ([A-Za-z_][A-Za-z_0-9]*)\(([A-Za-z_0-9, ]*)\):", text_line)
+        fdef = re.fullmatch(r'def ([A-Za-z_][A-Za-z_0-9]*)\(([A-Za-z_0-9, ]*)\):', text_line)
         if fdef:
             if len(stack) != 1:
-                raise ScriptError(f"line {n}: a local function must be defined at the program's top level")
-            params = [p.strip() for p in fdef.group(2).split(",") if p.strip()]
+                raise ScriptError(
+                    f"line {n}: a local function must be defined at the program's top level"
+                )
+            params = [p.strip() for p in fdef.group(2).split(',') if p.strip()]
             fn = Function(fdef.group(1), params)
             prog.functions[fn.name] = fn
-            stack.append(["function", fn.body, fn])
+            stack.append(['function', fn.body, fn])
             continue
         tl = _Line(_tokenize(raw, n), n, prog.functions)
         kind, value = tl.peek()
-        if (kind, value) == ("name", "end"):
+        if (kind, value) == ('name', 'end'):
             tl.take()
             tl.done()
             frame = stack.pop()
-            if frame[0] == "program":
+            if frame[0] == 'program':
                 finished = True
-            elif frame[0] == "while":
+            elif frame[0] == 'while':
                 stack[-1][1].append(frame[2])
-            elif frame[0] == "if":
+            elif frame[0] == 'if':
                 stack[-1][1].append(frame[2])
             continue
-        if (kind, value) in (("name", "elif"), ("name", "else")):
+        if (kind, value) in (('name', 'elif'), ('name', 'else')):
             tl.take()
             cond = None
-            if value == "elif":
+            if value == 'elif':
                 cond = tl.expr()
-            tl.take("op", ":")
+            tl.take('op', ':')
             tl.done()
-            if stack[-1][0] != "if" or stack[-1][2].branches[-1][0] is None:
-                raise ScriptError(f"line {n}: {value} without if")
+            if stack[-1][0] != 'if' or stack[-1][2].branches[-1][0] is None:
+                raise ScriptError(f'line {n}: {value} without if')
             body: list = []
             stack[-1][2].branches.append((cond, body))
             stack[-1][1] = body
             continue
-        if (kind, value) in (("name", "if"), ("name", "while")):
+        if (kind, value) in (('name', 'if'), ('name', 'while')):
             tl.take()
             cond = tl.expr()
-            tl.take("op", ":")
+            tl.take('op', ':')
             tl.done()
             body = []
-            node = IfChain([(cond, body)], n) if value == "if" else While(cond, body, n)
+            node = IfChain([(cond, body)], n) if value == 'if' else While(cond, body, n)
             stack.append([value, body, node])
             continue
-        if (kind, value) == ("name", "halt"):
+        if (kind, value) == ('name', 'halt'):
             tl.take()
             tl.done()
             stack[-1][1].append(Halt(n))
             continue
-        if (kind, value) == ("name", "return"):
+        if (kind, value) == ('name', 'return'):
             tl.take()
-            if not any(f[0] == "function" for f in stack):
-                raise ScriptError(f"line {n}: return outside a function")
+            if not any(f[0] == 'function' for f in stack):
+                raise ScriptError(f'line {n}: return outside a function')
             stack[-1][1].append(Return(tl.expr(), n))
             tl.done()
             continue
-        if kind == "name" and tl.peek(1) == ("op", "=") and tl.peek(2) != ("op", "="):
+        if kind == 'name' and tl.peek(1) == ('op', '=') and tl.peek(2) != ('op', '='):
             name = tl.take()[1]
-            tl.take("op", "=")
+            tl.take('op', '=')
             stack[-1][1].append(Assign(name, tl.expr(), n))
             tl.done()
             continue
-        if kind == "name" and tl.peek(1) == ("op", "("):
-            node = ("ucall", tl.user_call()) if value in prog.functions else tl.call()
+        if kind == 'name' and tl.peek(1) == ('op', '('):
+            node = ('ucall', tl.user_call()) if value in prog.functions else tl.call()
             tl.done()
             if isinstance(node, Call):
                 base._check_playable(node)
             stack[-1][1].append(node)
             continue
-        raise ScriptError(f"line {n}: not a statement this controller runs: {raw.strip()[:80]!r}")
+        raise ScriptError(f'line {n}: not a statement this controller runs: {raw.strip()[:80]!r}')
     if not finished:
-        raise ScriptError("program has no final end")
+        raise ScriptError('program has no final end')
     return prog
 
 
 def parse_any(text: str):
     """(program, 'movel' or 'servo'): script_parser's when it accepts it, else this one's."""
     try:
-        return base.parse(text), "movel"
+        return base.parse(text), 'movel'
     except ScriptError as first:
         try:
-            return parse_ext(text), "servo"
+            return parse_ext(text), 'servo'
         except ScriptError:
             raise first from None
 
 
 def is_ext(prog) -> bool:
     return isinstance(prog, ExtProgram)
-
-

@@ -8,6 +8,7 @@ comparisons, unary minus. Anything else (another function, a blend radius the fa
 program after `end`) rejects the whole program before any of it runs, like a controller's
 compile error. Nothing here imports the driver's script generator or its strict parser.
 """
+
 from __future__ import annotations
 
 import re
@@ -21,34 +22,34 @@ class ScriptError(ValueError):
 
 # name -> (parameters in order, defaults for the trailing ones). From the URScript manual.
 FUNCTIONS: Dict[str, Tuple[Tuple[str, ...], Dict[str, object]]] = {
-    "movel": (("pose", "a", "v", "t", "r"), {"a": 1.2, "v": 0.25, "t": 0.0, "r": 0.0}),
-    "stopl": (("a", "aRot"), {"aRot": None}),
-    "textmsg": (("s1", "s2"), {"s2": ""}),
-    "socket_open": (("address", "port", "socket_name"), {"socket_name": "socket_0"}),
-    "socket_send_line": (("str", "socket_name"), {"socket_name": "socket_0"}),
-    "socket_close": (("socket_name",), {"socket_name": "socket_0"}),
-    "point_dist": (("p_from", "p_to"), {}),
-    "get_actual_tcp_pose": ((), {}),
-    "sleep": (("t",), {}),
-    "set_payload": (("m", "cog"), {"cog": None}),
+    'movel': (('pose', 'a', 'v', 't', 'r'), {'a': 1.2, 'v': 0.25, 't': 0.0, 'r': 0.0}),
+    'stopl': (('a', 'aRot'), {'aRot': None}),
+    'textmsg': (('s1', 's2'), {'s2': ''}),
+    'socket_open': (('address', 'port', 'socket_name'), {'socket_name': 'socket_0'}),
+    'socket_send_line': (('str', 'socket_name'), {'socket_name': 'socket_0'}),
+    'socket_close': (('socket_name',), {'socket_name': 'socket_0'}),
+    'point_dist': (('p_from', 'p_to'), {}),
+    'get_actual_tcp_pose': ((), {}),
+    'sleep': (('t',), {}),
+    'set_payload': (('m', 'cog'), {'cog': None}),
 }
 
 Expr = Tuple  # ("num", x) ("str", s) ("bool", b) ("pose", [e]) ("call", Call) ("not", e)
-              # ("neg", e) ("cmp", op, e, e)
+# ("neg", e) ("cmp", op, e, e)
 
 
 @dataclass(frozen=True)
 class Call:
     name: str
-    args: Dict[str, Expr]       # every parameter bound: given, or ("default", value)
+    args: Dict[str, Expr]  # every parameter bound: given, or ("default", value)
     line: int
 
 
 @dataclass(frozen=True)
 class If:
     cond: Expr
-    body: List["Stmt"]
-    orelse: List["Stmt"]
+    body: List['Stmt']
+    orelse: List['Stmt']
     line: int
 
 
@@ -66,12 +67,15 @@ class Program:
     body: List[Stmt] = field(default_factory=list)
 
 
-_TOKEN = re.compile(r"""\s*(?:
+_TOKEN = re.compile(
+    r"""\s*(?:
     (?P<num>\d+\.\d*(?:[eE][-+]?\d+)?|\d+(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)
   | "(?P<str>[^"\\\n]*)"
   | (?P<name>[A-Za-z_][A-Za-z_0-9]*)
   | (?P<op>>=|<=|==|!=|[()\[\],:=<>\-])
-)""", re.VERBOSE)
+)""",
+    re.VERBOSE,
+)
 
 
 def tokenize(text: str, line: int) -> List[Tuple[str, object]]:
@@ -80,11 +84,11 @@ def tokenize(text: str, line: int) -> List[Tuple[str, object]]:
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            raise ScriptError(f"line {line}: cannot read {text[pos:pos + 40]!r}")
+            raise ScriptError(f'line {line}: cannot read {text[pos : pos + 40]!r}')
         pos = m.end()
         kind = m.lastgroup
         value = m.group(kind)
-        out.append((kind, float(value) if kind == "num" else value))
+        out.append((kind, float(value) if kind == 'num' else value))
     return out
 
 
@@ -100,126 +104,134 @@ class _Line:
         tok = self.peek()
         if tok[0] is None or (kind and tok[0] != kind) or (value is not None and tok[1] != value):
             want = value if value is not None else kind
-            raise ScriptError(f"line {self.line}: expected {want}, found {tok[1]!r}")
+            raise ScriptError(f'line {self.line}: expected {want}, found {tok[1]!r}')
         self.i += 1
         return tok
 
     def done(self):
         if self.i != len(self.t):
-            raise ScriptError(f"line {self.line}: unexpected {self.peek()[1]!r}")
+            raise ScriptError(f'line {self.line}: unexpected {self.peek()[1]!r}')
 
     # expressions
     def expr(self) -> Expr:
-        if self.peek() == ("name", "not"):
+        if self.peek() == ('name', 'not'):
             self.take()
-            return ("not", self.expr())
+            return ('not', self.expr())
         left = self.unary()
-        if self.peek()[0] == "op" and self.peek()[1] in (">", "<", ">=", "<=", "==", "!="):
+        if self.peek()[0] == 'op' and self.peek()[1] in ('>', '<', '>=', '<=', '==', '!='):
             op = self.take()[1]
-            return ("cmp", op, left, self.unary())
+            return ('cmp', op, left, self.unary())
         return left
 
     def unary(self) -> Expr:
-        if self.peek() == ("op", "-"):
+        if self.peek() == ('op', '-'):
             self.take()
-            return ("neg", self.unary())
+            return ('neg', self.unary())
         return self.atom()
 
     def atom(self) -> Expr:
         kind, value = self.peek()
-        if kind == "num":
+        if kind == 'num':
             self.take()
-            return ("num", value)
-        if kind == "str":
+            return ('num', value)
+        if kind == 'str':
             self.take()
-            return ("str", value)
-        if kind == "op" and value == "(":
+            return ('str', value)
+        if kind == 'op' and value == '(':
             self.take()
             inner = self.expr()
-            self.take("op", ")")
+            self.take('op', ')')
             return inner
-        if kind == "name" and value in ("True", "False"):
+        if kind == 'name' and value in ('True', 'False'):
             self.take()
-            return ("bool", value == "True")
-        if kind == "name" and value == "p" and self.peek(1) == ("op", "["):
+            return ('bool', value == 'True')
+        if kind == 'name' and value == 'p' and self.peek(1) == ('op', '['):
             self.take()
-            self.take("op", "[")
+            self.take('op', '[')
             items = [self.expr()]
-            while self.peek() == ("op", ","):
+            while self.peek() == ('op', ','):
                 self.take()
                 items.append(self.expr())
-            self.take("op", "]")
+            self.take('op', ']')
             if len(items) != 6:
-                raise ScriptError(f"line {self.line}: a pose has 6 numbers, not {len(items)}")
-            return ("pose", items)
-        if kind == "op" and value == "[":
+                raise ScriptError(f'line {self.line}: a pose has 6 numbers, not {len(items)}')
+            return ('pose', items)
+        if kind == 'op' and value == '[':
             self.take()
             items = [self.expr()]
-            while self.peek() == ("op", ","):
+            while self.peek() == ('op', ','):
                 self.take()
                 items.append(self.expr())
-            self.take("op", "]")
-            return ("list", items)
-        if kind == "name" and self.peek(1) == ("op", "("):
-            return ("call", self.call())
-        raise ScriptError(f"line {self.line}: unexpected {value!r}")
+            self.take('op', ']')
+            return ('list', items)
+        if kind == 'name' and self.peek(1) == ('op', '('):
+            return ('call', self.call())
+        raise ScriptError(f'line {self.line}: unexpected {value!r}')
 
     def call(self) -> Call:
-        name = self.take("name")[1]
+        name = self.take('name')[1]
         if name not in FUNCTIONS:
-            raise ScriptError(f"line {self.line}: {name}() is not a function this controller runs")
+            raise ScriptError(f'line {self.line}: {name}() is not a function this controller runs')
         params, defaults = FUNCTIONS[name]
-        self.take("op", "(")
+        self.take('op', '(')
         given: Dict[str, Expr] = {}
         positional = True
-        while self.peek() != ("op", ")"):
+        while self.peek() != ('op', ')'):
             if given:
-                self.take("op", ",")
-            if self.peek()[0] == "name" and self.peek(1) == ("op", "="):
+                self.take('op', ',')
+            if self.peek()[0] == 'name' and self.peek(1) == ('op', '='):
                 key = self.take()[1]
-                self.take("op", "=")
+                self.take('op', '=')
                 positional = False
                 if key not in params:
-                    raise ScriptError(f"line {self.line}: {name}() has no argument {key!r}")
+                    raise ScriptError(f'line {self.line}: {name}() has no argument {key!r}')
             elif not positional:
-                raise ScriptError(f"line {self.line}: positional argument after a keyword in {name}()")
+                raise ScriptError(
+                    f'line {self.line}: positional argument after a keyword in {name}()'
+                )
             else:
                 if len(given) >= len(params):
-                    raise ScriptError(f"line {self.line}: too many arguments to {name}()")
+                    raise ScriptError(f'line {self.line}: too many arguments to {name}()')
                 key = params[len(given)]
             if key in given:
-                raise ScriptError(f"line {self.line}: {name}() got {key!r} twice")
+                raise ScriptError(f'line {self.line}: {name}() got {key!r} twice')
             given[key] = self.expr()
-        self.take("op", ")")
+        self.take('op', ')')
         for key in params:
             if key not in given:
                 if key not in defaults:
-                    raise ScriptError(f"line {self.line}: {name}() needs {key!r}")
-                given[key] = ("default", defaults[key])
+                    raise ScriptError(f'line {self.line}: {name}() needs {key!r}')
+                given[key] = ('default', defaults[key])
         return Call(name, given, self.line)
 
 
 def _check_playable(call: Call):
     # A blend (r > 0) or a timed move (t > 0) would need a different motion model.
-    if call.name == "movel":
-        for key in ("t", "r"):
+    if call.name == 'movel':
+        for key in ('t', 'r'):
             e = call.args[key]
-            if not (e[0] in ("num", "default") and float(e[1]) == 0.0):
-                raise ScriptError(f"line {call.line}: movel with {key} != 0 is not supported by the fake controller")
+            if not (e[0] in ('num', 'default') and float(e[1]) == 0.0):
+                raise ScriptError(
+                    f'line {call.line}: movel with {key} != 0 is not supported by the fake controller'
+                )
 
 
 def parse(text: str) -> Program:
     """Parse one program; ScriptError for anything outside the subset."""
-    lines = [(n, ln) for n, ln in enumerate(text.split("\n"), 1) if ln.strip() and not ln.strip().startswith("#")]
+    lines = [
+        (n, ln)
+        for n, ln in enumerate(text.split('\n'), 1)
+        if ln.strip() and not ln.strip().startswith('#')
+    ]
     if not lines:
-        raise ScriptError("empty program")
+        raise ScriptError('empty program')
     n, first = lines[0]
     head = _Line(tokenize(first, n), n)
-    head.take("name", "def")
-    name = head.take("name")[1]
-    head.take("op", "(")
-    head.take("op", ")")
-    head.take("op", ":")
+    head.take('name', 'def')
+    name = head.take('name')[1]
+    head.take('op', '(')
+    head.take('op', ')')
+    head.take('op', ':')
     head.done()
     prog = Program(name)
     # stack of (statement list being filled, the If it belongs to or None, in_else)
@@ -230,44 +242,46 @@ def parse(text: str) -> Program:
             raise ScriptError(f"line {n}: text after the program's end")
         tl = _Line(tokenize(raw, n), n)
         kind, value = tl.peek()
-        if (kind, value) == ("name", "end"):
+        if (kind, value) == ('name', 'end'):
             tl.take()
             tl.done()
             body, pending, _ = stack.pop()
             if pending is None:
                 finished = True
             else:
-                stack[-1][0].append(If(pending["cond"], pending["body"], pending["orelse"], pending["line"]))
+                stack[-1][0].append(
+                    If(pending['cond'], pending['body'], pending['orelse'], pending['line'])
+                )
             continue
-        if (kind, value) == ("name", "else"):
+        if (kind, value) == ('name', 'else'):
             tl.take()
-            tl.take("op", ":")
+            tl.take('op', ':')
             tl.done()
             body, pending, in_else = stack.pop()
             if pending is None or in_else:
-                raise ScriptError(f"line {n}: else without if")
-            stack.append((pending["orelse"], pending, True))
+                raise ScriptError(f'line {n}: else without if')
+            stack.append((pending['orelse'], pending, True))
             continue
-        if (kind, value) == ("name", "if"):
+        if (kind, value) == ('name', 'if'):
             tl.take()
             cond = tl.expr()
-            tl.take("op", ":")
+            tl.take('op', ':')
             tl.done()
-            pending = {"cond": cond, "body": [], "orelse": [], "line": n}
-            stack.append((pending["body"], pending, False))
+            pending = {'cond': cond, 'body': [], 'orelse': [], 'line': n}
+            stack.append((pending['body'], pending, False))
             continue
-        if (kind, value) == ("name", "halt"):
+        if (kind, value) == ('name', 'halt'):
             tl.take()
             tl.done()
             stack[-1][0].append(Halt(n))
             continue
-        if kind == "name" and tl.peek(1) == ("op", "("):
+        if kind == 'name' and tl.peek(1) == ('op', '('):
             call = tl.call()
             tl.done()
             _check_playable(call)
             stack[-1][0].append(call)
             continue
-        raise ScriptError(f"line {n}: not a statement this controller runs: {raw.strip()[:80]!r}")
+        raise ScriptError(f'line {n}: not a statement this controller runs: {raw.strip()[:80]!r}')
     if not finished:
-        raise ScriptError("program has no final end")
+        raise ScriptError('program has no final end')
     return prog

@@ -16,6 +16,7 @@
 - Firmware (major, minor) chooses the byte layout (wire.py); `replay` streams a captured
   ROBOT_STATE message verbatim instead of the fake's own.
 """
+
 from __future__ import annotations
 
 import json
@@ -37,24 +38,34 @@ from .servo_runner import ServoRunner
 MAX_PROGRAM_BYTES = 64 * 1024
 LEVEL_VIOLATION = 3
 
-__all__ = ["COMMANDS", "FakeController"]
+__all__ = ['COMMANDS', 'FakeController']
 
 
 @dataclass(eq=False)
 class Client:
     sock: socket.socket
     primary: bool
-    read_only: bool       # opened while an e-Series was in Local control
+    read_only: bool  # opened while an e-Series was in Local control
 
 
 class FakeController:
-    def __init__(self, host: str = "127.0.0.1", secondary_port: int = 30002, control_port: int = 30020,
-                 tcp_mm=(250.0, -400.0, 150.0), rotvec_rad=(0.0, 3.141592653589793, 0.0),
-                 state_hz: float = 10.0, log=None, tick_s: float = 0.008,
-                 speed_fraction: float = 1.0, primary_port: int = 30001,
-                 dashboard_port: int = 29999,
-                 firmware: Tuple[int, int, int] = (3, 15, 0), replay: Optional[bytes] = None):
-        self._log_fn = log or (lambda msg: print(f"[fake_controller] {msg}", flush=True))
+    def __init__(
+        self,
+        host: str = '127.0.0.1',
+        secondary_port: int = 30002,
+        control_port: int = 30020,
+        tcp_mm=(250.0, -400.0, 150.0),
+        rotvec_rad=(0.0, 3.141592653589793, 0.0),
+        state_hz: float = 10.0,
+        log=None,
+        tick_s: float = 0.008,
+        speed_fraction: float = 1.0,
+        primary_port: int = 30001,
+        dashboard_port: int = 29999,
+        firmware: Tuple[int, int, int] = (3, 15, 0),
+        replay: Optional[bytes] = None,
+    ):
+        self._log_fn = log or (lambda msg: print(f'[fake_controller] {msg}', flush=True))
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self.robot = Robot(tuple(float(c) / 1000.0 for c in tcp_mm), rotvec_rad)
@@ -68,7 +79,7 @@ class FakeController:
         self.programs: List[dict] = []
         self._clients: List[Client] = []
         self._refuse_until = 0.0
-        self.connections = 0              # accepted on the primary and secondary ports, ever
+        self.connections = 0  # accepted on the primary and secondary ports, ever
         self._runner: Optional[threading.Thread] = None
         self._cancel = threading.Event()
         self._stop_request = threading.Event()
@@ -84,16 +95,21 @@ class FakeController:
         self.secondary_port = self._secondary.getsockname()[1]
         self.control_port = self._control.getsockname()[1]
         self.dashboard_port = self.dashboard.port
-        self._threads = [threading.Thread(target=f, args=a, daemon=True, name=n) for f, a, n in (
-            (self._accept, (self._primary, True), "fake-primary"),
-            (self._accept, (self._secondary, False), "fake-secondary"),
-            (self._accept_control, (), "fake-control"), (self._stream_state, (), "fake-state"),
-            (self.dashboard.serve, (), "fake-dashboard"))]
+        self._threads = [
+            threading.Thread(target=f, args=a, daemon=True, name=n)
+            for f, a, n in (
+                (self._accept, (self._primary, True), 'fake-primary'),
+                (self._accept, (self._secondary, False), 'fake-secondary'),
+                (self._accept_control, (), 'fake-control'),
+                (self._stream_state, (), 'fake-state'),
+                (self.dashboard.serve, (), 'fake-dashboard'),
+            )
+        ]
 
     def log(self, msg: str):
         self._log_fn(msg)
 
-    def start(self) -> "FakeController":
+    def start(self) -> 'FakeController':
         for t in self._threads:
             t.start()
         return self
@@ -126,10 +142,14 @@ class FakeController:
         with r.lock:
             mode = wire.ModeFields(
                 timestamp_us=int((time.monotonic() - self._t0) * 1e6),
-                emergency_stopped=r.emergency_stopped, protective_stopped=r.protective_stopped,
-                program_running=r.program_running, target_speed_fraction=r.speed_fraction,
-                speed_scaling=r.speed_scaling(), robot_mode=r.robot_mode,
-                power_on=r.robot_mode >= 4)
+                emergency_stopped=r.emergency_stopped,
+                protective_stopped=r.protective_stopped,
+                program_running=r.program_running,
+                target_speed_fraction=r.speed_fraction,
+                speed_scaling=r.speed_scaling(),
+                robot_mode=r.robot_mode,
+                power_on=r.robot_mode >= 4,
+            )
             pose, safety, tcp = r.pose(), r.safety_mode, r.tcp_offset
         return wire.robot_state_message(mode, pose, self.firmware[:2], safety, safety == 2, tcp)
 
@@ -142,8 +162,11 @@ class FakeController:
 
     def _send_to(self, data: bytes, primary_only: bool = True, only: Optional[Client] = None):
         with self._lock:
-            clients = [only] if only is not None else [
-                c for c in self._clients if c.primary or not primary_only]
+            clients = (
+                [only]
+                if only is not None
+                else [c for c in self._clients if c.primary or not primary_only]
+            )
         for c in clients:
             try:
                 c.sock.sendall(data)
@@ -152,8 +175,12 @@ class FakeController:
 
     def emit(self, kind: str, *args):
         """A robot message to every primary-interface client (runner and dashboard call it)."""
-        encode = {"text": wire.text_message, "key": wire.key_message,
-                  "error": wire.error_code_message, "exception": wire.runtime_exception_message}
+        encode = {
+            'text': wire.text_message,
+            'key': wire.key_message,
+            'error': wire.error_code_message,
+            'exception': wire.runtime_exception_message,
+        }
         self._send_to(encode[kind](*args))
 
     def _drop_client(self, c: Client):
@@ -187,13 +214,15 @@ class FakeController:
             with self._lock:
                 self._clients.append(client)
                 self.connections += 1
-            self.log(f"{'primary' if primary else 'secondary'} client connected from "
-                     f"{addr[0]}:{addr[1]}"
-                     f"{' (read-only: Local control)' if client.read_only else ''}")
+            self.log(
+                f'{"primary" if primary else "secondary"} client connected from '
+                f'{addr[0]}:{addr[1]}'
+                f'{" (read-only: Local control)" if client.read_only else ""}'
+            )
             threading.Thread(target=self._read_programs, args=(client,), daemon=True).start()
 
     def _read_programs(self, client: Client):
-        buf, current, depth = b"", [], 0
+        buf, current, depth = b'', [], 0
         conn = client.sock
         conn.settimeout(0.5)
         while not self._stop.is_set():
@@ -206,38 +235,40 @@ class FakeController:
             if not data:
                 break
             buf += data
-            while b"\n" in buf:
-                raw, buf = buf.split(b"\n", 1)
-                line = raw.decode(errors="replace")
+            while b'\n' in buf:
+                raw, buf = buf.split(b'\n', 1)
+                line = raw.decode(errors='replace')
                 words = line.split()
-                if not current and (not words or words[0] != "def"):
-                    if words == ["stop", "program"] and client.primary:
+                if not current and (not words or words[0] != 'def'):
+                    if words == ['stop', 'program'] and client.primary:
                         self._stop_program(client)
                     elif words:
-                        self._record(line + "\n", False, "script text outside a def ... end program")
+                        self._record(
+                            line + '\n', False, 'script text outside a def ... end program'
+                        )
                     continue
                 current.append(line)
                 # A block opens with a line `def|if|while ...:` and closes with `end`.
-                if words and words[0] in ("def", "if", "while") and line.rstrip().endswith(":"):
+                if words and words[0] in ('def', 'if', 'while') and line.rstrip().endswith(':'):
                     depth += 1
-                elif words == ["end"]:
+                elif words == ['end']:
                     depth -= 1
                 if depth == 0:
-                    self._on_program("\n".join(current) + "\n", client)
+                    self._on_program('\n'.join(current) + '\n', client)
                     current = []
                 elif sum(len(x) for x in current) > MAX_PROGRAM_BYTES:
-                    self._record("\n".join(current)[:1000], False, "program too long")
+                    self._record('\n'.join(current)[:1000], False, 'program too long')
                     current, depth = [], 0
         self._drop_client(client)
 
-    def _record(self, text: str, accepted: bool, reason: str = "", **extra) -> dict:
+    def _record(self, text: str, accepted: bool, reason: str = '', **extra) -> dict:
         entry = dict(text=text, accepted=accepted, reason=reason, received_s=time.time(), **extra)
         with self._lock:
             self.programs.append(entry)
         if accepted:
-            self.log(f"accepted program {extra.get('name')}")
+            self.log(f'accepted program {extra.get("name")}')
         else:
-            self.log(f"REJECTED program: {reason}")
+            self.log(f'REJECTED program: {reason}')
         return entry
 
     def _read_only(self, client: Client) -> bool:
@@ -245,26 +276,31 @@ class FakeController:
 
     def _stop_program(self, client: Client):
         if self._read_only(client):
-            self._send_to(wire.error_code_message(210, LEVEL_VIOLATION, "read-only interface"),
-                          only=client)
+            self._send_to(
+                wire.error_code_message(210, LEVEL_VIOLATION, 'read-only interface'), only=client
+            )
             return
-        self.log("`stop program` received")
+        self.log('`stop program` received')
         self._stop_request.set()
 
     def _on_program(self, text: str, client: Client):
         if self._read_only(client):
-            self._record(text, False, "C210: sent on a read-only interface (Local control)")
-            self._send_to(wire.error_code_message(
-                210, LEVEL_VIOLATION, "Socket is read-only: the robot is in Local control"),
-                only=client)
+            self._record(text, False, 'C210: sent on a read-only interface (Local control)')
+            self._send_to(
+                wire.error_code_message(
+                    210, LEVEL_VIOLATION, 'Socket is read-only: the robot is in Local control'
+                ),
+                only=client,
+            )
             return
         try:
             prog, flavour = parse_any(text)
         except ScriptError as exc:
             self._record(text, False, str(exc))
             if client.primary:
-                self._send_to(wire.runtime_exception_message(0, 0, f"compile_error: {exc}"),
-                              only=client)
+                self._send_to(
+                    wire.runtime_exception_message(0, 0, f'compile_error: {exc}'), only=client
+                )
             return
         kind, trial_id = program_id(prog.name) or (prog.name, 0)
         entry = self._record(text, True, name=prog.name, kind=kind, trial_id=trial_id)
@@ -280,21 +316,31 @@ class FakeController:
             cancel = self._cancel
             why = self.robot.stop_reason()
             if why:
-                entry["outcome"] = "not run: robot stopped"
-                self.log(f"program not run: {why}")
-                self.emit("error", 0, LEVEL_VIOLATION, f"cannot start {prog.name}: {why}")
+                entry['outcome'] = 'not run: robot stopped'
+                self.log(f'program not run: {why}')
+                self.emit('error', 0, LEVEL_VIOLATION, f'cannot start {prog.name}: {why}')
                 return
             late, self.late_s = self.late_s, 0.0
             forge, self.forge = self.forge, False
             self._forge_count += 1
             self.robot.program_running = True
-            runner_class = ServoRunner if flavour == "servo" else Runner
-            run = runner_class(self.robot, prog, entry, cancel, self.tick_s, self.log, late_s=late,
-                               forge=forge, forge_seed=self._forge_count, emit=self.emit,
-                               stop_request=self._stop_request)
+            runner_class = ServoRunner if flavour == 'servo' else Runner
+            run = runner_class(
+                self.robot,
+                prog,
+                entry,
+                cancel,
+                self.tick_s,
+                self.log,
+                late_s=late,
+                forge=forge,
+                forge_seed=self._forge_count,
+                emit=self.emit,
+                stop_request=self._stop_request,
+            )
             self._runner = threading.Thread(target=self._play, args=(run, cancel), daemon=True)
             self._runner.start()
-        self.emit("key", "PROGRAM_XXX_STARTED", prog.name)
+        self.emit('key', 'PROGRAM_XXX_STARTED', prog.name)
 
     def _play(self, run: Runner, cancel: threading.Event):
         try:
@@ -304,7 +350,7 @@ class FakeController:
                 if not cancel.is_set() or self._runner is None:
                     self.robot.program_running = False
                     self.robot.scaling = 1.0
-            self.emit("key", "PROGRAM_XXX_STOPPED", run.program.name)
+            self.emit('key', 'PROGRAM_XXX_STOPPED', run.program.name)
 
     def stop_program(self):
         """`stop program` / the dashboard's `stop`: a controlled stop of the running program."""
@@ -337,13 +383,13 @@ class FakeController:
             threading.Thread(target=self._serve_control, args=(conn,), daemon=True).start()
 
     def _serve_control(self, conn: socket.socket):
-        with conn, conn.makefile("rwb") as f:
+        with conn, conn.makefile('rwb') as f:
             for raw in f:
                 try:
-                    answer = self.command(raw.decode(errors="replace").strip())
+                    answer = self.command(raw.decode(errors='replace').strip())
                 except (ValueError, IndexError) as exc:
-                    answer = {"ok": False, "error": str(exc)}
-                f.write((json.dumps(answer) + "\n").encode())
+                    answer = {'ok': False, 'error': str(exc)}
+                f.write((json.dumps(answer) + '\n').encode())
                 f.flush()
 
     def wait(self):

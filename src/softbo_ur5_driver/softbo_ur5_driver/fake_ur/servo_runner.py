@@ -8,6 +8,7 @@ the setpoints (lookahead_time, gain); the fake follows them exactly, so a real a
 modelled (docs/driver.md). The recorded true start is the start of the first servoj tick that
 moves the TCP, the true arrival the end of the last one that does.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,7 +26,9 @@ class _Returned(Exception):
 
 
 class ServoRunner(Runner):
-    MAX_LOOP_TICKS = 10_000_000   # a runaway loop still ends (a real controller would too, by watchdog)
+    MAX_LOOP_TICKS = (
+        10_000_000  # a runaway loop still ends (a real controller would too, by watchdog)
+    )
 
     def __init__(self, robot, program: ExtProgram, *args, **kwargs):
         super().__init__(robot, program, *args, **kwargs)
@@ -42,7 +45,7 @@ class ServoRunner(Runner):
                 while self._truth(self._eval(st.cond)):
                     self._loops += 1
                     if self._loops > self.MAX_LOOP_TICKS:
-                        raise RuntimeError(f"line {st.line}: loop ran {self.MAX_LOOP_TICKS} times")
+                        raise RuntimeError(f'line {st.line}: loop ran {self.MAX_LOOP_TICKS} times')
                     self._block(st.body)
             elif isinstance(st, IfChain):
                 for cond, branch in st.branches:
@@ -51,32 +54,34 @@ class ServoRunner(Runner):
                         break
             elif isinstance(st, Return):
                 raise _Returned(self._eval(st.value))
-            elif isinstance(st, tuple) and st[0] == "ucall":
+            elif isinstance(st, tuple) and st[0] == 'ucall':
                 self._eval(st)
             elif isinstance(st, Call):
                 self._call(st)
             else:
-                raise ValueError(f"unknown statement {st!r}")
+                raise ValueError(f'unknown statement {st!r}')
 
     def _eval(self, e):
         kind = e[0]
-        if kind == "var":
+        if kind == 'var':
             for scope in reversed(self.scopes):
                 if e[1] in scope:
                     return scope[e[1]]
-            raise RuntimeError(f"variable {e[1]!r} is not defined")
-        if kind == "bin":
+            raise RuntimeError(f'variable {e[1]!r} is not defined')
+        if kind == 'bin':
             a, b = self._eval(e[2]), self._eval(e[3])
-            return {"+": lambda: a + b, "-": lambda: a - b, "*": lambda: a * b, "/": lambda: a / b}[e[1]]()
-        if kind == "and":
+            return {'+': lambda: a + b, '-': lambda: a - b, '*': lambda: a * b, '/': lambda: a / b}[
+                e[1]
+            ]()
+        if kind == 'and':
             return self._truth(self._eval(e[1])) and self._truth(self._eval(e[2]))
-        if kind == "or":
+        if kind == 'or':
             return self._truth(self._eval(e[1])) or self._truth(self._eval(e[2]))
-        if kind == "ucall":
+        if kind == 'ucall':
             name, args = e[1]
             fn = self.program.functions[name]
             values = [self._eval(a) for a in args]
-            self.scopes.append(dict(zip(fn.params, values)))
+            self.scopes.append(dict(zip(fn.params, values, strict=False)))
             try:
                 self._block(fn.body)
             except _Returned as r:
@@ -96,8 +101,14 @@ class ServoRunner(Runner):
     def _fn_get_actual_joint_positions(self):
         return self.robot.pose()
 
-    def _fn_get_inverse_kin(self, x, qnear=None, maxPositionError=1e-10, maxOrientationError=1e-10,  # noqa: N803
-                            tcp_offset=None):
+    def _fn_get_inverse_kin(
+        self,
+        x,
+        qnear=None,
+        maxPositionError=1e-10,
+        maxOrientationError=1e-10,  # noqa: N803
+        tcp_offset=None,
+    ):
         return tuple(float(c) for c in x)
 
     def _fn_servoj(self, q, a=0.0, v=0.0, t=0.002, lookahead_time=0.1, gain=300.0):
@@ -110,15 +121,17 @@ class ServoRunner(Runner):
             step = distance_m(start, target) / (ticks - k)
             if step > 0:
                 frac = 1.0 / (ticks - k)
-                pos = tuple(s + frac * (g - s) for s, g in zip(start, target))
-                unit = tuple((g - s) / (step * (ticks - k)) for s, g in zip(start, target))
-                self.entry.setdefault("started_true_s", self._wall(tick_start))
-                self.entry["arrived_true_s"] = self._wall(self.tick_mono)
+                pos = tuple(s + frac * (g - s) for s, g in zip(start, target, strict=False))
+                unit = tuple(
+                    (g - s) / (step * (ticks - k)) for s, g in zip(start, target, strict=False)
+                )
+                self.entry.setdefault('started_true_s', self._wall(tick_start))
+                self.entry['arrived_true_s'] = self._wall(self.tick_mono)
                 self.robot.set_motion(pos, unit, step / self.tick_s)
                 self.moved_since_send = True
             else:
                 self.robot.set_motion(start, self.robot.unit, 0.0)
-        self.entry["servo_ticks"] = self.entry.get("servo_ticks", 0) + ticks
+        self.entry['servo_ticks'] = self.entry.get('servo_ticks', 0) + ticks
 
     def _fn_stopj(self, a):
         self.robot.set_motion(self.robot.position_m, self.robot.unit, 0.0)

@@ -1,10 +1,44 @@
 """The motion space beyond (v, a): families, motion files, validation (docs/motion.md). No rclpy."""
+
 from .shaped import ShapedTrajectory
 from .shapers import SHAPERS, Shaper, convolve, make_shaper
-from .spec import (FAMILIES, SCHEMA, SCHEMA_VERSION, SHAPED, TRAPEZOID, ModeShaper, MotionError, MotionSpec,
-                   dumps, from_dict, load, loads, save)
+from .spec import (
+    FAMILIES,
+    SCHEMA,
+    SCHEMA_VERSION,
+    SHAPED,
+    TRAPEZOID,
+    ModeShaper,
+    MotionError,
+    MotionSpec,
+    dumps,
+    from_dict,
+    load,
+    loads,
+    save,
+)
 from .validate import MotionLimits, motion_t_op_s, validate_motion
 
-__all__ = ["ShapedTrajectory", "SHAPERS", "Shaper", "convolve", "make_shaper", "FAMILIES", "SCHEMA",
-           "SCHEMA_VERSION", "SHAPED", "TRAPEZOID", "ModeShaper", "MotionError", "MotionSpec", "dumps",
-           "from_dict", "load", "loads", "save", "MotionLimits", "motion_t_op_s", "validate_motion"]
+__all__ = [
+    'ShapedTrajectory',
+    'SHAPERS',
+    'Shaper',
+    'convolve',
+    'make_shaper',
+    'FAMILIES',
+    'SCHEMA',
+    'SCHEMA_VERSION',
+    'SHAPED',
+    'TRAPEZOID',
+    'ModeShaper',
+    'MotionError',
+    'MotionSpec',
+    'dumps',
+    'from_dict',
+    'load',
+    'loads',
+    'save',
+    'MotionLimits',
+    'motion_t_op_s',
+    'validate_motion',
+]

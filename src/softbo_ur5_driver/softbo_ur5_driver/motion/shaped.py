@@ -9,6 +9,7 @@ by at most `corner_cut_mm()`. Acceleration stays piecewise constant, which the s
 lab's flange integration relies on. Same interface as geometry.Trajectory where the driver
 and the simulator use it (points_mm, t_op_s, position_mm, velocity_mm_s_at, sample).
 """
+
 from __future__ import annotations
 
 from typing import List, Tuple
@@ -40,7 +41,7 @@ class ShapedTrajectory:
         pos = np.zeros((len(t), 3))
         vel = np.zeros((len(t), 3))
         acc = np.zeros((len(t), 3))
-        for amp, delay in zip(self.shaper.amplitudes, self.shaper.times_s):
+        for amp, delay in zip(self.shaper.amplitudes, self.shaper.times_s, strict=False):
             p, v, a = sample_plain(self.plain, t - delay)
             pos += amp * p
             vel += amp * v
@@ -69,10 +70,16 @@ class ShapedTrajectory:
     def describe(self) -> List[dict]:
         """The plain legs (names, times, peaks) and the shaper as a last entry."""
         rows = self.plain.describe()
-        rows.append({"from": POINT_NAMES[0], "to": POINT_NAMES[-1], "kind": f"shaper {self.shaper.name}",
-                     "impulse_amplitudes": list(self.shaper.amplitudes),
-                     "impulse_times_s": list(self.shaper.times_s),
-                     "duration_s": self.shaper.duration_s})
+        rows.append(
+            {
+                'from': POINT_NAMES[0],
+                'to': POINT_NAMES[-1],
+                'kind': f'shaper {self.shaper.name}',
+                'impulse_amplitudes': list(self.shaper.amplitudes),
+                'impulse_times_s': list(self.shaper.times_s),
+                'duration_s': self.shaper.duration_s,
+            }
+        )
         return rows
 
 
@@ -80,7 +87,7 @@ def distance_to_polyline_mm(points_mm: np.ndarray, corners_mm: np.ndarray) -> np
     """Each point's distance (mm) to the nearest leg of the polyline through corners_mm."""
     p = np.asarray(points_mm, dtype=float)
     best = np.full(len(p), np.inf)
-    for s, e in zip(corners_mm[:-1], corners_mm[1:]):
+    for s, e in zip(corners_mm[:-1], corners_mm[1:], strict=False):
         seg = e - s
         u = np.clip((p - s) @ seg / float(seg @ seg), 0.0, 1.0)
         d = np.linalg.norm(p - (s + u[:, None] * seg), axis=1)

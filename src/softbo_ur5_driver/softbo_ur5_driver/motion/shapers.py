@@ -15,6 +15,7 @@ and lasts the sum of their lengths. Amplitudes sum to 1 and are positive, so a s
 keeps its end points, never exceeds the speed or acceleration of the move it shapes, and lasts
 the move's time plus t_n (the last impulse's time). Frequencies in Hz, times in s.
 """
+
 from __future__ import annotations
 
 import math
@@ -23,7 +24,7 @@ from typing import Tuple
 
 import numpy as np
 
-SHAPERS = ("zv", "zvd", "zvdd", "ei")
+SHAPERS = ('zv', 'zvd', 'zvdd', 'ei')
 EI_RESIDUAL = 0.05
 
 
@@ -40,7 +41,7 @@ class Shaper:
 
     def residual(self, frequency_hz: float, damping_ratio: float = 0.0) -> float:
         """Residual vibration (fraction of an unshaped impulse's) of a mode at frequency_hz."""
-        wn = 2.0 * math.pi * frequency_hz / math.sqrt(1.0 - damping_ratio ** 2)
+        wn = 2.0 * math.pi * frequency_hz / math.sqrt(1.0 - damping_ratio**2)
         wd = 2.0 * math.pi * frequency_hz
         t = np.asarray(self.times_s)
         a = np.asarray(self.amplitudes)
@@ -51,19 +52,19 @@ class Shaper:
 def make_shaper(name: str, frequency_hz: float, damping_ratio: float) -> Shaper:
     """The shaper `name` tuned to a mode of damped frequency frequency_hz and damping_ratio."""
     if name not in SHAPERS:
-        raise ValueError(f"unknown shaper {name!r}; allowed: {', '.join(SHAPERS)}")
+        raise ValueError(f'unknown shaper {name!r}; allowed: {", ".join(SHAPERS)}')
     if not (math.isfinite(frequency_hz) and frequency_hz > 0):
-        raise ValueError(f"shaper frequency must be > 0 Hz, got {frequency_hz!r}")
+        raise ValueError(f'shaper frequency must be > 0 Hz, got {frequency_hz!r}')
     if not (math.isfinite(damping_ratio) and 0.0 <= damping_ratio < 1.0):
-        raise ValueError(f"shaper damping ratio must be in [0, 1), got {damping_ratio!r}")
+        raise ValueError(f'shaper damping ratio must be in [0, 1), got {damping_ratio!r}')
     half = 0.5 / frequency_hz
-    k = math.exp(-damping_ratio * math.pi / math.sqrt(1.0 - damping_ratio ** 2))
-    if name == "zv":
+    k = math.exp(-damping_ratio * math.pi / math.sqrt(1.0 - damping_ratio**2))
+    if name == 'zv':
         amps = [1.0, k]
-    elif name == "zvd":
+    elif name == 'zvd':
         amps = [1.0, 2.0 * k, k * k]
-    elif name == "zvdd":
-        amps = [1.0, 3.0 * k, 3.0 * k * k, k ** 3]
+    elif name == 'zvdd':
+        amps = [1.0, 3.0 * k, 3.0 * k * k, k**3]
     else:
         v = EI_RESIDUAL
         amps = [(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0]
@@ -74,14 +75,16 @@ def make_shaper(name: str, frequency_hz: float, damping_ratio: float) -> Shaper:
 def convolve(*shapers: Shaper) -> Shaper:
     """One shaper cancelling every mode of `shapers` (their convolution; impulses merged)."""
     if not shapers:
-        raise ValueError("convolve needs at least one shaper")
+        raise ValueError('convolve needs at least one shaper')
     impulses = {0.0: 1.0}
     for s in shapers:
         out = {}
         for t0, a0 in impulses.items():
-            for a1, t1 in zip(s.amplitudes, s.times_s):
+            for a1, t1 in zip(s.amplitudes, s.times_s, strict=False):
                 key = round(t0 + t1, 12)
                 out[key] = out.get(key, 0.0) + a0 * a1
         impulses = out
     times = sorted(impulses)
-    return Shaper("*".join(s.name for s in shapers), tuple(impulses[t] for t in times), tuple(times))
+    return Shaper(
+        '*'.join(s.name for s in shapers), tuple(impulses[t] for t in times), tuple(times)
+    )

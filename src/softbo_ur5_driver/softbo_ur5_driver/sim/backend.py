@@ -15,6 +15,7 @@ rest at P_S with that trial's variation of the hand (drawn from Generator([seed,
 gentle return and the wait at P_S are simulated and rendered, and the reset then removes what
 ringing a low-damped hand may still have, as a long enough wait would.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,13 +28,13 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..backend import Backend, BackendStatus, MotionAborted, MotionStamps, NotReady
-from ..parameters import SPECS
 from ..geometry import Trajectory, UPath
+from ..parameters import SPECS
 from .frame_gate import FrameGate
 from .trial import FrameClock, start_trial
 from .world import FlangePath, HandParams, Variations, World, trial_rng
 
-HANDS = ("soft", "stiff")
+HANDS = ('soft', 'stiff')
 # The flange must be this close to a trajectory's first point for the trajectory to start, mm:
 # a UR5's repeatability (0.1 mm). At 1 um, a trial whose settle wait ended at its arrival (a
 # forged Settled) left the flange 0.003 mm short of P_E and its return home was refused.
@@ -49,19 +50,37 @@ def scaled_variations(scale: float) -> Variations:
 class MujocoBackend(Backend):
     RUNS_SHAPED_MOTIONS = True
     PARAMETERS = {
-        "camera_width_px": (640, "width of the rendered webcam images, px"),
-        "camera_height_px": (360, "height of the rendered webcam images, px"),
-        "camera_fps": (30.0, "frame rate of the webcam in simulated time, Hz (must divide 960 Hz into whole "
-                             "physics steps: 30, 60, 120, ...)"),
-        "real_time_factor": (1.0, "simulated seconds per wall-clock second to run at; 0 = as fast as possible "
-                                  "(frames are then still limited by max_frame_rate_hz)"),
-        "max_frame_rate_hz": (200.0, "at most this many frames per wall-clock second, so that the camera node "
-                                     "keeps up with its reliable keep-last-100 queue; 0 = no limit"),
-        "seed": (0, "seed of the hand's per-trial variations: the k-th trial this driver runs (k = 1, 2, ...) "
-                    "uses numpy Generator([seed, k]); trial ids are random and do not enter the draw"),
-        "variation_scale": (1.0, "scale of the per-trial variations of the hand (0 = the same hand every trial)"),
-        "hand": ("soft", "'soft' (the calibrated silicone hand) or 'stiff' (rigid and damped, t_vib about 0)"),
-        "shadows": (False, "render the key light's shadows (more realistic, about 2x slower)"),
+        'camera_width_px': (640, 'width of the rendered webcam images, px'),
+        'camera_height_px': (360, 'height of the rendered webcam images, px'),
+        'camera_fps': (
+            30.0,
+            'frame rate of the webcam in simulated time, Hz (must divide 960 Hz into whole '
+            'physics steps: 30, 60, 120, ...)',
+        ),
+        'real_time_factor': (
+            1.0,
+            'simulated seconds per wall-clock second to run at; 0 = as fast as possible '
+            '(frames are then still limited by max_frame_rate_hz)',
+        ),
+        'max_frame_rate_hz': (
+            200.0,
+            'at most this many frames per wall-clock second, so that the camera node '
+            'keeps up with its reliable keep-last-100 queue; 0 = no limit',
+        ),
+        'seed': (
+            0,
+            "seed of the hand's per-trial variations: the k-th trial this driver runs (k = 1, 2, ...) "
+            'uses numpy Generator([seed, k]); trial ids are random and do not enter the draw',
+        ),
+        'variation_scale': (
+            1.0,
+            'scale of the per-trial variations of the hand (0 = the same hand every trial)',
+        ),
+        'hand': (
+            'soft',
+            "'soft' (the calibrated silicone hand) or 'stiff' (rigid and damped, t_vib about 0)",
+        ),
+        'shadows': (False, "render the key light's shadows (more realistic, about 2x slower)"),
     }
 
     def __init__(self, params: dict, frame_publisher: Callable[[float, np.ndarray], None], logger):
@@ -69,43 +88,50 @@ class MujocoBackend(Backend):
         self._publish = frame_publisher
         # The driver's own parameters, passed with the backend's (the defaults live in SPECS).
         self.frame_gate = FrameGate(
-            int(params.get("frame_ack_window", SPECS["frame_ack_window"].default)),
-            float(params.get("frame_ack_timeout_s", SPECS["frame_ack_timeout_s"].default)),
-            logger.warning if logger is not None else None)
-        self._path: UPath = params.get("path") or UPath()
+            int(params.get('frame_ack_window', SPECS['frame_ack_window'].default)),
+            float(params.get('frame_ack_timeout_s', SPECS['frame_ack_timeout_s'].default)),
+            logger.warning if logger is not None else None,
+        )
+        self._path: UPath = params.get('path') or UPath()
         # The defaults live once, in PARAMETERS; the node passes every one of them.
         p = {name: params.get(name, default) for name, (default, _) in self.PARAMETERS.items()}
-        self._width = int(p["camera_width_px"])
-        self._height = int(p["camera_height_px"])
-        self._fps = float(p["camera_fps"])
-        self._rtf = float(p["real_time_factor"])
-        self._max_rate = float(p["max_frame_rate_hz"])
-        self._seed = int(p["seed"])
-        scale = float(p["variation_scale"])
-        hand = str(p["hand"])
-        shadows = bool(p["shadows"])
+        self._width = int(p['camera_width_px'])
+        self._height = int(p['camera_height_px'])
+        self._fps = float(p['camera_fps'])
+        self._rtf = float(p['real_time_factor'])
+        self._max_rate = float(p['max_frame_rate_hz'])
+        self._seed = int(p['seed'])
+        scale = float(p['variation_scale'])
+        hand = str(p['hand'])
+        shadows = bool(p['shadows'])
         if self._width < 16 or self._height < 16 or self._width > 4096 or self._height > 4096:
-            raise ValueError(f"mujoco.camera_width_px/camera_height_px must be in 16..4096 px, "
-                             f"got {self._width}x{self._height}")
+            raise ValueError(
+                f'mujoco.camera_width_px/camera_height_px must be in 16..4096 px, '
+                f'got {self._width}x{self._height}'
+            )
         if not (math.isfinite(self._rtf) and self._rtf >= 0.0):
-            raise ValueError(f"mujoco.real_time_factor must be >= 0 (0 = as fast as possible), got {self._rtf}")
+            raise ValueError(
+                f'mujoco.real_time_factor must be >= 0 (0 = as fast as possible), got {self._rtf}'
+            )
         if not (math.isfinite(self._max_rate) and self._max_rate >= 0.0):
-            raise ValueError(f"mujoco.max_frame_rate_hz must be >= 0 (0 = no limit), got {self._max_rate}")
+            raise ValueError(
+                f'mujoco.max_frame_rate_hz must be >= 0 (0 = no limit), got {self._max_rate}'
+            )
         if self._seed < 0:
-            raise ValueError(f"mujoco.seed must be >= 0, got {self._seed}")
+            raise ValueError(f'mujoco.seed must be >= 0, got {self._seed}')
         if not (math.isfinite(scale) and scale >= 0.0):
-            raise ValueError(f"mujoco.variation_scale must be >= 0, got {scale}")
+            raise ValueError(f'mujoco.variation_scale must be >= 0, got {scale}')
         if hand not in HANDS:
-            raise ValueError(f"mujoco.hand must be one of {HANDS}, got {hand!r}")
-        self._hand = HandParams() if hand == "soft" else HandParams().stiffened()
+            raise ValueError(f'mujoco.hand must be one of {HANDS}, got {hand!r}')
+        self._hand = HandParams() if hand == 'soft' else HandParams().stiffened()
         self._variations = scaled_variations(scale)
         self._shadows = shadows
 
-        self._jobs: "queue.Queue" = queue.Queue()
+        self._jobs: 'queue.Queue' = queue.Queue()
         self._closing = threading.Event()
-        self._stopping = threading.Event()     # stop(): abort what runs, refuse what comes
+        self._stopping = threading.Event()  # stop(): abort what runs, refuse what comes
         self._trials_run = 0
-        self._stop_reason = ""
+        self._stop_reason = ''
         self._started = threading.Event()
         self._init_error: Optional[BaseException] = None
         self._now_s = 0.0
@@ -114,13 +140,15 @@ class MujocoBackend(Backend):
         self._clock: Optional[FrameClock] = None
         self._wall0 = self._sim0 = 0.0
         self._last_frame_wall = -math.inf
-        self._thread = threading.Thread(target=self._work, name="mujoco-sim", daemon=True)
+        self._thread = threading.Thread(target=self._work, name='mujoco-sim', daemon=True)
         self._thread.start()
         self._started.wait()
         if self._init_error is not None:
-            raise ValueError(f"mujoco backend could not start: {self._init_error}")
-        logger.info(f"mujoco backend: {hand} hand, webcam {self._width}x{self._height} px at {self._fps:g} fps, "
-                    f"real-time factor {self._rtf:g}, seed {self._seed}, variation scale {scale:g}")
+            raise ValueError(f'mujoco backend could not start: {self._init_error}')
+        logger.info(
+            f'mujoco backend: {hand} hand, webcam {self._width}x{self._height} px at {self._fps:g} fps, '
+            f'real-time factor {self._rtf:g}, seed {self._seed}, variation scale {scale:g}'
+        )
 
     # ---- the worker thread -------------------------------------------------------------------
     def _work(self):
@@ -145,21 +173,21 @@ class MujocoBackend(Backend):
                 break
             fn, box, done = job
             try:
-                box["result"] = fn()
+                box['result'] = fn()
             except BaseException as exc:
-                box["error"] = exc
+                box['error'] = exc
             done.set()
         world.close()
 
     def _call(self, fn):
         if self._closing.is_set() or not self._thread.is_alive():
-            raise NotReady("the simulation is shut down")
+            raise NotReady('the simulation is shut down')
         box, done = {}, threading.Event()
         self._jobs.put((fn, box, done))
         done.wait()
-        if "error" in box:
-            raise box["error"]
-        return box.get("result")
+        if 'error' in box:
+            raise box['error']
+        return box.get('result')
 
     def _note_state(self):
         self._now_s = self._world.time_s
@@ -188,8 +216,15 @@ class MujocoBackend(Backend):
         if gap > START_TOLERANCE_MM:
             raise NotReady(f"the simulated TCP is {gap:.3f} mm from the trajectory's start")
 
-    def _drive(self, trajectory: Trajectory, started_s: float, timeout_s: float, what: str,
-               on_started=None, on_arrived=None) -> MotionStamps:
+    def _drive(
+        self,
+        trajectory: Trajectory,
+        started_s: float,
+        timeout_s: float,
+        what: str,
+        on_started=None,
+        on_arrived=None,
+    ) -> MotionStamps:
         """Frames until the flange arrives; on_started/on_arrived before the first frame after each."""
         arrived_s = started_s + trajectory.t_op_s
         deadline = time.monotonic() + timeout_s
@@ -203,12 +238,14 @@ class MujocoBackend(Backend):
                 break
             if self._closing.is_set() or self._stopping.is_set():
                 self._stop_flange()
-                raise MotionAborted(self._stop_reason or f"{what}: the driver is shutting down")
+                raise MotionAborted(self._stop_reason or f'{what}: the driver is shutting down')
             if time.monotonic() > deadline:
                 self._stop_flange()
-                raise MotionAborted(f"{what}: the simulation took longer than {timeout_s:g} s of wall-clock "
-                                    f"time (too slow for the motion timeout; lower the camera resolution "
-                                    f"or raise motion_timeout_margin_s)")
+                raise MotionAborted(
+                    f'{what}: the simulation took longer than {timeout_s:g} s of wall-clock '
+                    f'time (too slow for the motion timeout; lower the camera resolution '
+                    f'or raise motion_timeout_margin_s)'
+                )
             self._frame()
         # the flange is at the end exactly at arrived_s; the frame stamped after it comes next
         if on_arrived is not None:
@@ -224,7 +261,7 @@ class MujocoBackend(Backend):
     # ---- Backend -------------------------------------------------------------------------------
     def status(self) -> BackendStatus:
         if self._closing.is_set() or not self._thread.is_alive():
-            return BackendStatus(False, "the simulation is shut down")
+            return BackendStatus(False, 'the simulation is shut down')
         return BackendStatus(True)
 
     def now_s(self) -> float:
@@ -244,8 +281,10 @@ class MujocoBackend(Backend):
             variation = self._variations.draw(trial_rng(self._seed, self._trials_run))
             timing = start_trial(self._world, trajectory, variation)
             self._anchor()
-            return self._drive(trajectory, timing.started_s, timeout_s, f"trial {trial_id}",
-                               on_started, on_arrived)
+            return self._drive(
+                trajectory, timing.started_s, timeout_s, f'trial {trial_id}', on_started, on_arrived
+            )
+
         return self._call(job)
 
     def wait_for_settle(self, done: threading.Event, timeout_s: float) -> bool:
@@ -257,6 +296,7 @@ class MujocoBackend(Backend):
                     return done.is_set()
                 self._frame()
             return True
+
         return self._call(job)
 
     def go_home(self, trajectory, timeout_s) -> MotionStamps:
@@ -265,11 +305,12 @@ class MujocoBackend(Backend):
             started = self._world.time_s
             self._world.follow(FlangePath(trajectory.points_mm[0], trajectory, started))
             self._anchor()
-            stamps = self._drive(trajectory, started, timeout_s, "return to P_S")
+            stamps = self._drive(trajectory, started, timeout_s, 'return to P_S')
             self._frame()  # the first frame after the arrival: the flange is at P_S from here on
             self._world.follow(FlangePath(trajectory.points_mm[-1]))
             self._note_state()
             return stamps
+
         return self._call(job)
 
     def warm_up_camera(self, duration_s: float) -> None:
@@ -280,9 +321,13 @@ class MujocoBackend(Backend):
         def job():
             end = self._world.time_s + max(0.0, float(duration_s))
             self._anchor()
-            while (self._clock.next_frame_s() <= end + 1e-12 and not self._closing.is_set()
-                   and not self._stopping.is_set()):
+            while (
+                self._clock.next_frame_s() <= end + 1e-12
+                and not self._closing.is_set()
+                and not self._stopping.is_set()
+            ):
                 self._frame()
+
         self._call(job)
 
     def stop(self, reason: str) -> None:

@@ -6,10 +6,13 @@ run_setting does: the k-th trial (k = 0, 1, ...) has the hand Generator([seed, k
 k-th trial of a driver started with that seed. The ringing estimate comes from the E_t the
 camera computed for the settle detection (softbo_camera.ringing), with E_th as the floor.
 """
+
 from __future__ import annotations
 
 import math
 from typing import Optional, Tuple
+
+from softbo_common.status import RunTrialStatus
 
 from ..motion.spec import MotionSpec
 from .camera_defaults import scaled_threshold
@@ -17,12 +20,11 @@ from .offline_lab import offline_lab
 from .repeat import CAMPAIGN_DEBOUNCE_FRAMES, CAMPAIGN_SETTLE_TIMEOUT_S
 from .trial import FrameClock
 from .world import Variations, World
-from softbo_common.status import RunTrialStatus
 
 
 def request_motion(request: dict) -> MotionSpec:
-    v, a = request["velocity_mm_s"], request["acceleration_mm_s2"]
-    shapers = request.get("shapers") or []
+    v, a = request['velocity_mm_s'], request['acceleration_mm_s2']
+    shapers = request.get('shapers') or []
     return MotionSpec.with_shapers(v, a, *shapers) if shapers else MotionSpec.plain(v, a)
 
 
@@ -32,17 +34,26 @@ class SimLab:
         self.clock = FrameClock(self.world)
         self.threshold = scaled_threshold(width_px, height_px)
         self.sequencer, self.camera = offline_lab(
-            self.world, self.clock, seed, self.threshold, CAMPAIGN_SETTLE_TIMEOUT_S, Variations(),
-            debounce_frames=CAMPAIGN_DEBOUNCE_FRAMES)
+            self.world,
+            self.clock,
+            seed,
+            self.threshold,
+            CAMPAIGN_SETTLE_TIMEOUT_S,
+            Variations(),
+            debounce_frames=CAMPAIGN_DEBOUNCE_FRAMES,
+        )
         self.count = 0
 
     def run(self, request: dict) -> Tuple[Optional[float], dict, object]:
         """(t_cy_s or None, ringing estimate dict, the RunTrialAnswer) of one trial."""
         from softbo_camera.ringing import estimate_ringing
+
         motion = request_motion(request)
         self.count += 1
-        out = self.sequencer.run(self.count, motion.velocity_mm_s, motion.acceleration_mm_s2, motion)
-        ringing = {"ok": False, "reason": "no settle"}
+        out = self.sequencer.run(
+            self.count, motion.velocity_mm_s, motion.acceleration_mm_s2, motion
+        )
+        ringing = {'ok': False, 'reason': 'no settle'}
         if out.status == RunTrialStatus.OK:
             stamps = [s for s, _ in self.camera.energies]
             energies = [e for _, e in self.camera.energies]

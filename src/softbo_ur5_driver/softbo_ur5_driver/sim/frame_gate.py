@@ -9,6 +9,7 @@ acknowledging turns the gate off for the rest of that trial, with a warning, and
 frame-gap and watchdog checks decide. So a loaded machine runs the same frames in the same
 order, only slower (docs/sim.md). Plain Python; the driver node feeds it.
 """
+
 from __future__ import annotations
 
 import threading
@@ -29,15 +30,15 @@ class FrameGate(FramePacing):
         self._cond = threading.Condition()
         self._trial = 0
         self._arrival_s = 0.0
-        self._acked_s = float("-inf")
+        self._acked_s = float('-inf')
         self._pending = deque()
         self._cancelled = False
-        self.waited_s = 0.0          # total wall-clock time spent waiting for the camera
+        self.waited_s = 0.0  # total wall-clock time spent waiting for the camera
 
     def open(self, trial_id: int, arrival_s: float) -> None:
         with self._cond:
             self._trial, self._arrival_s = int(trial_id), float(arrival_s)
-            self._acked_s = float("-inf")
+            self._acked_s = float('-inf')
             self._pending.clear()
 
     def close(self) -> None:
@@ -70,9 +71,11 @@ class FrameGate(FramePacing):
             while len(self._pending) >= self.window and self._trial and not self._cancelled:
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    self._warn(f"the camera acknowledged no frame of trial {self._trial} for "
-                               f"{self.timeout_s:g} s (frame_ack_timeout_s); frames go on without "
-                               f"backpressure for this trial")
+                    self._warn(
+                        f'the camera acknowledged no frame of trial {self._trial} for '
+                        f'{self.timeout_s:g} s (frame_ack_timeout_s); frames go on without '
+                        f'backpressure for this trial'
+                    )
                     self._trial = 0
                     break
                 self._cond.wait(left)

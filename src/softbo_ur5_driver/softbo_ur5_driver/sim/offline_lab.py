@@ -10,6 +10,7 @@ return to P_S is a reset to rest at P_S (the next trial starts from rest with it
 variation in both cases). Trial ids are > 0 as RunTrial requires; the hand's variation of
 trial id k is drawn from Generator([seed, k - 1]), so landscape trial index i is trial id i+1.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,23 +19,40 @@ from typing import Optional
 
 import numpy as np
 
+from softbo_common.status import MotionPhase, SettledResult
+
 from ..backend import Backend, BackendStatus, MotionStamps
 from ..trial.camera_port import ArmAnswer, SettledReport
 from .trial import FrameClock, reset_to, start_trial, trial_frames
 from .world import Variations, World, trial_rng
-from softbo_common.status import MotionPhase, SettledResult
 
 
 class OfflineCamera:
     """softbo_camera's SettleDetector fed frame by frame, armed at each ARRIVED (a fresh one per
     trial, as softbo_camera.offline.measure_pairs uses it)."""
 
-    def __init__(self, threshold: float, timeout_s: float, debounce_frames: int = 1, min_wait_s: float = 0.0,
-                 roi=None, grayscale: bool = True, blur: int = 0, downscale: int = 1):
+    def __init__(
+        self,
+        threshold: float,
+        timeout_s: float,
+        debounce_frames: int = 1,
+        min_wait_s: float = 0.0,
+        roi=None,
+        grayscale: bool = True,
+        blur: int = 0,
+        downscale: int = 1,
+    ):
         from softbo_camera.energy import PreprocessConfig
-        self._make = lambda: __import__("softbo_camera.settle", fromlist=["SettleDetector"]).SettleDetector(
-            threshold, debounce_frames, min_wait_s, timeout_s,
-            config=PreprocessConfig(roi, grayscale, blur, downscale))
+
+        self._make = lambda: __import__(
+            'softbo_camera.settle', fromlist=['SettleDetector']
+        ).SettleDetector(
+            threshold,
+            debounce_frames,
+            min_wait_s,
+            timeout_s,
+            config=PreprocessConfig(roi, grayscale, blur, downscale),
+        )
         self.timeout_s = float(timeout_s)
         self.sequencer = None
         self.now_s = lambda: math.nan
@@ -42,13 +60,15 @@ class OfflineCamera:
         self.last_result = None
         self.last_stamp_s = math.nan
         self._index = 0
-        self.energies = []          # (stamp_s, E_t or None) of the armed trial, for the ringing
+        self.energies = []  # (stamp_s, E_t or None) of the armed trial, for the ringing
 
     def arm(self, trial_id: int, settle_timeout_s: float) -> ArmAnswer:
         # Frames are stamped with the world's time, the arm's clock: the newest stamp is "now".
-        return ArmAnswer(True, "", math.nan, self.now_s())
+        return ArmAnswer(True, '', math.nan, self.now_s())
 
-    def publish_event(self, trial_id: int, phase: MotionPhase, stamp_s: float, reason: str = "") -> None:
+    def publish_event(
+        self, trial_id: int, phase: MotionPhase, stamp_s: float, reason: str = ''
+    ) -> None:
         if phase == MotionPhase.ARRIVED:
             self.detector = self._make()
             self.detector.arm(trial_id, stamp_s)
@@ -71,13 +91,21 @@ class OfflineCamera:
 
     def end_of_frames(self) -> None:
         if self.detector is not None and self.last_result is None:
-            self._report(self.detector.time_out("end of frames: the simulation stopped", self.last_stamp_s))
+            self._report(
+                self.detector.time_out('end of frames: the simulation stopped', self.last_stamp_s)
+            )
 
     def _report(self, r) -> None:
         self.last_result = r
-        self.sequencer.on_settled(SettledReport(
-            r.trial_id, SettledResult.TIMED_OUT if r.timed_out else SettledResult.SETTLED,
-            math.nan if r.timed_out else float(r.t_vib_s), r.reason, float(r.stamp_s)))
+        self.sequencer.on_settled(
+            SettledReport(
+                r.trial_id,
+                SettledResult.TIMED_OUT if r.timed_out else SettledResult.SETTLED,
+                math.nan if r.timed_out else float(r.t_vib_s),
+                r.reason,
+                float(r.stamp_s),
+            )
+        )
 
 
 class OfflineArm(Backend):
@@ -85,8 +113,14 @@ class OfflineArm(Backend):
 
     RUNS_SHAPED_MOTIONS = True
 
-    def __init__(self, world: World, clock: FrameClock, camera: OfflineCamera, seed: int,
-                 variations: Optional[Variations] = None):
+    def __init__(
+        self,
+        world: World,
+        clock: FrameClock,
+        camera: OfflineCamera,
+        seed: int,
+        variations: Optional[Variations] = None,
+    ):
         self.world, self.clock, self.camera = world, clock, camera
         camera.now_s = lambda: world.time_s
         self.seed = int(seed)
@@ -131,15 +165,28 @@ class OfflineArm(Backend):
         """Nothing to wait for: the next trial starts from rest (start_trial)."""
 
 
-def offline_lab(world: World, clock: FrameClock, seed: int, threshold: float, timeout_s: float = 30.0,
-                variations: Optional[Variations] = None, **camera_options):
+def offline_lab(
+    world: World,
+    clock: FrameClock,
+    seed: int,
+    threshold: float,
+    timeout_s: float = 30.0,
+    variations: Optional[Variations] = None,
+    **camera_options,
+):
     """(Sequencer, OfflineCamera) of an in-thread simulated lab on `world`."""
     from ..trial.sequencer import Sequencer, SequencerConfig
     from ..validation import Limits
+
     camera = OfflineCamera(threshold, timeout_s, **camera_options)
     arm = OfflineArm(world, clock, camera, seed, variations)
-    config = SequencerConfig(home_settle_s=0.0, settle_wait_timeout_s=timeout_s, settle_grace_s=600.0,
-                             arm_warmup_s=0.0, arm_retry_s=0.0)
+    config = SequencerConfig(
+        home_settle_s=0.0,
+        settle_wait_timeout_s=timeout_s,
+        settle_grace_s=600.0,
+        arm_warmup_s=0.0,
+        arm_retry_s=0.0,
+    )
     sequencer = Sequencer(arm, world.path, Limits(), config, camera.publish_event, camera.arm)
     camera.sequencer = sequencer
     return sequencer, camera

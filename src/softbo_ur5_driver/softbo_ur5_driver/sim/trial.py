@@ -7,6 +7,7 @@ trajectory; `trial_frames` yields its (stamp_s, frame) pairs; `measure_trial` fe
 softbo_camera's measuring code (for plots of E_t). `run_setting` runs whole trials through the
 driver's own Sequencer (offline_lab.py), so t_cy is computed in one place only.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,9 +16,10 @@ from typing import Callable, Iterator, Optional, Tuple
 
 import numpy as np
 
+from softbo_common.status import RunTrialStatus
+
 from ..geometry import Trajectory
 from .world import PHYSICS_RATE_HZ, FlangePath, TrialVariation, Variations, World
-from softbo_common.status import RunTrialStatus
 
 
 class FrameClock:
@@ -30,8 +32,10 @@ class FrameClock:
     def __init__(self, world: World, fps: float = 30.0):
         steps = PHYSICS_RATE_HZ / float(fps)
         if not (math.isfinite(steps) and steps >= 1.0 and abs(steps - round(steps)) < 1e-9):
-            raise ValueError(f"camera fps must divide {PHYSICS_RATE_HZ:g} Hz into whole steps "
-                             f"(e.g. 30, 60, 120), got {fps!r}")
+            raise ValueError(
+                f'camera fps must divide {PHYSICS_RATE_HZ:g} Hz into whole steps '
+                f'(e.g. 30, 60, 120), got {fps!r}'
+            )
         self.world = world
         self.fps = float(fps)
         self.steps_per_frame = int(round(steps))
@@ -53,7 +57,9 @@ class FrameClock:
         self.world.step(self.steps_to_next_frame())
         return self.world.time_s, (self.world.render() if render else None)
 
-    def advance_until(self, t_s: float, on_frame: Optional[Callable[[float, np.ndarray], None]] = None):
+    def advance_until(
+        self, t_s: float, on_frame: Optional[Callable[[float, np.ndarray], None]] = None
+    ):
         """Simulate up to the last frame at or before t_s, rendering each frame for on_frame."""
         while self.next_frame_s() <= t_s + 1e-12:
             stamp, rgb = self.advance(render=on_frame is not None)
@@ -63,9 +69,9 @@ class FrameClock:
 
 @dataclass(frozen=True)
 class TrialTiming:
-    started_s: float     # the flange leaves P_S (simulated time, s)
-    arrived_s: float     # the flange reaches P_E (simulated time, s)
-    t_op_s: float        # the profile's motion time, s (= arrived - started)
+    started_s: float  # the flange leaves P_S (simulated time, s)
+    arrived_s: float  # the flange reaches P_E (simulated time, s)
+    t_op_s: float  # the profile's motion time, s (= arrived - started)
 
 
 def start_trial(world: World, trajectory: Trajectory, variation: TrialVariation) -> TrialTiming:
@@ -75,7 +81,9 @@ def start_trial(world: World, trajectory: Trajectory, variation: TrialVariation)
     """
     start_mm = trajectory.points_mm[0]
     if np.linalg.norm(world.flange_mm() - start_mm) > 1e-6:
-        raise ValueError(f"the flange is at {world.flange_mm()} mm, not at the trajectory's start {start_mm} mm")
+        raise ValueError(
+            f"the flange is at {world.flange_mm()} mm, not at the trajectory's start {start_mm} mm"
+        )
     world.follow(FlangePath(start_mm))
     world.apply(variation)
     started = world.time_s + variation.start_delay_s
@@ -83,8 +91,9 @@ def start_trial(world: World, trajectory: Trajectory, variation: TrialVariation)
     return TrialTiming(started, started + trajectory.t_op_s, trajectory.t_op_s)
 
 
-def trial_frames(world: World, clock: FrameClock, timing: TrialTiming,
-                 render_before_arrival: bool = False) -> Iterator[Tuple[float, np.ndarray]]:
+def trial_frames(
+    world: World, clock: FrameClock, timing: TrialTiming, render_before_arrival: bool = False
+) -> Iterator[Tuple[float, np.ndarray]]:
     """(stamp_s, rgb) of the trial's frames, forever (the caller stops).
 
     With render_before_arrival false only the last frame before the arrival (the reference
@@ -110,16 +119,23 @@ class SimulatedTrial:
     seed: int
     trial_index: int
     t_op_s: float
-    t_vib_s: float          # NaN when the camera timed out
-    t_cy_s: float           # t_op + t_vib; NaN when timed out
+    t_vib_s: float  # NaN when the camera timed out
+    t_cy_s: float  # t_op + t_vib; NaN when timed out
     timed_out: bool
     reason: str
     frames_used: int
-    family: str = "trapezoid"  # the motion family (motion.FAMILIES)
+    family: str = 'trapezoid'  # the motion family (motion.FAMILIES)
 
 
-def measure_trial(world: World, clock: FrameClock, trajectory: Trajectory, variation: TrialVariation,
-                  threshold: float, timeout_s: float = 30.0, **camera_options) -> Tuple[TrialTiming, object]:
+def measure_trial(
+    world: World,
+    clock: FrameClock,
+    trajectory: Trajectory,
+    variation: TrialVariation,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+) -> Tuple[TrialTiming, object]:
     """Run one trial and measure t_vib with softbo_camera's offline measuring code.
 
     camera_options are those of softbo_camera.offline.measure_pairs (debounce_frames, roi,
@@ -130,8 +146,14 @@ def measure_trial(world: World, clock: FrameClock, trajectory: Trajectory, varia
 
     timing = start_trial(world, trajectory, variation)
     pairs = trial_frames(world, clock, timing)
-    measurement = measure_pairs(pairs, timing.arrived_s, threshold, timeout_s=timeout_s,
-                                stop_at_settle=True, **camera_options)
+    measurement = measure_pairs(
+        pairs,
+        timing.arrived_s,
+        threshold,
+        timeout_s=timeout_s,
+        stop_at_settle=True,
+        **camera_options,
+    )
     return timing, measurement
 
 
@@ -155,38 +177,104 @@ def reset_to(world: World, position_mm) -> None:
     world.data.mocap_pos[0] = position_mm / 1000.0
 
 
-def run_setting(world: World, clock: FrameClock, velocity_mm_s: float, acceleration_mm_s2: float,
-                seed: int, trial_indices, variations: Variations, threshold: float,
-                timeout_s: float = 30.0, **camera_options):
+def run_setting(
+    world: World,
+    clock: FrameClock,
+    velocity_mm_s: float,
+    acceleration_mm_s2: float,
+    seed: int,
+    trial_indices,
+    variations: Variations,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+):
     """Trials of one setting, each from rest at P_S with its own (seed, trial_index) variation.
 
     Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
     t_op, t_vib and t_cy are the sequencer's, as in a campaign.
     """
-    return _run_trials(world, clock, velocity_mm_s, acceleration_mm_s2, None, seed, trial_indices,
-                       variations, threshold, timeout_s, **camera_options)
+    return _run_trials(
+        world,
+        clock,
+        velocity_mm_s,
+        acceleration_mm_s2,
+        None,
+        seed,
+        trial_indices,
+        variations,
+        threshold,
+        timeout_s,
+        **camera_options,
+    )
 
 
-def run_motion(world: World, clock: FrameClock, motion, seed: int, trial_indices, variations: Variations,
-               threshold: float, timeout_s: float = 30.0, **camera_options):
+def run_motion(
+    world: World,
+    clock: FrameClock,
+    motion,
+    seed: int,
+    trial_indices,
+    variations: Variations,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+):
     """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
-    return _run_trials(world, clock, motion.velocity_mm_s, motion.acceleration_mm_s2, motion, seed,
-                       trial_indices, variations, threshold, timeout_s, **camera_options)
+    return _run_trials(
+        world,
+        clock,
+        motion.velocity_mm_s,
+        motion.acceleration_mm_s2,
+        motion,
+        seed,
+        trial_indices,
+        variations,
+        threshold,
+        timeout_s,
+        **camera_options,
+    )
 
 
-def _run_trials(world, clock, velocity_mm_s, acceleration_mm_s2, motion, seed, trial_indices, variations,
-                threshold, timeout_s, **camera_options):
+def _run_trials(
+    world,
+    clock,
+    velocity_mm_s,
+    acceleration_mm_s2,
+    motion,
+    seed,
+    trial_indices,
+    variations,
+    threshold,
+    timeout_s,
+    **camera_options,
+):
     from .offline_lab import offline_lab
+
     if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
-        raise RuntimeError("the flange is not at P_S")
-    sequencer, camera = offline_lab(world, clock, seed, threshold, timeout_s, variations, **camera_options)
+        raise RuntimeError('the flange is not at P_S')
+    sequencer, camera = offline_lab(
+        world, clock, seed, threshold, timeout_s, variations, **camera_options
+    )
     out = []
     for index in trial_indices:
         o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2, motion)
         if o.status not in (RunTrialStatus.OK, RunTrialStatus.SETTLE_TIMEOUT):
-            raise RuntimeError(f"simulated trial {index} failed: {o.message}")
+            raise RuntimeError(f'simulated trial {index} failed: {o.message}')
         r = camera.last_result
-        out.append(SimulatedTrial(velocity_mm_s, acceleration_mm_s2, seed, index, o.t_op_s, o.t_vib_s, o.t_cy_s,
-                               o.status == RunTrialStatus.SETTLE_TIMEOUT, o.message, int(r.frames_used) if r else 0,
-                               motion.family if motion is not None else "trapezoid"))
+        out.append(
+            SimulatedTrial(
+                velocity_mm_s,
+                acceleration_mm_s2,
+                seed,
+                index,
+                o.t_op_s,
+                o.t_vib_s,
+                o.t_cy_s,
+                o.status == RunTrialStatus.SETTLE_TIMEOUT,
+                o.message,
+                int(r.frames_used) if r else 0,
+                motion.family if motion is not None else 'trapezoid',
+            )
+        )
     return out

@@ -11,6 +11,7 @@ stiff: every bit of vibration comes from the hand.
 Units: the public API speaks mm, mm/s, s like the rest of softbo_ur5_driver; MuJoCo runs in m.
 Randomness only through the numpy Generator passed to `Variations.draw`.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,7 +25,7 @@ import numpy as np
 from ..geometry import UPath
 from ..motion.sampling import sample_plain
 
-MODEL_FILE = "softbo_lab.xml"
+MODEL_FILE = 'softbo_lab.xml'
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 # 960 Hz: 32 physics steps per 30 fps frame, so frames fall exactly on steps and their stamps
 # are exact multiples of 1/30 s. 1 ms would be as stable; this keeps the frame clock exact.
@@ -33,18 +34,19 @@ PHYSICS_RATE_HZ = 960.0
 CAMERA_DISTANCE_M = 0.50
 CAMERA_HEIGHT_ABOVE_TARGET_M = 0.06
 
-BEND_JOINTS = ("l_bend1", "l_bend2", "l_bend3", "r_bend1", "r_bend2", "r_bend3")
-AXIAL_JOINTS = ("l_axial", "r_axial")
+BEND_JOINTS = ('l_bend1', 'l_bend2', 'l_bend3', 'r_bend1', 'r_bend2', 'r_bend3')
+AXIAL_JOINTS = ('l_axial', 'r_axial')
 
 
 def model_path() -> str:
     """Path of the MJCF: next to the sources (symlink install, a checkout), else the share dir."""
     here = os.path.dirname(os.path.realpath(__file__))
-    candidate = os.path.join(here, "..", "..", "models", MODEL_FILE)
+    candidate = os.path.join(here, '..', '..', 'models', MODEL_FILE)
     if os.path.isfile(candidate):
         return os.path.normpath(candidate)
     from ament_index_python.packages import get_package_share_directory
-    return os.path.join(get_package_share_directory("softbo_ur5_driver"), "models", MODEL_FILE)
+
+    return os.path.join(get_package_share_directory('softbo_ur5_driver'), 'models', MODEL_FILE)
 
 
 @dataclass(frozen=True)
@@ -78,36 +80,45 @@ class HandParams:
     def __post_init__(self):
         for name, value in self.__dict__.items():
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"HandParams.{name} must be finite and >= 0, got {value!r}")
-        for name in ("bend_stiffness_nm_rad", "axial_stiffness_n_m", "grip_timeconst_s",
-                     "friction_timeconst_s"):
+                raise ValueError(f'HandParams.{name} must be finite and >= 0, got {value!r}')
+        for name in (
+            'bend_stiffness_nm_rad',
+            'axial_stiffness_n_m',
+            'grip_timeconst_s',
+            'friction_timeconst_s',
+        ):
             if getattr(self, name) <= 0.0:
-                raise ValueError(f"HandParams.{name} must be > 0")
+                raise ValueError(f'HandParams.{name} must be > 0')
 
-    def stiffened(self, factor: float = 100.0) -> "HandParams":
+    def stiffened(self, factor: float = 100.0) -> 'HandParams':
         """A rigid, heavily damped hand (for tests: its t_vib must be about zero)."""
         k_bend = self.bend_stiffness_nm_rad * factor
         k_axial = self.axial_stiffness_n_m * factor
         # about critical damping: the fingers and cylinder's inertia about a bending joint is
         # about 1e-3 kg m^2, the mass on the two axial springs about 0.13 kg each
-        return replace(self, bend_stiffness_nm_rad=k_bend, bend_damping_nms_rad=2.0 * math.sqrt(k_bend * 1e-3),
-                       axial_stiffness_n_m=k_axial, axial_damping_ns_m=2.0 * math.sqrt(k_axial * 0.13))
+        return replace(
+            self,
+            bend_stiffness_nm_rad=k_bend,
+            bend_damping_nms_rad=2.0 * math.sqrt(k_bend * 1e-3),
+            axial_stiffness_n_m=k_axial,
+            axial_damping_ns_m=2.0 * math.sqrt(k_axial * 0.13),
+        )
 
 
 @dataclass(frozen=True)
 class TrialVariation:
     """One trial's draw of the hand's low repeatability."""
 
-    stiffness_scale: Tuple[float, float] = (1.0, 1.0)   # left, right finger
+    stiffness_scale: Tuple[float, float] = (1.0, 1.0)  # left, right finger
     damping_scale: Tuple[float, float] = (1.0, 1.0)
     friction_scale: float = 1.0
-    grip_offset_mm: Tuple[float, float] = (0.0, 0.0)    # object in the left fingertip, x and z
-    grip_tilt_rad: float = 0.0                          # object tilt in the grip, about y
-    start_delay_s: float = 0.0                          # start-up latency after the command
+    grip_offset_mm: Tuple[float, float] = (0.0, 0.0)  # object in the left fingertip, x and z
+    grip_tilt_rad: float = 0.0  # object tilt in the grip, about y
+    start_delay_s: float = 0.0  # start-up latency after the command
     initial_bend_velocity_rad_s: Tuple[float, ...] = (0.0,) * 6  # residual motion at start
 
     @classmethod
-    def nominal(cls) -> "TrialVariation":
+    def nominal(cls) -> 'TrialVariation':
         return cls()
 
 
@@ -120,16 +131,16 @@ class Variations:
     friction_rel_sd: float = 0.15
     grip_offset_sd_mm: float = 1.5
     grip_tilt_sd_rad: float = 0.02
-    start_delay_max_s: float = 1.0 / 30.0   # uniform in [0, max): the frame phase at arrival
+    start_delay_max_s: float = 1.0 / 30.0  # uniform in [0, max): the frame phase at arrival
     initial_bend_velocity_sd_rad_s: float = 0.003
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"Variations.{name} must be finite and >= 0, got {value!r}")
+                raise ValueError(f'Variations.{name} must be finite and >= 0, got {value!r}')
 
     @classmethod
-    def none(cls) -> "Variations":
+    def none(cls) -> 'Variations':
         return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def draw(self, rng: np.random.Generator) -> TrialVariation:
@@ -142,17 +153,22 @@ class Variations:
             stiffness_scale=tuple(float(np.exp(self.stiffness_rel_sd * z[i])) for i in (0, 1)),
             damping_scale=tuple(float(np.exp(self.damping_rel_sd * z[i])) for i in (2, 3)),
             friction_scale=float(np.exp(self.friction_rel_sd * z[4])),
-            grip_offset_mm=(float(self.grip_offset_sd_mm * z[5]), float(self.grip_offset_sd_mm * z[6])),
+            grip_offset_mm=(
+                float(self.grip_offset_sd_mm * z[5]),
+                float(self.grip_offset_sd_mm * z[6]),
+            ),
             grip_tilt_rad=float(self.grip_tilt_sd_rad * z[7]),
             start_delay_s=float(self.start_delay_max_s * u),
-            initial_bend_velocity_rad_s=tuple(float(self.initial_bend_velocity_sd_rad_s * x) for x in w),
+            initial_bend_velocity_rad_s=tuple(
+                float(self.initial_bend_velocity_sd_rad_s * x) for x in w
+            ),
         )
 
 
 def trial_rng(seed: int, trial_index: int) -> np.random.Generator:
     """The Generator of one trial: independent streams for every (seed, trial_index)."""
     if int(seed) < 0 or int(trial_index) < 0:
-        raise ValueError(f"seed and trial_index must be >= 0, got {seed}, {trial_index}")
+        raise ValueError(f'seed and trial_index must be >= 0, got {seed}, {trial_index}')
     return np.random.default_rng([int(seed), int(trial_index)])
 
 
@@ -175,7 +191,7 @@ def sample_trajectory(trajectory, t_s: np.ndarray) -> Tuple[np.ndarray, np.ndarr
     (the per-call core is too slow for a 960 Hz loop); tests/sim checks that the two agree to
     rounding. A shaped move (motion.ShapedTrajectory) samples itself.
     """
-    if hasattr(trajectory, "sample"):
+    if hasattr(trajectory, 'sample'):
         pos, vel, _ = trajectory.sample(t_s)
     else:
         pos, vel, _ = sample_plain(trajectory, t_s)
@@ -196,9 +212,15 @@ class FlangePath:
         if trajectory is not None:
             self.end_mm = np.asarray(trajectory.points_mm[-1], dtype=float)
             self.first_step = int(math.floor(self.start_s * PHYSICS_RATE_HZ))
-            n = int(math.ceil((self.start_s + trajectory.t_op_s) * PHYSICS_RATE_HZ)) - self.first_step + 2
+            n = (
+                int(math.ceil((self.start_s + trajectory.t_op_s) * PHYSICS_RATE_HZ))
+                - self.first_step
+                + 2
+            )
             steps = self.first_step + np.arange(n)
-            self._pos, self._vel = sample_trajectory(trajectory, steps / PHYSICS_RATE_HZ - self.start_s)
+            self._pos, self._vel = sample_trajectory(
+                trajectory, steps / PHYSICS_RATE_HZ - self.start_s
+            )
 
     def at_step(self, k: int) -> Tuple[np.ndarray, np.ndarray]:
         """Position (mm) and velocity (mm/s) at physics step k (time k / 960 Hz)."""
@@ -218,10 +240,18 @@ class World:
     Not thread-safe: one owner steps and renders it.
     """
 
-    def __init__(self, path: UPath = UPath(), hand: HandParams = HandParams(),
-                 width_px: int = 640, height_px: int = 360, render: bool = True):
+    def __init__(
+        self,
+        path: UPath = UPath(),
+        hand: HandParams = HandParams(),
+        width_px: int = 640,
+        height_px: int = 360,
+        render: bool = True,
+    ):
         if int(width_px) < 16 or int(height_px) < 16:
-            raise ValueError(f"camera resolution must be at least 16x16 px, got {width_px}x{height_px}")
+            raise ValueError(
+                f'camera resolution must be at least 16x16 px, got {width_px}x{height_px}'
+            )
         self.path = path
         self.hand = hand
         self.model = mujoco.MjModel.from_xml_path(model_path())
@@ -232,12 +262,12 @@ class World:
         self._bend_jnts = np.array([m.joint(n).id for n in BEND_JOINTS])
         self._axial_dofs = np.array([m.joint(n).dofadr[0] for n in AXIAL_JOINTS])
         self._axial_jnts = np.array([m.joint(n).id for n in AXIAL_JOINTS])
-        self._object_body = m.body("object").id
-        self._grip_eq = m.equality("grip").id
+        self._object_body = m.body('object').id
+        self._grip_eq = m.equality('grip').id
         self._grip_body1 = m.eq_obj1id[self._grip_eq]
         self._object_pos0 = m.body_pos[self._object_body].copy()
-        self._object_site = m.site("object_center").id
-        self._camera = m.camera("webcam").id
+        self._object_site = m.site('object_center').id
+        self._camera = m.camera('webcam').id
         self._steps = 0
         self.variation = TrialVariation.nominal()
         points = path.points_mm()
@@ -288,12 +318,14 @@ class World:
         h, v, m = self.hand, variation, self.model
         self.variation = variation
         for side in (0, 1):
-            jnts = self._bend_jnts[3 * side:3 * side + 3]
-            dofs = self._bend_dofs[3 * side:3 * side + 3]
+            jnts = self._bend_jnts[3 * side : 3 * side + 3]
+            dofs = self._bend_dofs[3 * side : 3 * side + 3]
             m.jnt_stiffness[jnts] = h.bend_stiffness_nm_rad * v.stiffness_scale[side]
             m.dof_damping[dofs] = h.bend_damping_nms_rad * v.damping_scale[side]
             m.dof_frictionloss[dofs] = h.bend_frictionloss_nm * v.friction_scale
-            m.jnt_stiffness[self._axial_jnts[side]] = h.axial_stiffness_n_m * v.stiffness_scale[side]
+            m.jnt_stiffness[self._axial_jnts[side]] = (
+                h.axial_stiffness_n_m * v.stiffness_scale[side]
+            )
             m.dof_damping[self._axial_dofs[side]] = h.axial_damping_ns_m * v.damping_scale[side]
             m.dof_frictionloss[self._axial_dofs[side]] = h.axial_frictionloss_n * v.friction_scale
             m.dof_solref[dofs, 0] = h.friction_timeconst_s
@@ -318,7 +350,7 @@ class World:
         mujoco.mju_negPose(neg_pos, neg_quat, d.xpos[b1], d.xquat[b1])
         rel_pos, rel_quat = np.zeros(3), np.zeros(4)
         mujoco.mju_mulPose(rel_pos, rel_quat, neg_pos, neg_quat, d.xpos[b2], d.xquat[b2])
-        m.eq_data[self._grip_eq, 0:3] = 0.0          # anchor at the object's origin
+        m.eq_data[self._grip_eq, 0:3] = 0.0  # anchor at the object's origin
         m.eq_data[self._grip_eq, 3:6] = rel_pos
         m.eq_data[self._grip_eq, 6:10] = rel_quat
 
@@ -332,8 +364,12 @@ class World:
         saved_damping = m.dof_damping.copy()
         saved_friction = m.dof_frictionloss.copy()
         # about critical damping for the slowest modes (implicit integration keeps it stable)
-        m.dof_damping[self._bend_dofs] += 2.0 * math.sqrt(max(self.hand.bend_stiffness_nm_rad, 1e-9) * 2e-4)
-        m.dof_damping[self._axial_dofs] += 2.0 * math.sqrt(max(self.hand.axial_stiffness_n_m, 1e-9) * 0.3)
+        m.dof_damping[self._bend_dofs] += 2.0 * math.sqrt(
+            max(self.hand.bend_stiffness_nm_rad, 1e-9) * 2e-4
+        )
+        m.dof_damping[self._axial_dofs] += 2.0 * math.sqrt(
+            max(self.hand.axial_stiffness_n_m, 1e-9) * 0.3
+        )
         m.dof_frictionloss[:] = 0.0
         m.opt.gravity[:] = GRAVITY_M_S2
         time_saved = d.time
@@ -381,7 +417,7 @@ class World:
     def render(self) -> np.ndarray:
         """The webcam's view of the current state: H x W x 3 uint8 RGB (a new array)."""
         if self.renderer is None:
-            raise RuntimeError("this World was made with render=False")
+            raise RuntimeError('this World was made with render=False')
         mujoco.mj_fwdPosition(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self._camera)
         return self.renderer.render()

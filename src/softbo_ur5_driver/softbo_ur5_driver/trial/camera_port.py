@@ -3,13 +3,14 @@
 The node turns the ArmCamera response and Settled messages into these (and decides whether a
 Settled came from the trusted camera); the sequencer decides what they mean for the trial.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from typing import Callable
-from softbo_common.status import SettledResult
 
+from softbo_common.status import SettledResult
 
 
 class CameraNotArmed(RuntimeError):
@@ -23,9 +24,9 @@ class CameraNotArmed(RuntimeError):
 @dataclass(frozen=True)
 class ArmAnswer:
     accepted: bool
-    message: str = ""
+    message: str = ''
     frame_rate_hz: float = math.nan
-    last_frame_stamp_s: float = math.nan    # the camera's newest frame, graph clock
+    last_frame_stamp_s: float = math.nan  # the camera's newest frame, graph clock
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class SettledReport:
     trial_id: int
     result: SettledResult
     t_vib_s: float
-    reason: str = ""
+    reason: str = ''
     stamp_s: float = math.nan
     max_frame_gap_s: float = math.nan
 

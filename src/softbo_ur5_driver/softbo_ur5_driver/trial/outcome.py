@@ -2,6 +2,7 @@
 
 The codes are softbo_common.status's enums, built from the generated softbo_msgs classes.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,7 +22,7 @@ class RunTrialAnswer:
 
     status: RunTrialStatus
     moved: bool = False
-    message: str = ""
+    message: str = ''
     t_op_s: float = math.nan
     t_op_measured_s: float = math.nan
     t_vib_s: float = math.nan
@@ -31,7 +32,7 @@ class RunTrialAnswer:
     def success(self) -> bool:
         return self.status == RunTrialStatus.OK
 
-    def fail(self, status: RunTrialStatus, message: str) -> "RunTrialAnswer":
+    def fail(self, status: RunTrialStatus, message: str) -> 'RunTrialAnswer':
         """Mark the trial failed: no t_vib/t_cy leaves the driver unless the trial is OK."""
         self.status, self.message = status, message
         self.t_vib_s = self.t_cy_s = math.nan

@@ -7,6 +7,7 @@ is the same event the Settled report sets), the camera-arm wait and the ready wa
 the backend to stop a motion in progress (`Backend.stop`). Every outcome is a RunTrialAnswer
 with a RunTrialStatus that maps one to one onto RunTrial STATUS_*; the message is for people only.
 """
+
 from __future__ import annotations
 
 import threading
@@ -16,14 +17,21 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
+
 from ..backend import BackendError, MeasurementInvalid, NotReady, ProtectiveStop
 from ..geometry import UPath
 from ..motion.validate import parse_motion_text, validate_motion
-from ..validation import Limits, RequestRejected, home_trajectory, retrace_trajectory, validate_request
+from ..validation import (
+    Limits,
+    RequestRejected,
+    home_trajectory,
+    retrace_trajectory,
+    validate_request,
+)
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
 from .checks import check_camera_clock, check_settled, check_t_op
 from .outcome import RunTrialAnswer, cycle_time_s
-from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
 # After an aborted trial the TCP is retraced to P_S when farther than this (mm): above the
 # pose noise of a UR (~0.05 mm), well below any start tolerance.
@@ -47,39 +55,48 @@ class SequencerConfig:
     home_velocity_mm_s: float = 100.0
     home_acceleration_mm_s2: float = 500.0
     home_settle_s: float = 3.0
-    settle_wait_timeout_s: float = 30.0    # the camera's settle timeout for the trial (frame stamps)
-    settle_grace_s: float = 2.0            # the driver waits timeout + grace (wall clock) for Settled
+    settle_wait_timeout_s: float = 30.0  # the camera's settle timeout for the trial (frame stamps)
+    settle_grace_s: float = 2.0  # the driver waits timeout + grace (wall clock) for Settled
     motion_timeout_margin_s: float = 10.0
     start_tolerance_mm: float = 5.0
     ready_wait_s: float = 3.0
     require_camera_arm: bool = True
-    arm_warmup_s: float = 0.2              # frame-rendering backends hold still this long before arming
-    arm_retry_s: float = 2.0               # a refused arm is asked again for this long (wall clock)
+    arm_warmup_s: float = 0.2  # frame-rendering backends hold still this long before arming
+    arm_retry_s: float = 2.0  # a refused arm is asked again for this long (wall clock)
     max_clock_offset_s: float = 1.0
     t_op_abs_tolerance_s: float = 0.15
     t_op_rel_tolerance: float = 0.05
 
 
 class Sequencer:
-    def __init__(self, backend, path: UPath, limits: Limits, config: SequencerConfig,
-                 publish_event: EventPublisher, arm_camera: Optional[ArmCamera] = None,
-                 log: Optional[Callable[[str], None]] = None):
+    def __init__(
+        self,
+        backend,
+        path: UPath,
+        limits: Limits,
+        config: SequencerConfig,
+        publish_event: EventPublisher,
+        arm_camera: Optional[ArmCamera] = None,
+        log: Optional[Callable[[str], None]] = None,
+    ):
         self.backend = backend
         self.path = path
         self._limits = limits
         self._config = config
-        self._home = home_trajectory(path, config.home_velocity_mm_s, config.home_acceleration_mm_s2, limits)
+        self._home = home_trajectory(
+            path, config.home_velocity_mm_s, config.home_acceleration_mm_s2, limits
+        )
         self._publish = publish_event
         self.arm_camera = arm_camera
         self._log = log or (lambda text: None)
         self._busy = threading.Lock()
-        self._lock = threading.Lock()          # guards the armed/settled state below
+        self._lock = threading.Lock()  # guards the armed/settled state below
         self.current_trial = 0
         self._armed = 0
         self._settled: Optional[SettledReport] = None
-        self._wake = threading.Event()         # a Settled for the armed trial, or shutdown
+        self._wake = threading.Event()  # a Settled for the armed trial, or shutdown
         self.stopping = threading.Event()
-        self.stop_reason = ""
+        self.stop_reason = ''
         self._needs_retrace = False
         self._held_since_home = False
         self._no_answer = False
@@ -97,8 +114,9 @@ class Sequencer:
         """New limits/config for the next trial; raises ValueError (nothing changed) if invalid."""
         new_limits = limits or self._limits
         new_config = replace(self._config, **config_changes)
-        home = home_trajectory(self.path, new_config.home_velocity_mm_s,
-                               new_config.home_acceleration_mm_s2, new_limits)
+        home = home_trajectory(
+            self.path, new_config.home_velocity_mm_s, new_config.home_acceleration_mm_s2, new_limits
+        )
         self._limits, self._config, self._home = new_limits, new_config, home
 
     @property
@@ -119,7 +137,7 @@ class Sequencer:
     def armed_trial(self) -> int:
         return self._armed
 
-    def shutdown(self, reason: str = "shutdown") -> None:
+    def shutdown(self, reason: str = 'shutdown') -> None:
         """Wake every wait of the trial in progress, stop the robot, refuse new trials."""
         if not self.stopping.is_set():
             self.stop_reason = reason
@@ -135,31 +153,45 @@ class Sequencer:
         out = RunTrialAnswer(RunTrialStatus.INTERNAL)
         try:
             if motion is None:
-                traj = validate_request(trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits)
+                traj = validate_request(
+                    trial_id, velocity_mm_s, acceleration_mm_s2, self.path, self._limits
+                )
             else:
                 if isinstance(motion, str):
                     motion = parse_motion_text(motion)
-                if (velocity_mm_s, acceleration_mm_s2) != (motion.velocity_mm_s, motion.acceleration_mm_s2):
-                    raise RequestRejected(f"the motion's (v, a) = ({motion.velocity_mm_s:g}, "
-                                          f"{motion.acceleration_mm_s2:g}) differ from the request's "
-                                          f"({velocity_mm_s}, {acceleration_mm_s2})")
+                if (velocity_mm_s, acceleration_mm_s2) != (
+                    motion.velocity_mm_s,
+                    motion.acceleration_mm_s2,
+                ):
+                    raise RequestRejected(
+                        f"the motion's (v, a) = ({motion.velocity_mm_s:g}, "
+                        f"{motion.acceleration_mm_s2:g}) differ from the request's "
+                        f'({velocity_mm_s}, {acceleration_mm_s2})'
+                    )
                 traj = validate_motion(trial_id, motion, self.path, self._limits)
                 if motion.shaped and not self.backend.RUNS_SHAPED_MOTIONS:
-                    raise RequestRejected(f"this backend ({type(self.backend).__name__}) does not run "
-                                          f"shaped motions; allowed here: family 'trapezoid'")
+                    raise RequestRejected(
+                        f'this backend ({type(self.backend).__name__}) does not run '
+                        f"shaped motions; allowed here: family 'trapezoid'"
+                    )
         except RequestRejected as exc:
-            return out.fail(RunTrialStatus.REJECTED, f"rejected: {exc.reason}")
+            return out.fail(RunTrialStatus.REJECTED, f'rejected: {exc.reason}')
         if not self._busy.acquire(blocking=False):
-            return out.fail(RunTrialStatus.BUSY, f"busy: trial {self.current_trial} is running; one trial at a time")
+            return out.fail(
+                RunTrialStatus.BUSY,
+                f'busy: trial {self.current_trial} is running; one trial at a time',
+            )
         try:
             self.current_trial = int(trial_id)
             if self.stopping.is_set():
-                return out.fail(RunTrialStatus.NOT_READY, f"driver is shutting down ({self.stop_reason})")
+                return out.fail(
+                    RunTrialStatus.NOT_READY, f'driver is shutting down ({self.stop_reason})'
+                )
             out.t_op_s = traj.t_op_s
             self._trial(int(trial_id), traj, out)
         except Exception as exc:  # noqa: BLE001 - the caller always gets an answer
-            self._log(f"trial {trial_id} failed unexpectedly: {exc!r}")
-            out.fail(RunTrialStatus.INTERNAL, f"driver error: {exc}")
+            self._log(f'trial {trial_id} failed unexpectedly: {exc!r}')
+            out.fail(RunTrialStatus.INTERNAL, f'driver error: {exc}')
         finally:
             with self._lock:
                 self._armed, self._settled = 0, None
@@ -171,42 +203,43 @@ class Sequencer:
         cfg = self._config
         why = self._ready(out)
         if why:
-            out.fail(RunTrialStatus.NOT_READY, f"robot not ready: {why}")
+            out.fail(RunTrialStatus.NOT_READY, f'robot not ready: {why}')
             return
         why = self._arm_camera(trial_id)
         if why:
-            out.fail(RunTrialStatus.NOT_READY, f"camera not armed: {why}")
+            out.fail(RunTrialStatus.NOT_READY, f'camera not armed: {why}')
             return
 
         stamps = {}
 
         def on_started(stamp_s):
-            stamps["started"] = stamp_s
-            self._publish(trial_id, MotionPhase.STARTED, stamp_s, "")
+            stamps['started'] = stamp_s
+            self._publish(trial_id, MotionPhase.STARTED, stamp_s, '')
 
         def on_arrived(stamp_s):
-            stamp_s, reason = arrival_stamp(stamps.get("started"), traj.t_op_s, stamp_s)
+            stamp_s, reason = arrival_stamp(stamps.get('started'), traj.t_op_s, stamp_s)
             if reason:
-                self._log(f"trial {trial_id}: {reason}")
-            stamps["arrived"] = stamp_s
+                self._log(f'trial {trial_id}: {reason}')
+            stamps['arrived'] = stamp_s
             self._publish(trial_id, MotionPhase.ARRIVED, stamp_s, reason)
 
         self._held_since_home = False
         try:
-            got = self.backend.run_motion(traj, trial_id, on_started, on_arrived,
-                                          traj.t_op_s + cfg.motion_timeout_margin_s)
+            got = self.backend.run_motion(
+                traj, trial_id, on_started, on_arrived, traj.t_op_s + cfg.motion_timeout_margin_s
+            )
         except NotReady as exc:
             if stamps:  # the backend said NotReady after the motion started: it may have moved
                 out.moved = True
                 self._needs_retrace = True
-            out.fail(RunTrialStatus.NOT_READY, f"robot not ready: {exc.reason}")
+            out.fail(RunTrialStatus.NOT_READY, f'robot not ready: {exc.reason}')
             return
         except MeasurementInvalid as exc:
             # At P_E, but the motion's timing is not the profile's (e.g. speed scaling left
             # 100 %): disarm the camera, go home, never use the trial.
             out.moved = True
             self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), exc.reason)
-            out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {exc.reason}")
+            out.fail(RunTrialStatus.INVALID_MEASUREMENT, f'invalid measurement: {exc.reason}')
             self._go_home(trial_id, out)
             return
         except BackendError as exc:
@@ -214,7 +247,7 @@ class Sequencer:
             self._needs_retrace = True
             reason = self.stop_reason if self.stopping.is_set() else exc.reason
             self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), reason)
-            out.fail(_abort_status(exc, self.stopping.is_set()), f"aborted: {reason}")
+            out.fail(_abort_status(exc, self.stopping.is_set()), f'aborted: {reason}')
             return
         out.moved = True
         out.t_op_measured_s = got.arrived_s - got.started_s
@@ -225,30 +258,40 @@ class Sequencer:
             report, self._armed = self._settled, 0
         if self.stopping.is_set():
             self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), self.stop_reason)
-            out.fail(RunTrialStatus.ABORTED, f"aborted: {self.stop_reason}")
+            out.fail(RunTrialStatus.ABORTED, f'aborted: {self.stop_reason}')
             self._needs_retrace = True
             return
         self._judge(trial_id, report, wait_s, out)
         self._go_home(trial_id, out)
 
-    def _judge(self, trial_id: int, report: Optional[SettledReport], wait_s: float, out: RunTrialAnswer):
+    def _judge(
+        self, trial_id: int, report: Optional[SettledReport], wait_s: float, out: RunTrialAnswer
+    ):
         cfg = self._config
         if report is None:
-            reason = (f"no Settled for trial {trial_id} within settle_wait_timeout_s="
-                      f"{cfg.settle_wait_timeout_s:g} s + settle_grace_s={cfg.settle_grace_s:g} s")
+            reason = (
+                f'no Settled for trial {trial_id} within settle_wait_timeout_s='
+                f'{cfg.settle_wait_timeout_s:g} s + settle_grace_s={cfg.settle_grace_s:g} s'
+            )
             self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), reason)
             out.fail(RunTrialStatus.SETTLE_TIMEOUT, reason)
         elif report.result == SettledResult.INVALID:
-            out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {report.reason or 'flagged by the camera'}")
+            out.fail(
+                RunTrialStatus.INVALID_MEASUREMENT,
+                f'invalid measurement: {report.reason or "flagged by the camera"}',
+            )
         elif report.result == SettledResult.TIMED_OUT:
-            out.fail(RunTrialStatus.SETTLE_TIMEOUT, f"camera timed out: {report.reason or 'no settle'}")
+            out.fail(
+                RunTrialStatus.SETTLE_TIMEOUT, f'camera timed out: {report.reason or "no settle"}'
+            )
         else:
             why = check_settled(report, cfg.settle_wait_timeout_s) or check_t_op(
-                out.t_op_s, out.t_op_measured_s, cfg.t_op_abs_tolerance_s, cfg.t_op_rel_tolerance)
+                out.t_op_s, out.t_op_measured_s, cfg.t_op_abs_tolerance_s, cfg.t_op_rel_tolerance
+            )
             if why:
-                out.fail(RunTrialStatus.INVALID_MEASUREMENT, f"invalid measurement: {why}")
+                out.fail(RunTrialStatus.INVALID_MEASUREMENT, f'invalid measurement: {why}')
             else:
-                out.status, out.message = RunTrialStatus.OK, ""
+                out.status, out.message = RunTrialStatus.OK, ''
                 out.t_vib_s = float(report.t_vib_s)
                 out.t_cy_s = cycle_time_s(out.t_op_s, out.t_vib_s)
 
@@ -259,7 +302,7 @@ class Sequencer:
         status = self.backend.status()
         while not status.ready and status.transient and time.monotonic() < deadline:
             if self.stopping.wait(0.05):
-                return f"driver is shutting down ({self.stop_reason})"
+                return f'driver is shutting down ({self.stop_reason})'
             status = self.backend.status()
         if not status.ready:
             return status.reason
@@ -271,8 +314,8 @@ class Sequencer:
         self._needs_retrace = False
         dist = self._distance_to_start_mm()
         if dist > cfg.start_tolerance_mm:
-            return f"TCP is {dist:.1f} mm from P_S (start_tolerance_mm={cfg.start_tolerance_mm:g}); move it to P_S"
-        return ""
+            return f'TCP is {dist:.1f} mm from P_S (start_tolerance_mm={cfg.start_tolerance_mm:g}); move it to P_S'
+        return ''
 
     def _arm_camera(self, trial_id: int) -> str:
         cfg = self._config
@@ -280,7 +323,7 @@ class Sequencer:
             with self._lock:
                 self._armed, self._settled = trial_id, None
                 self._wake.clear()
-            return ""
+            return ''
         with self._lock:
             # Armed before the request: a Settled can only follow the camera's acceptance.
             self._armed, self._settled = trial_id, None
@@ -296,7 +339,12 @@ class Sequencer:
                 self.backend.warm_up_camera(cfg.arm_warmup_s)
             attempt += 1
             why = self._ask_camera(trial_id)
-            if not why or self._no_answer or time.monotonic() >= deadline or self.stopping.wait(0.1):
+            if (
+                not why
+                or self._no_answer
+                or time.monotonic() >= deadline
+                or self.stopping.wait(0.1)
+            ):
                 break
         if why:
             with self._lock:
@@ -312,7 +360,7 @@ class Sequencer:
             self._no_answer = True
             return exc.reason
         if not answer.accepted:
-            return answer.message or "refused without a reason"
+            return answer.message or 'refused without a reason'
         return check_camera_clock(answer, self.backend.now_s(), cfg.max_clock_offset_s)
 
     def _distance_to_start_mm(self) -> float:
@@ -327,17 +375,22 @@ class Sequencer:
         cfg = self._config
         tcp = self.backend.tcp_position_mm()
         if tcp is None:
-            return "TCP position unknown after an aborted trial; move it to P_S and restart the driver"
+            return (
+                'TCP position unknown after an aborted trial; move it to P_S and restart the driver'
+            )
         try:
-            traj = retrace_trajectory(self.path, tcp, cfg.home_velocity_mm_s, cfg.home_acceleration_mm_s2,
-                                      self._limits)
+            traj = retrace_trajectory(
+                self.path, tcp, cfg.home_velocity_mm_s, cfg.home_acceleration_mm_s2, self._limits
+            )
         except RequestRejected as exc:
             return exc.reason
-        self._log(f"retracing the U-path from {np.round(tcp, 1).tolist()} mm back to P_S after the "
-                  f"aborted trial ({traj.t_op_s:.2f} s)")
+        self._log(
+            f'retracing the U-path from {np.round(tcp, 1).tolist()} mm back to P_S after the '
+            f'aborted trial ({traj.t_op_s:.2f} s)'
+        )
         out.moved = True
         why = self._return(traj)
-        return f"return to P_S failed: {why}" if why else ""
+        return f'return to P_S failed: {why}' if why else ''
 
     def _return(self, traj) -> str:
         """'' once back at P_S and settled there; else why not (needs a retrace next time)."""
@@ -348,15 +401,15 @@ class Sequencer:
             self._needs_retrace = True
             return self.stop_reason if self.stopping.is_set() else exc.reason
         self._held_since_home = True
-        return ""
+        return ''
 
     def _go_home(self, trial_id: int, out: RunTrialAnswer) -> None:
         why = self._return(self._home)
         if not why:
-            self._publish(trial_id, MotionPhase.HOME, self.backend.now_s(), "")
+            self._publish(trial_id, MotionPhase.HOME, self.backend.now_s(), '')
             return
-        self._log(f"return to P_S failed: {why}")
-        message = "; ".join(m for m in (out.message, f"return to P_S failed: {why}") if m)
+        self._log(f'return to P_S failed: {why}')
+        message = '; '.join(m for m in (out.message, f'return to P_S failed: {why}') if m)
         status = out.status if out.status != RunTrialStatus.OK else RunTrialStatus.ABORTED
         if self.stopping.is_set():
             status = RunTrialStatus.ABORTED
@@ -367,16 +420,22 @@ def arrival_stamp(started_s, t_op_s: float, reported_s: float):
     """(the ARRIVED stamp, '' or why it is not the report's): never later than the computed
     arrival by more than ARRIVAL_REPORT_SLACK_S, so a late report cannot shorten t_vib."""
     if started_s is None:
-        return reported_s, ""
+        return reported_s, ''
     computed_s = started_s + t_op_s
     late_s = reported_s - computed_s
     if late_s <= ARRIVAL_REPORT_SLACK_S:
-        return reported_s, ""
-    return computed_s, (f"arrival report {late_s:.3f} s after the computed arrival (start + t_op "
-                        f"{t_op_s:.3f} s): t_vib is measured from the computed arrival")
+        return reported_s, ''
+    return computed_s, (
+        f'arrival report {late_s:.3f} s after the computed arrival (start + t_op '
+        f'{t_op_s:.3f} s): t_vib is measured from the computed arrival'
+    )
 
 
 def _abort_status(exc: BaseException, stopping: bool) -> RunTrialStatus:
     if stopping:
         return RunTrialStatus.ABORTED
-    return RunTrialStatus.PROTECTIVE_STOP if isinstance(exc, ProtectiveStop) else RunTrialStatus.ABORTED
+    return (
+        RunTrialStatus.PROTECTIVE_STOP
+        if isinstance(exc, ProtectiveStop)
+        else RunTrialStatus.ABORTED
+    )

@@ -19,6 +19,7 @@ link that drops during a motion does not abort it: the program runs on in the co
 the arrival line still comes. stop() wakes every wait and stops the program with `stop
 program`, as URCL does (docs/urscript_timing.md, docs/driver.md).
 """
+
 from __future__ import annotations
 
 import math
@@ -30,21 +31,29 @@ from typing import List, Optional
 
 import numpy as np
 
+from ..backend import (
+    Backend,
+    BackendStatus,
+    BackendStopped,
+    MeasurementInvalid,
+    MotionAborted,
+    MotionStamps,
+    NotReady,
+    ProtectiveStop,
+)
+from ..geometry import Trajectory
+from ..parameters import Spec
 from . import params as urscript_params
 from . import program as urscript
 from . import readiness
-from .shaped import shaped_program
-from ..backend import (Backend, BackendStatus, BackendStopped, MeasurementInvalid, MotionAborted,
-                      MotionStamps, NotReady, ProtectiveStop)
-from ..geometry import Trajectory
-from ..parameters import Spec
 from .callback import CallbackServer
 from .link import ControllerLink
 from .robot_messages import KEY, PROGRAM_STOPPED, TEXT
+from .shaped import shaped_program
 
 FULL_SPEED = readiness.FULL_SPEED
 # The primary interface's command that stops the running program (URCL commandStop).
-STOP_COMMAND = "stop program\n"
+STOP_COMMAND = 'stop program\n'
 # A PROGRAM_XXX_STOPPED may be read just before the arrival line it follows: wait this long (s).
 STOPPED_GRACE_S = 0.3
 
@@ -66,30 +75,37 @@ class URScriptBackend(Backend, ControllerLink):
         self._p = {k: params.get(k, _default(e)) for k, e in self.PARAMETERS.items()}
         errors = self.validate_params(self._p)
         if errors:
-            raise ValueError("; ".join(errors))
-        self._rotvec = [float(x) for x in params.get("tool_rotvec_rad", (0.0, math.pi, 0.0))]
-        self._start_tol_mm = float(params.get("start_tolerance_mm", 5.0))
-        self._callback = urscript.Callback(str(self._p["pc_host"]), int(self._p["callback_port"]))
+            raise ValueError('; '.join(errors))
+        self._rotvec = [float(x) for x in params.get('tool_rotvec_rad', (0.0, math.pi, 0.0))]
+        self._start_tol_mm = float(params.get('start_tolerance_mm', 5.0))
+        self._callback = urscript.Callback(str(self._p['pc_host']), int(self._p['callback_port']))
         for key, entry in self.PARAMETERS.items():
             if isinstance(_default(entry), float):
                 self._p[key] = float(self._p[key])
-        self._tcp_offset = ([float(c) / 1000.0 for c in self._p["tcp_offset_mm"]]
-                            + [float(r) for r in self._p["tcp_rotvec_rad"]])
-        self._payload = urscript.Payload(self._p["payload_kg"],
-                                         tuple(float(c) for c in self._p["payload_cog_mm"]))
+        self._tcp_offset = [float(c) / 1000.0 for c in self._p['tcp_offset_mm']] + [
+            float(r) for r in self._p['tcp_rotvec_rad']
+        ]
+        self._payload = urscript.Payload(
+            self._p['payload_kg'], tuple(float(c) for c in self._p['payload_cog_mm'])
+        )
 
         self._cond = threading.Condition()
-        self._stop = threading.Event()       # close(): the threads end
-        self._cancel = threading.Event()     # stop(): every wait ends, no new motion
+        self._stop = threading.Event()  # close(): the threads end
+        self._cancel = threading.Event()  # stop(): every wait ends, no new motion
         self._send_lock = threading.Lock()
         link_threads = self._init_link()
         self._last_trial_id = 1
-        self._sent_mono = math.inf           # when the current program went out (monotonic)
-        self._program_name = ""
-        self.stop_acknowledged: Optional[bool] = None   # what the last stop() saw
+        self._sent_mono = math.inf  # when the current program went out (monotonic)
+        self._program_name = ''
+        self.stop_acknowledged: Optional[bool] = None  # what the last stop() saw
 
-        self._server = CallbackServer(str(self._p["pc_host"]), int(self._p["callback_port"]),
-                                      str(self._p["robot_host"]), self._cond, self._warn)
+        self._server = CallbackServer(
+            str(self._p['pc_host']),
+            int(self._p['callback_port']),
+            str(self._p['robot_host']),
+            self._cond,
+            self._warn,
+        )
         self._threads = link_threads
         for t in self._threads:
             t.start()
@@ -110,26 +126,40 @@ class URScriptBackend(Backend, ControllerLink):
             self._log.warning(msg)
 
     # ---- Backend --------------------------------------------------------------------------
-    def _status_locked(self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0
-                       ) -> BackendStatus:
+    def _status_locked(
+        self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0
+    ) -> BackendStatus:
         if self._cancel.is_set():
-            return BackendStatus(False, "the driver is stopping (stop() was called)")
+            return BackendStatus(False, 'the driver is stopping (stop() was called)')
         snap = self._snapshot_locked()
         reason = readiness.first_reason(self.checks_locked(velocity_mm_s, acceleration_mm_s2))
         # Reconnecting, waiting for the first state or the first Remote-control answer: likely
         # to clear by itself.
-        first_remote = (snap.firmware is not None and snap.firmware.e_series
-                        and snap.remote is None and snap.remote_error == "not asked yet")
-        transient = bool(reason) and not snap.firmware_error and (
-            not snap.connected or snap.mode is None or not snap.fresh or snap.firmware is None
-            or first_remote)
+        first_remote = (
+            snap.firmware is not None
+            and snap.firmware.e_series
+            and snap.remote is None
+            and snap.remote_error == 'not asked yet'
+        )
+        transient = (
+            bool(reason)
+            and not snap.firmware_error
+            and (
+                not snap.connected
+                or snap.mode is None
+                or not snap.fresh
+                or snap.firmware is None
+                or first_remote
+            )
+        )
         return BackendStatus(not reason, reason, transient=transient)
 
     def checks_locked(self, velocity_mm_s: float = 0.0, acceleration_mm_s2: float = 0.0):
         """readiness.checks on the current state (check_robot prints them all)."""
-        limits = (self._p["reduced_velocity_mm_s"], self._p["reduced_acceleration_mm_s2"])
-        return readiness.checks(self._snapshot_locked(), self._tcp_offset, velocity_mm_s,
-                                acceleration_mm_s2, limits)
+        limits = (self._p['reduced_velocity_mm_s'], self._p['reduced_acceleration_mm_s2'])
+        return readiness.checks(
+            self._snapshot_locked(), self._tcp_offset, velocity_mm_s, acceleration_mm_s2, limits
+        )
 
     def status(self) -> BackendStatus:
         with self._cond:
@@ -140,7 +170,7 @@ class URScriptBackend(Backend, ControllerLink):
 
     def tcp_position_mm(self) -> Optional[np.ndarray]:
         with self._cond:
-            fresh = time.monotonic() - self._state_time <= self._p["state_timeout_s"]
+            fresh = time.monotonic() - self._state_time <= self._p['state_timeout_s']
             if not fresh or self._state.cartesian is None:
                 return None
             return np.asarray(self._state.cartesian.pose[:3], dtype=float) * 1000.0
@@ -150,23 +180,23 @@ class URScriptBackend(Backend, ControllerLink):
             sock = self._sock
             last_error = self._last_error
         if sock is None:
-            raise NotReady(f"not connected: {last_error}")
+            raise NotReady(f'not connected: {last_error}')
         try:
             with self._send_lock:
                 # Checked under the send lock: once stop() holds it, no program goes out after its stop.
                 if self._cancel.is_set() and not even_if_stopping:
-                    raise NotReady("the driver is stopping: no new motion")
+                    raise NotReady('the driver is stopping: no new motion')
                 sock.sendall(text.encode())
         except OSError as exc:
-            raise NotReady(f"could not send the program: {exc}") from None
+            raise NotReady(f'could not send the program: {exc}') from None
 
     def _stop_robot(self, why: str) -> bool:
         try:
             self._send(STOP_COMMAND, even_if_stopping=True)
-            self._warn(f"sent `stop program`: {why}")
+            self._warn(f'sent `stop program`: {why}')
             return True
         except NotReady as exc:
-            self._warn(f"could not send `stop program` ({why}): {exc.reason}")
+            self._warn(f'could not send `stop program` ({why}): {exc.reason}')
             return False
 
     def _wait_for(self, predicate, timeout_s: float, what: str):
@@ -177,34 +207,52 @@ class URScriptBackend(Backend, ControllerLink):
             if found:
                 return found
             if self._cancel.is_set():
-                raise BackendStopped(f"stopped while waiting for {what}")
+                raise BackendStopped(f'stopped while waiting for {what}')
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
             self._cond.wait(min(left, 0.1))
 
-    def _run(self, kind: str, trajectory: Trajectory, trial_id: int, on_started, on_arrived,
-             timeout_s: float) -> MotionStamps:
+    def _run(
+        self,
+        kind: str,
+        trajectory: Trajectory,
+        trial_id: int,
+        on_started,
+        on_arrived,
+        timeout_s: float,
+    ) -> MotionStamps:
         nonce = secrets.token_hex(16)
-        if hasattr(trajectory, "shaper"):  # a motion.ShapedTrajectory: the servoj program
-            text = shaped_program(trial_id, trajectory, self._rotvec, self._callback, self._start_tol_mm,
-                                  nonce=nonce)
+        if hasattr(trajectory, 'shaper'):  # a motion.ShapedTrajectory: the servoj program
+            text = shaped_program(
+                trial_id, trajectory, self._rotvec, self._callback, self._start_tol_mm, nonce=nonce
+            )
         else:
-            text = urscript.program(kind, trial_id, trajectory, self._rotvec, self._callback,
-                                    self._start_tol_mm, nonce=nonce, payload=self._payload)
+            text = urscript.program(
+                kind,
+                trial_id,
+                trajectory,
+                self._rotvec,
+                self._callback,
+                self._start_tol_mm,
+                nonce=nonce,
+                payload=self._payload,
+            )
         end_word = urscript.ARRIVAL_WORD[kind]
         with self._cond:
             status = self._status_locked(trajectory.velocity_mm_s, trajectory.acceleration_mm_s2)
             if not status.ready:
                 raise NotReady(status.reason)
             self._sent_mono = time.monotonic()
-            self._program_name = f"softbo_{kind}_{int(trial_id)}"
+            self._program_name = f'softbo_{kind}_{int(trial_id)}'
             # Programs run one at a time: only this one's reports count from now on.
             self._server.expect(trial_id, nonce)
             self._watch = []
         try:
             self._send(text)
-            return self._supervise(kind, trajectory, trial_id, end_word, on_started, on_arrived, timeout_s)
+            return self._supervise(
+                kind, trajectory, trial_id, end_word, on_started, on_arrived, timeout_s
+            )
         finally:
             with self._cond:
                 self._server.expect(None, None)
@@ -215,41 +263,53 @@ class URScriptBackend(Backend, ControllerLink):
             return self._stop_reason_locked() or self._controller_refusal_locked()
 
         with self._cond:
-            started = self._wait_for(lambda: self._server.find("started", trial_id) or stop_seen(),
-                                     self._p["start_timeout_s"], f"the {kind} program to start")
+            started = self._wait_for(
+                lambda: self._server.find('started', trial_id) or stop_seen(),
+                self._p['start_timeout_s'],
+                f'the {kind} program to start',
+            )
         if isinstance(started, str):
             # The controller's own words say what happened; a stop gets its moment added.
-            own = started.startswith(("controller", "the controller"))
-            raise NotReady(started if own else f"{started} before the {kind} program started")
+            own = started.startswith(('controller', 'the controller'))
+            raise NotReady(started if own else f'{started} before the {kind} program started')
         if not started:
             # It may still start late: make sure it does not.
             self._stop_robot("no 'started' report")
-            raise NotReady(f"the {kind} program did not report 'started' within "
-                           f"{self._p['start_timeout_s']:g} s (TCP not at the start point, the PC "
-                           f"unreachable at {self._callback.host}:{self._callback.port}, or a "
-                           f"controller error)")
+            raise NotReady(
+                f"the {kind} program did not report 'started' within "
+                f'{self._p["start_timeout_s"]:g} s (TCP not at the start point, the PC '
+                f'unreachable at {self._callback.host}:{self._callback.port}, or a '
+                f'controller error)'
+            )
         if on_started:
             on_started(started.stamp_s)
 
         with self._cond:
-            arrived = self._wait_for(lambda: self._server.find(end_word, trial_id) or stop_seen(),
-                                     timeout_s, f"the {kind} program's arrival")
+            arrived = self._wait_for(
+                lambda: self._server.find(end_word, trial_id) or stop_seen(),
+                timeout_s,
+                f"the {kind} program's arrival",
+            )
             robot_stop = isinstance(arrived, str) and arrived == self._stop_reason_locked()
         if isinstance(arrived, str):
             # A protective or emergency stop needs a person; the controller's other words
             # (a runtime exception, a refusal) end the motion as an abort.
             raise (ProtectiveStop if robot_stop else MotionAborted)(arrived)
         if not arrived:
-            self._stop_robot("motion timeout")
-            raise MotionAborted(f"no arrival within {timeout_s:.2f} s (expected {trajectory.t_op_s:.2f} s)")
+            self._stop_robot('motion timeout')
+            raise MotionAborted(
+                f'no arrival within {timeout_s:.2f} s (expected {trajectory.t_op_s:.2f} s)'
+            )
         stamps = MotionStamps(started.stamp_s, arrived.stamp_s)
         slowest = self._slowest_speed(started.mono_s, arrived.mono_s)
         self._wait_program_end(arrived.mono_s)
         if kind == urscript.TRIAL and slowest < FULL_SPEED:
             raise MeasurementInvalid(
-                f"speed scaling fell to {100 * slowest:.0f} % during the motion (speed slider or a "
-                f"safety limit): measured {arrived.stamp_s - started.stamp_s:.3f} s against "
-                f"{trajectory.t_op_s:.3f} s computed; not a valid trial", stamps)
+                f'speed scaling fell to {100 * slowest:.0f} % during the motion (speed slider or a '
+                f'safety limit): measured {arrived.stamp_s - started.stamp_s:.3f} s against '
+                f'{trajectory.t_op_s:.3f} s computed; not a valid trial',
+                stamps,
+            )
         if on_arrived:
             on_arrived(arrived.stamp_s)
         return stamps
@@ -258,8 +318,11 @@ class URScriptBackend(Backend, ControllerLink):
         """The lowest speed slider / speed scaling in state packets read during the motion
         (speed scaling only from packets that say the program runs: it is 0.0 otherwise)."""
         with self._cond:
-            seen = [min(f, f if s is None else s) for t, f, s in (self._watch or [])
-                    if from_mono <= t <= to_mono]
+            seen = [
+                min(f, f if s is None else s)
+                for t, f, s in (self._watch or [])
+                if from_mono <= t <= to_mono
+            ]
         return min(seen, default=1.0)
 
     def _wait_program_end(self, after_mono: float):
@@ -268,13 +331,16 @@ class URScriptBackend(Backend, ControllerLink):
         The script ends right after its arrival line, but the state stream says so only in
         its next packet (10 Hz); the next program must not be refused as "already running".
         """
+
         def ended():
             mode = self._state.mode
-            return self._state_time > after_mono and mode is not None and not mode.is_program_running
+            return (
+                self._state_time > after_mono and mode is not None and not mode.is_program_running
+            )
 
         with self._cond:
-            if not self._wait_for(ended, self._p["state_timeout_s"] + 0.5, "the program's end"):
-                self._warn("the controller still reports a running program after the arrival")
+            if not self._wait_for(ended, self._p['state_timeout_s'] + 0.5, "the program's end"):
+                self._warn('the controller still reports a running program after the arrival')
 
     def _controller_refusal_locked(self) -> str:
         """The controller's own words when it refused or ended the program sent; '' otherwise."""
@@ -283,26 +349,28 @@ class URScriptBackend(Backend, ControllerLink):
             if mono < self._sent_mono:
                 break
             if msg.read_only:
-                return (f"{msg.words()}: the robot is in Local control (or was when the link "
-                        f"was opened): switch it to Remote control on the teach pendant")
-            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith("softbo:")):
+                return (
+                    f'{msg.words()}: the robot is in Local control (or was when the link '
+                    f'was opened): switch it to Remote control on the teach pendant'
+                )
+            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith('softbo:')):
                 return msg.words()
             if msg.kind == KEY and msg.title == PROGRAM_STOPPED and msg.text == self._program_name:
                 stopped_at = mono
         if stopped_at is not None and time.monotonic() - stopped_at > STOPPED_GRACE_S:
-            return f"the controller reports {self._program_name} stopped before it reported back"
-        return ""
+            return f'the controller reports {self._program_name} stopped before it reported back'
+        return ''
 
     def _stop_reason_locked(self) -> str:
         """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
         mode = self._state.mode
         if mode is None or not self._connected:
-            return ""
+            return ''
         if mode.is_emergency_stopped:
-            return "emergency stop"
+            return 'emergency stop'
         if mode.is_protective_stopped:
-            return "protective stop"
-        return ""
+            return 'protective stop'
+        return ''
 
     def run_motion(self, trajectory, trial_id, on_started, on_arrived, timeout_s):
         self._last_trial_id = int(trial_id)
@@ -325,9 +393,9 @@ class URScriptBackend(Backend, ControllerLink):
 
     def settle_home(self, duration_s: float) -> None:
         if self._cancel.wait(max(0.0, duration_s)):
-            raise BackendStopped("stopped while holding still at P_S")
+            raise BackendStopped('stopped while holding still at P_S')
 
-    def stop(self, reason: str = "shutdown") -> None:
+    def stop(self, reason: str = 'shutdown') -> None:
         first = not self._cancel.is_set()
         self._cancel.set()
         with self._cond:
@@ -335,26 +403,36 @@ class URScriptBackend(Backend, ControllerLink):
         if not first or self._stop.is_set():
             return
         sent_mono = time.monotonic()
-        if not self._stop_robot(f"the driver is stopping ({reason})"):
+        if not self._stop_robot(f'the driver is stopping ({reason})'):
             self.stop_acknowledged = False
             return
 
         def acknowledged():
             mode = self._state.mode
-            return (self._state_time > sent_mono and self._connected and mode is not None
-                    and not mode.is_program_running and not mode.is_program_paused and self._still)
+            return (
+                self._state_time > sent_mono
+                and self._connected
+                and mode is not None
+                and not mode.is_program_running
+                and not mode.is_program_paused
+                and self._still
+            )
 
-        deadline = sent_mono + self._p["stop_ack_timeout_s"]
+        deadline = sent_mono + self._p['stop_ack_timeout_s']
         with self._cond:
             while not acknowledged() and time.monotonic() < deadline and not self._stop.is_set():
                 self._cond.wait(min(0.05, max(0.0, deadline - time.monotonic())))
             self.stop_acknowledged = acknowledged()
         if self.stop_acknowledged:
-            self._info(f"the controller acknowledged the stop after {time.monotonic() - sent_mono:.2f} s "
-                       f"(no program running, TCP still)")
+            self._info(
+                f'the controller acknowledged the stop after {time.monotonic() - sent_mono:.2f} s '
+                f'(no program running, TCP still)'
+            )
         else:
-            self._warn(f"the controller did not acknowledge the stop within "
-                       f"{self._p['stop_ack_timeout_s']:g} s: check the robot")
+            self._warn(
+                f'the controller did not acknowledge the stop within '
+                f'{self._p["stop_ack_timeout_s"]:g} s: check the robot'
+            )
 
     def close(self) -> None:
         if self._stop.is_set():

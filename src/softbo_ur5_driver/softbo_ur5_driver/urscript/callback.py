@@ -13,6 +13,7 @@ out: a peer that floods the port must not flood the log (or slow the thread that
 Each line is stamped with this PC's system clock when read (the MotionEvent stamps) and
 with the monotonic clock (to order it against robot-state packets).
 """
+
 from __future__ import annotations
 
 import hmac
@@ -23,7 +24,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Set, Tuple
 
-WORDS = ("started", "arrived", "home")
+WORDS = ('started', 'arrived', 'home')
 MAX_LINE_BYTES = 4096
 WARN_EVERY_S = 5.0
 
@@ -32,12 +33,16 @@ class ThrottledWarn:
     """warn(kind, text): the first of a kind at once, then at most one per period_s, each
     saying how many of that kind were left out since the one before."""
 
-    def __init__(self, warn: Callable[[str], None], period_s: float = WARN_EVERY_S,
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        warn: Callable[[str], None],
+        period_s: float = WARN_EVERY_S,
+        clock: Callable[[], float] = time.monotonic,
+    ):
         self._warn = warn
         self._period_s = period_s
         self._clock = clock
-        self._last = {}     # kind -> (when last logged, how many left out since)
+        self._last = {}  # kind -> (when last logged, how many left out since)
 
     def __call__(self, kind: str, text: str):
         now = self._clock()
@@ -46,47 +51,57 @@ class ThrottledWarn:
             self._last[kind] = (last[0], last[1] + 1)
             return
         if last is not None and last[1]:
-            text += f" ({last[1]} more like it in the {now - last[0]:.0f} s before, not logged)"
+            text += f' ({last[1]} more like it in the {now - last[0]:.0f} s before, not logged)'
         self._last[kind] = (now, 0)
         self._warn(text)
 
 
 @dataclass(frozen=True)
 class Line:
-    word: str          # started / arrived / home
+    word: str  # started / arrived / home
     trial_id: int
-    stamp_s: float     # PC system clock when read
-    mono_s: float      # monotonic clock when read
+    stamp_s: float  # PC system clock when read
+    mono_s: float  # monotonic clock when read
 
 
 def resolve_ipv4(host: str) -> Set[str]:
     """The IPv4 addresses of `host` (a literal or a name); empty when it does not resolve."""
     try:
-        return {ai[4][0] for ai in socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_STREAM)}
+        return {
+            ai[4][0] for ai in socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_STREAM)
+        }
     except (OSError, UnicodeError):
         return set()
 
 
 class CallbackServer:
-    def __init__(self, bind_host: str, port: int, robot_host: str, cond: threading.Condition,
-                 warn: Callable[[str], None]):
-        self._cond = cond              # shared with the backend; guards lines/expected
+    def __init__(
+        self,
+        bind_host: str,
+        port: int,
+        robot_host: str,
+        cond: threading.Condition,
+        warn: Callable[[str], None],
+    ):
+        self._cond = cond  # shared with the backend; guards lines/expected
         self._warn = ThrottledWarn(warn)
         self._robot_host = robot_host
         self._robot_addrs = resolve_ipv4(robot_host)
         self._expected: Optional[Tuple[int, str]] = None
         self.lines: List[Line] = []
-        self.rejected = 0              # lines and connections refused (for tests and logs)
+        self.rejected = 0  # lines and connections refused (for tests and logs)
         self._stop = threading.Event()
         self._next_resolve = 0.0
         try:
             self._server = socket.create_server((bind_host, port), reuse_port=False)
         except OSError as exc:
-            raise ValueError(f"cannot listen for the robot's reports on {bind_host}:{port}: {exc} "
-                             f"(urscript.pc_host must be an address of this PC, and "
-                             f"urscript.callback_port free)") from None
+            raise ValueError(
+                f"cannot listen for the robot's reports on {bind_host}:{port}: {exc} "
+                f'(urscript.pc_host must be an address of this PC, and '
+                f'urscript.callback_port free)'
+            ) from None
         self._server.setblocking(False)
-        self._thread = threading.Thread(target=self._loop, name="ur-callback", daemon=True)
+        self._thread = threading.Thread(target=self._loop, name='ur-callback', daemon=True)
         self._thread.start()
 
     # ---- called by the backend with its condition held ----------------------------------------
@@ -129,17 +144,19 @@ class CallbackServer:
                     except BlockingIOError:
                         continue
                     except OSError:
-                        data = b""
+                        data = b''
                     stamp, mono = time.time(), time.monotonic()
                     buf = buffers[conn] + data
-                    while b"\n" in buf:
-                        raw, buf = buf.split(b"\n", 1)
-                        self._on_line(raw.decode(errors="replace").strip(), stamp, mono)
+                    while b'\n' in buf:
+                        raw, buf = buf.split(b'\n', 1)
+                        self._on_line(raw.decode(errors='replace').strip(), stamp, mono)
                     buffers[conn] = buf
                     if not data or len(buf) > MAX_LINE_BYTES:
                         if buf:
-                            self._warn("long", "callback peer sent an unterminated or over-long "
-                                       "line; closing it")
+                            self._warn(
+                                'long',
+                                'callback peer sent an unterminated or over-long line; closing it',
+                            )
                         sel.unregister(conn)
                         del buffers[conn]
                         conn.close()
@@ -159,34 +176,53 @@ class CallbackServer:
         if not self._peer_allowed(addr[0]):
             with self._cond:
                 self.rejected += 1
-            self._warn("peer", f"refused a callback connection from {addr[0]}: only the robot "
-                       f"({self._robot_host}) may report")
+            self._warn(
+                'peer',
+                f'refused a callback connection from {addr[0]}: only the robot '
+                f'({self._robot_host}) may report',
+            )
             conn.close()
             return
         conn.setblocking(False)
         sel.register(conn, selectors.EVENT_READ, None)
-        buffers[conn] = b""
+        buffers[conn] = b''
 
     def _on_line(self, text: str, stamp: float, mono: float):
         parts = text.split()
-        well_formed = (len(parts) == 4 and parts[0] == "softbo" and parts[1] in WORDS
-                       and parts[2].isdigit())
+        well_formed = (
+            len(parts) == 4 and parts[0] == 'softbo' and parts[1] in WORDS and parts[2].isdigit()
+        )
         with self._cond:
             expected = self._expected
-            ok = (well_formed and expected is not None and int(parts[2]) == expected[0]
-                  and hmac.compare_digest(parts[3].encode(), expected[1].encode()))
+            ok = (
+                well_formed
+                and expected is not None
+                and int(parts[2]) == expected[0]
+                and hmac.compare_digest(parts[3].encode(), expected[1].encode())
+            )
             if ok:
                 self.lines.append(Line(parts[1], int(parts[2]), stamp, mono))
                 del self.lines[:-100]
                 self._cond.notify_all()
                 return
             self.rejected += 1
-        no_nonce = len(parts) == 3 and parts[0] == "softbo" and parts[1] in WORDS
-        why = ("no nonce" if no_nonce else "not a softbo report" if not well_formed else
-               "no program is running" if expected is None else
-               "another program's id" if int(parts[2]) != expected[0] else "wrong nonce")
-        self._warn("line", f"rejected callback line {' '.join(parts[:3])[:60]!r} ({why}): "
-                   f"it does not come from the program now running; ignored")
+        no_nonce = len(parts) == 3 and parts[0] == 'softbo' and parts[1] in WORDS
+        why = (
+            'no nonce'
+            if no_nonce
+            else 'not a softbo report'
+            if not well_formed
+            else 'no program is running'
+            if expected is None
+            else "another program's id"
+            if int(parts[2]) != expected[0]
+            else 'wrong nonce'
+        )
+        self._warn(
+            'line',
+            f'rejected callback line {" ".join(parts[:3])[:60]!r} ({why}): '
+            f'it does not come from the program now running; ignored',
+        )
 
     def close(self):
         self._stop.set()

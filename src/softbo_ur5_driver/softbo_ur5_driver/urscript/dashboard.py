@@ -7,6 +7,7 @@ documents for exactly the question whether a script from the network will run, a
 commandIsInRemoteControl). Before 5.6 an e-Series has no Local/Remote switch: the server
 answers "could not understand" and softbo counts the robot as remote-controllable.
 """
+
 from __future__ import annotations
 
 import socket
@@ -20,34 +21,34 @@ class DashboardError(OSError):
 def ask(host: str, port: int, command: str, timeout_s: float = 2.0) -> str:
     """Send one command, return the answer line (without the newline)."""
     try:
-        with socket.create_connection((host, port), timeout=timeout_s) as s, s.makefile("rwb") as f:
+        with socket.create_connection((host, port), timeout=timeout_s) as s, s.makefile('rwb') as f:
             greeting = f.readline()
             if not greeting:
-                raise DashboardError(f"the dashboard server at {host}:{port} closed the connection")
-            f.write((command + "\n").encode())
+                raise DashboardError(f'the dashboard server at {host}:{port} closed the connection')
+            f.write((command + '\n').encode())
             f.flush()
             answer = f.readline()
     except OSError as exc:
         if isinstance(exc, DashboardError):
             raise
-        raise DashboardError(f"cannot ask the dashboard server at {host}:{port}: {exc}") from None
+        raise DashboardError(f'cannot ask the dashboard server at {host}:{port}: {exc}') from None
     if not answer:
-        raise DashboardError(f"the dashboard server at {host}:{port} did not answer {command!r}")
-    return answer.decode(errors="replace").strip()
+        raise DashboardError(f'the dashboard server at {host}:{port} did not answer {command!r}')
+    return answer.decode(errors='replace').strip()
 
 
 def remote_control(host: str, port: int, timeout_s: float = 2.0) -> Tuple[Optional[bool], str]:
     """(True/False, '') from `is in remote control`; (True, note) where the firmware has no such
     switch; (None, why) when the server could not be asked."""
     try:
-        answer = ask(host, port, "is in remote control", timeout_s)
+        answer = ask(host, port, 'is in remote control', timeout_s)
     except DashboardError as exc:
         return None, str(exc)
     low = answer.lower()
-    if low == "true":
-        return True, ""
-    if low == "false":
-        return False, ""
-    if "could not understand" in low:
-        return True, "no Local/Remote switch on this firmware (before 5.6)"
+    if low == 'true':
+        return True, ''
+    if low == 'false':
+        return False, ''
+    if 'could not understand' in low:
+        return True, 'no Local/Remote switch on this firmware (before 5.6)'
     return None, f"unexpected answer to 'is in remote control': {answer!r}"

@@ -11,6 +11,7 @@ reconnecting with exponential backoff when it drops, except:
 On an e-Series a second thread asks the dashboard server once a second whether the robot is
 in Remote control. The mixin's fields live under the backend's condition (self._cond).
 """
+
 from __future__ import annotations
 
 import math
@@ -22,8 +23,15 @@ from typing import List, Optional, Tuple
 from . import dashboard
 from .readiness import Snapshot
 from .robot_messages import RobotMessage, decode_robot_message
-from .robot_state import (MSG_ROBOT_MESSAGE, MSG_ROBOT_STATE, ProtocolError, RobotState,
-                          StreamDecoder, UnsupportedFirmware, apply_robot_state)
+from .robot_state import (
+    MSG_ROBOT_MESSAGE,
+    MSG_ROBOT_STATE,
+    ProtocolError,
+    RobotState,
+    StreamDecoder,
+    UnsupportedFirmware,
+    apply_robot_state,
+)
 
 # The TCP counts as still when two consecutive state packets differ by less than this (m).
 STILL_M = 5e-5
@@ -37,47 +45,49 @@ class ControllerLink:
     def _init_link(self):
         self._sock: Optional[socket.socket] = None
         self._state = RobotState()
-        self._state_time = -math.inf         # monotonic time of the last state message
-        self._still = False                  # the last two state packets had the same TCP
+        self._state_time = -math.inf  # monotonic time of the last state message
+        self._still = False  # the last two state packets had the same TCP
         self._connected = False
-        self._last_error = "not connected yet"
-        self._firmware_error = ""
-        self._reopen = threading.Event()     # C210: close and reconnect at once
+        self._last_error = 'not connected yet'
+        self._firmware_error = ''
+        self._reopen = threading.Event()  # C210: close and reconnect at once
         self._remote: Optional[bool] = None
-        self._remote_error = "not asked yet"
-        self.messages: List[Tuple[float, RobotMessage]] = []   # (monotonic time, message)
+        self._remote_error = 'not asked yet'
+        self.messages: List[Tuple[float, RobotMessage]] = []  # (monotonic time, message)
         # (mono, slider, speed scaling or None while no program runs: it is 0.0 then)
         self._watch: Optional[List[Tuple[float, float, Optional[float]]]] = None
-        return [threading.Thread(target=self._link_loop, name="ur-link", daemon=True),
-                threading.Thread(target=self._remote_loop, name="ur-dashboard", daemon=True)]
+        return [
+            threading.Thread(target=self._link_loop, name='ur-link', daemon=True),
+            threading.Thread(target=self._remote_loop, name='ur-dashboard', daemon=True),
+        ]
 
     # ---- the primary-interface connection ---------------------------------------------------
     def _link_loop(self):
-        backoff = self._p["reconnect_backoff_initial_s"]
-        host, port = str(self._p["robot_host"]), int(self._p["primary_port"])
+        backoff = self._p['reconnect_backoff_initial_s']
+        host, port = str(self._p['robot_host']), int(self._p['primary_port'])
         while not self._stop.is_set():
             try:
-                sock = socket.create_connection((host, port), timeout=self._p["connect_timeout_s"])
+                sock = socket.create_connection((host, port), timeout=self._p['connect_timeout_s'])
             except OSError as exc:
                 with self._cond:
-                    self._last_error = f"cannot connect to the controller at {host}:{port}: {exc}"
+                    self._last_error = f'cannot connect to the controller at {host}:{port}: {exc}'
                 self._stop.wait(backoff)
-                backoff = min(2 * backoff, self._p["reconnect_backoff_max_s"])
+                backoff = min(2 * backoff, self._p['reconnect_backoff_max_s'])
                 continue
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            sock.settimeout(min(0.2, self._p["state_timeout_s"]))
+            sock.settimeout(min(0.2, self._p['state_timeout_s']))
             self._reopen.clear()
             with self._cond:
                 self._sock = sock
                 self._connected = True
                 self._state = RobotState()
                 self._cond.notify_all()
-            self._info(f"connected to the controller at {host}:{port}")
+            self._info(f'connected to the controller at {host}:{port}')
             wait = backoff
             try:
                 got_state = self._read(sock)
                 if got_state:
-                    backoff = self._p["reconnect_backoff_initial_s"]
+                    backoff = self._p['reconnect_backoff_initial_s']
                 wait = 0.0 if self._reopen.is_set() else backoff
             except UnsupportedFirmware as exc:
                 with self._cond:
@@ -86,12 +96,12 @@ class ControllerLink:
                     self._last_error = str(exc)
                 if first:
                     self._warn(str(exc))
-                wait = self._p["unsupported_retry_s"]
+                wait = self._p['unsupported_retry_s']
             except (OSError, ConnectionError, ProtocolError) as exc:
                 if not self._stop.is_set():
-                    self._warn(f"link to the controller lost: {exc}; reconnecting")
+                    self._warn(f'link to the controller lost: {exc}; reconnecting')
                 with self._cond:
-                    self._last_error = f"connection to the controller lost: {exc}"
+                    self._last_error = f'connection to the controller lost: {exc}'
             finally:
                 with self._cond:
                     self._connected = False
@@ -103,7 +113,7 @@ class ControllerLink:
                     pass
             self._stop.wait(wait)
             if wait:
-                backoff = min(2 * backoff, self._p["reconnect_backoff_max_s"])
+                backoff = min(2 * backoff, self._p['reconnect_backoff_max_s'])
 
     def _read(self, sock: socket.socket) -> bool:
         """Read until the link drops, stop() or a reopen; True once robot state was seen."""
@@ -112,9 +122,9 @@ class ControllerLink:
             try:
                 data = sock.recv(65536)
             except socket.timeout:
-                continue      # staleness is judged in status()
+                continue  # staleness is judged in status()
             if not data:
-                raise ConnectionError("the controller closed the connection")
+                raise ConnectionError('the controller closed the connection')
             for kind, body in decoder.feed(data):
                 if kind == MSG_ROBOT_STATE:
                     self._on_state(body)
@@ -129,13 +139,15 @@ class ControllerLink:
                 self._state.firmware = msg.firmware
                 if not msg.firmware.supported:
                     raise UnsupportedFirmware(msg.firmware.unsupported_reason())
-                self._firmware_error = ""
+                self._firmware_error = ''
             self.messages.append((time.monotonic(), msg))
             del self.messages[:-MAX_MESSAGES]
             self._cond.notify_all()
         if msg.read_only:
-            self._warn(f"{msg.words()}: the primary interface is read-only (Local control, or "
-                       f"opened in Local control); reopening the connection")
+            self._warn(
+                f'{msg.words()}: the primary interface is read-only (Local control, or '
+                f'opened in Local control); reopening the connection'
+            )
             self._reopen.set()
         elif msg.stops_program or msg.kind == 0:
             self._info(msg.words())
@@ -146,25 +158,33 @@ class ControllerLink:
             apply_robot_state(self._state, body)
             now = time.monotonic()
             after = self._state.cartesian
-            self._still = (before is not None and after is not None
-                           and math.dist(before.pose[:3], after.pose[:3]) < STILL_M)
+            self._still = (
+                before is not None
+                and after is not None
+                and math.dist(before.pose[:3], after.pose[:3]) < STILL_M
+            )
             self._state_time = now
             mode = self._state.mode
             if self._watch is not None and mode is not None:
-                self._watch.append((now, mode.target_speed_fraction,
-                                    mode.speed_scaling if mode.is_program_running else None))
+                self._watch.append(
+                    (
+                        now,
+                        mode.target_speed_fraction,
+                        mode.speed_scaling if mode.is_program_running else None,
+                    )
+                )
             self._cond.notify_all()
 
     # ---- Remote control (e-Series) ----------------------------------------------------------
     def _remote_loop(self):
-        host, port = str(self._p["robot_host"]), int(self._p["dashboard_port"])
+        host, port = str(self._p['robot_host']), int(self._p['dashboard_port'])
         while not self._stop.is_set():
             with self._cond:
                 fw = self._state.firmware
             if fw is None or not fw.e_series:
                 self._stop.wait(0.1)
                 continue
-            remote, why = dashboard.remote_control(host, port, self._p["connect_timeout_s"])
+            remote, why = dashboard.remote_control(host, port, self._p['connect_timeout_s'])
             with self._cond:
                 was = self._remote
                 self._remote, self._remote_error = remote, why
@@ -174,17 +194,25 @@ class ControllerLink:
                     self._reopen.set()
                 self._cond.notify_all()
             if remote and was is False:
-                self._info("the robot is now in Remote control: reopening the primary interface")
+                self._info('the robot is now in Remote control: reopening the primary interface')
             self._stop.wait(REMOTE_POLL_S)
 
     def _snapshot_locked(self) -> Snapshot:
-        fresh = time.monotonic() - self._state_time <= self._p["state_timeout_s"]
+        fresh = time.monotonic() - self._state_time <= self._p['state_timeout_s']
         if self._reopen.is_set():
-            return Snapshot(False, "reopening the primary interface (it was read-only)")
-        return Snapshot(self._connected or bool(self._firmware_error), self._last_error,
-                        self._state.firmware, self._firmware_error, self._remote,
-                        self._remote_error, self._state.mode, self._state.masterboard,
-                        self._state.cartesian, fresh)
+            return Snapshot(False, 'reopening the primary interface (it was read-only)')
+        return Snapshot(
+            self._connected or bool(self._firmware_error),
+            self._last_error,
+            self._state.firmware,
+            self._firmware_error,
+            self._remote,
+            self._remote_error,
+            self._state.mode,
+            self._state.masterboard,
+            self._state.cartesian,
+            fresh,
+        )
 
     def messages_since_locked(self, mono: float) -> List[RobotMessage]:
         return [m for t, m in self.messages if t >= mono]

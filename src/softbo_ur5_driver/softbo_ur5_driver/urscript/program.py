@@ -8,6 +8,7 @@ loudly.
 
 Units in the script are the controller's: m, m/s, m/s^2, rad. softbo's are mm, mm/s, mm/s^2.
 """
+
 from __future__ import annotations
 
 import ipaddress
@@ -20,28 +21,28 @@ import numpy as np
 
 from ..geometry import Trajectory
 
-SOCKET_NAME = "softbo"
-TRIAL = "trial"
-HOME = "home"
+SOCKET_NAME = 'softbo'
+TRIAL = 'trial'
+HOME = 'home'
 # The line the script sends back after the last move, per program kind.
-ARRIVAL_WORD = {TRIAL: "arrived", HOME: "home"}
-NUMBER = "%.6f"
+ARRIVAL_WORD = {TRIAL: 'arrived', HOME: 'home'}
+NUMBER = '%.6f'
 # A per-program nonce (the urscript backend draws it with `secrets`): lowercase hex only, so
 # it can be pasted into the script's string literals without any quoting question.
-NONCE_RE = re.compile(r"[0-9a-f]{16,64}")
+NONCE_RE = re.compile(r'[0-9a-f]{16,64}')
 
 
 def _num(x: float) -> str:
     x = float(x)
     if not math.isfinite(x):
-        raise ValueError(f"refusing to format a non-finite number into URScript: {x!r}")
+        raise ValueError(f'refusing to format a non-finite number into URScript: {x!r}')
     text = NUMBER % x
-    return "0.000000" if text == "-0.000000" else text
+    return '0.000000' if text == '-0.000000' else text
 
 
 def _pose(p_mm: Sequence[float], rotvec_rad: Sequence[float]) -> str:
     vals = [float(c) / 1000.0 for c in p_mm] + [float(r) for r in rotvec_rad]
-    return "p[" + ", ".join(_num(v) for v in vals) + "]"
+    return 'p[' + ', '.join(_num(v) for v in vals) + ']'
 
 
 def _host(host: str) -> str:
@@ -62,11 +63,11 @@ class Payload:
         vals = [self.mass_kg, *self.cog_mm]
         finite = all(math.isfinite(float(v)) for v in vals)
         if len(self.cog_mm) != 3 or not finite or self.mass_kg < 0:
-            raise ValueError(f"payload must be a finite mass >= 0 kg and a 3-vector, got {self!r}")
+            raise ValueError(f'payload must be a finite mass >= 0 kg and a 3-vector, got {self!r}')
 
     def line(self) -> str:
-        cog = ", ".join(_num(c / 1000.0) for c in self.cog_mm)
-        return f"  set_payload({_num(self.mass_kg)}, [{cog}])"
+        cog = ', '.join(_num(c / 1000.0) for c in self.cog_mm)
+        return f'  set_payload({_num(self.mass_kg)}, [{cog}])'
 
 
 @dataclass(frozen=True)
@@ -79,12 +80,19 @@ class Callback:
     def __post_init__(self):
         _host(self.host)
         if not (isinstance(self.port, int) and 0 < self.port < 65536):
-            raise ValueError(f"callback port must be an integer in 1..65535, got {self.port!r}")
+            raise ValueError(f'callback port must be an integer in 1..65535, got {self.port!r}')
 
 
-def program(kind: str, trial_id: int, trajectory: Trajectory, rotvec_rad: Sequence[float],
-            callback: Callback, start_tolerance_mm: float, nonce: Optional[str] = None,
-            payload: Optional[Payload] = None) -> str:
+def program(
+    kind: str,
+    trial_id: int,
+    trajectory: Trajectory,
+    rotvec_rad: Sequence[float],
+    callback: Callback,
+    start_tolerance_mm: float,
+    nonce: Optional[str] = None,
+    payload: Optional[Payload] = None,
+) -> str:
     """The URScript program that runs `trajectory` (from its first point) for `trial_id`.
 
     kind is "trial" (the U-path) or "home" (the return). The script refuses to move unless
@@ -95,78 +103,95 @@ def program(kind: str, trial_id: int, trajectory: Trajectory, rotvec_rad: Sequen
     the reports carry none, and the urscript backend would reject them.
     """
     if nonce is not None and not (isinstance(nonce, str) and NONCE_RE.fullmatch(nonce)):
-        raise ValueError("nonce must be 16 to 64 lowercase hex digits")
-    tail = "" if nonce is None else f" {nonce}"
+        raise ValueError('nonce must be 16 to 64 lowercase hex digits')
+    tail = '' if nonce is None else f' {nonce}'
     if kind not in ARRIVAL_WORD:
-        raise ValueError(f"kind must be one of {sorted(ARRIVAL_WORD)}, got {kind!r}")
+        raise ValueError(f'kind must be one of {sorted(ARRIVAL_WORD)}, got {kind!r}')
     if isinstance(trial_id, bool) or int(trial_id) != trial_id or trial_id <= 0:
-        raise ValueError(f"trial_id must be an integer > 0, got {trial_id!r}")
+        raise ValueError(f'trial_id must be an integer > 0, got {trial_id!r}')
     trial_id = int(trial_id)
     if not (math.isfinite(start_tolerance_mm) and start_tolerance_mm > 0):
-        raise ValueError(f"start_tolerance_mm must be finite and > 0, got {start_tolerance_mm!r}")
+        raise ValueError(f'start_tolerance_mm must be finite and > 0, got {start_tolerance_mm!r}')
     v = trajectory.velocity_mm_s / 1000.0
     a = trajectory.acceleration_mm_s2 / 1000.0
     pts = trajectory.points_mm
-    name = f"softbo_{kind}_{trial_id}"
+    name = f'softbo_{kind}_{trial_id}'
     host = _host(callback.host)
-    lines = [f"def {name}():"] + ([payload.line()] if payload is not None else []) + [
-        f"  if point_dist(get_actual_tcp_pose(), {_pose(pts[0], rotvec_rad)}) > "
-        f"{_num(start_tolerance_mm / 1000.0)}:",
-        f'    textmsg("softbo: TCP not at the start point, {kind} {trial_id} not run")',
-        "    halt",
-        "  end",
-        f'  if not socket_open("{host}", {int(callback.port)}, "{SOCKET_NAME}"):',
-        f'    textmsg("softbo: cannot reach the PC, {kind} {trial_id} not run")',
-        "    halt",
-        "  end",
-        f'  socket_send_line("softbo started {trial_id}{tail}", "{SOCKET_NAME}")',
-    ]
+    lines = (
+        [f'def {name}():']
+        + ([payload.line()] if payload is not None else [])
+        + [
+            f'  if point_dist(get_actual_tcp_pose(), {_pose(pts[0], rotvec_rad)}) > '
+            f'{_num(start_tolerance_mm / 1000.0)}:',
+            f'    textmsg("softbo: TCP not at the start point, {kind} {trial_id} not run")',
+            '    halt',
+            '  end',
+            f'  if not socket_open("{host}", {int(callback.port)}, "{SOCKET_NAME}"):',
+            f'    textmsg("softbo: cannot reach the PC, {kind} {trial_id} not run")',
+            '    halt',
+            '  end',
+            f'  socket_send_line("softbo started {trial_id}{tail}", "{SOCKET_NAME}")',
+        ]
+    )
     for p in pts[1:]:
-        lines.append(f"  movel({_pose(p, rotvec_rad)}, a={_num(a)}, v={_num(v)}, r=0)")
+        lines.append(f'  movel({_pose(p, rotvec_rad)}, a={_num(a)}, v={_num(v)}, r=0)')
     lines += [
         f'  socket_send_line("softbo {ARRIVAL_WORD[kind]} {trial_id}{tail}", "{SOCKET_NAME}")',
         f'  socket_close("{SOCKET_NAME}")',
-        "end",
+        'end',
     ]
-    return "\n".join(lines) + "\n"
+    return '\n'.join(lines) + '\n'
 
 
 # ---- the strict parser ------------------------------------------------------------------
+
 
 class ProgramRejected(ValueError):
     """A program is not one softbo generates."""
 
 
-_F = r"(-?\d+\.\d{6})"
-_POSE = r"p\[" + r", ".join([_F] * 6) + r"\]"
+_F = r'(-?\d+\.\d{6})'
+_POSE = r'p\[' + r', '.join([_F] * 6) + r'\]'
 _RE = {
-    "def": re.compile(r"def softbo_(trial|home)_([1-9]\d*)\(\):"),
-    "payload": re.compile(r"  set_payload\(" + _F + r", \[" + r", ".join([_F] * 3) + r"\]\)"),
-    "check": re.compile(r"  if point_dist\(get_actual_tcp_pose\(\), " + _POSE + r"\) > " + _F + r":"),
-    "msg_tcp": re.compile(r'    textmsg\("softbo: TCP not at the start point, (trial|home) ([1-9]\d*) not run"\)'),
-    "halt": re.compile(r"    halt"),
-    "end_if": re.compile(r"  end"),
-    "open": re.compile(r'  if not socket_open\("(\d{1,3}\.\d{1,3}\.\d{1,3}\.\d{1,3})", (\d{1,5}), "softbo"\):'),
-    "msg_pc": re.compile(r'    textmsg\("softbo: cannot reach the PC, (trial|home) ([1-9]\d*) not run"\)'),
-    "started": re.compile(r'  socket_send_line\("softbo started ([1-9]\d*)(?: ([0-9a-f]{16,64}))?", "softbo"\)'),
-    "movel": re.compile(r"  movel\(" + _POSE + r", a=" + _F + r", v=" + _F + r", r=0\)"),
-    "arrived": re.compile(r'  socket_send_line\("softbo (arrived|home) ([1-9]\d*)(?: ([0-9a-f]{16,64}))?", "softbo"\)'),
-    "close": re.compile(r'  socket_close\("softbo"\)'),
-    "end": re.compile(r"end"),
+    'def': re.compile(r'def softbo_(trial|home)_([1-9]\d*)\(\):'),
+    'payload': re.compile(r'  set_payload\(' + _F + r', \[' + r', '.join([_F] * 3) + r'\]\)'),
+    'check': re.compile(
+        r'  if point_dist\(get_actual_tcp_pose\(\), ' + _POSE + r'\) > ' + _F + r':'
+    ),
+    'msg_tcp': re.compile(
+        r'    textmsg\("softbo: TCP not at the start point, (trial|home) ([1-9]\d*) not run"\)'
+    ),
+    'halt': re.compile(r'    halt'),
+    'end_if': re.compile(r'  end'),
+    'open': re.compile(
+        r'  if not socket_open\("(\d{1,3}\.\d{1,3}\.\d{1,3}\.\d{1,3})", (\d{1,5}), "softbo"\):'
+    ),
+    'msg_pc': re.compile(
+        r'    textmsg\("softbo: cannot reach the PC, (trial|home) ([1-9]\d*) not run"\)'
+    ),
+    'started': re.compile(
+        r'  socket_send_line\("softbo started ([1-9]\d*)(?: ([0-9a-f]{16,64}))?", "softbo"\)'
+    ),
+    'movel': re.compile(r'  movel\(' + _POSE + r', a=' + _F + r', v=' + _F + r', r=0\)'),
+    'arrived': re.compile(
+        r'  socket_send_line\("softbo (arrived|home) ([1-9]\d*)(?: ([0-9a-f]{16,64}))?", "softbo"\)'
+    ),
+    'close': re.compile(r'  socket_close\("softbo"\)'),
+    'end': re.compile(r'end'),
 }
 
 
 @dataclass(frozen=True)
 class ParsedProgram:
-    kind: str                         # "trial" or "home"
+    kind: str  # "trial" or "home"
     trial_id: int
-    start_pose: Tuple[float, ...]     # x, y, z (m), rx, ry, rz (rad) of the start check
+    start_pose: Tuple[float, ...]  # x, y, z (m), rx, ry, rz (rad) of the start check
     start_tolerance_m: float
     callback_host: str
     callback_port: int
-    moves: List[Tuple[Tuple[float, ...], float, float]]   # (pose m/rad, a m/s^2, v m/s)
-    nonce: Optional[str] = None       # of both report lines (None: a program without one)
-    payload: Optional[Tuple[float, ...]] = None   # mass (kg), cog x, y, z (m) of set_payload
+    moves: List[Tuple[Tuple[float, ...], float, float]]  # (pose m/rad, a m/s^2, v m/s)
+    nonce: Optional[str] = None  # of both report lines (None: a program without one)
+    payload: Optional[Tuple[float, ...]] = None  # mass (kg), cog x, y, z (m) of set_payload
 
     def points_mm(self) -> np.ndarray:
         """Start point then each move's target (mm)."""
@@ -176,9 +201,9 @@ class ParsedProgram:
 def parse_program(text: str) -> ParsedProgram:
     """Parse a program generated by `program`; ProgramRejected for anything else."""
     if not isinstance(text, str):
-        raise ProgramRejected("program is not text")
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
+        raise ProgramRejected('program is not text')
+    lines = text.split('\n')
+    if lines and lines[-1] == '':
         lines = lines[:-1]
     it = iter(enumerate(lines, 1))
 
@@ -186,91 +211,93 @@ def parse_program(text: str) -> ParsedProgram:
         try:
             n, line = next(it)
         except StopIteration:
-            raise ProgramRejected(f"program ends early, expected {key}") from None
+            raise ProgramRejected(f'program ends early, expected {key}') from None
         m = _RE[key].fullmatch(line)
         if not m:
-            raise ProgramRejected(f"line {n} is not the expected {key}: {line[:120]!r}")
+            raise ProgramRejected(f'line {n} is not the expected {key}: {line[:120]!r}')
         return m, n
 
-    m, _ = expect("def")
+    m, _ = expect('def')
     kind, tid = m.group(1), int(m.group(2))
     payload = None
-    if len(lines) > 1 and _RE["payload"].fullmatch(lines[1]):
-        m, _ = expect("payload")
+    if len(lines) > 1 and _RE['payload'].fullmatch(lines[1]):
+        m, _ = expect('payload')
         payload = tuple(float(x) for x in m.groups())
-    m, _ = expect("check")
+    m, _ = expect('check')
     start_pose = tuple(float(x) for x in m.groups()[:6])
     tol = float(m.group(7))
-    m, n = expect("msg_tcp")
+    m, n = expect('msg_tcp')
     if (m.group(1), int(m.group(2))) != (kind, tid):
-        raise ProgramRejected(f"line {n} names another program")
-    expect("halt")
-    expect("end_if")
-    m, n = expect("open")
+        raise ProgramRejected(f'line {n} names another program')
+    expect('halt')
+    expect('end_if')
+    m, n = expect('open')
     host, port = m.group(1), int(m.group(2))
     try:
         _host(host)
     except ValueError:
-        raise ProgramRejected(f"line {n}: {host!r} is not an IPv4 address") from None
+        raise ProgramRejected(f'line {n}: {host!r} is not an IPv4 address') from None
     if not 0 < port < 65536:
-        raise ProgramRejected(f"line {n}: port {port} out of range")
-    m, n = expect("msg_pc")
+        raise ProgramRejected(f'line {n}: port {port} out of range')
+    m, n = expect('msg_pc')
     if (m.group(1), int(m.group(2))) != (kind, tid):
-        raise ProgramRejected(f"line {n} names another program")
-    expect("halt")
-    expect("end_if")
-    m, n = expect("started")
+        raise ProgramRejected(f'line {n} names another program')
+    expect('halt')
+    expect('end_if')
+    m, n = expect('started')
     if int(m.group(1)) != tid:
-        raise ProgramRejected(f"line {n} reports another trial id")
+        raise ProgramRejected(f'line {n} reports another trial id')
     nonce = m.group(2)
     moves = []
     while True:
         try:
             n, line = next(it)
         except StopIteration:
-            raise ProgramRejected("program ends early, expected movel or the arrival line") from None
-        mm = _RE["movel"].fullmatch(line)
+            raise ProgramRejected(
+                'program ends early, expected movel or the arrival line'
+            ) from None
+        mm = _RE['movel'].fullmatch(line)
         if mm:
             g = [float(x) for x in mm.groups()]
             pose, a, v = tuple(g[:6]), g[6], g[7]
             if not (a > 0 and v > 0):
-                raise ProgramRejected(f"line {n}: a and v must be > 0")
+                raise ProgramRejected(f'line {n}: a and v must be > 0')
             moves.append((pose, a, v))
             continue
-        ma = _RE["arrived"].fullmatch(line)
+        ma = _RE['arrived'].fullmatch(line)
         if not ma:
-            raise ProgramRejected(f"line {n} is not a movel or the arrival line: {line[:120]!r}")
+            raise ProgramRejected(f'line {n} is not a movel or the arrival line: {line[:120]!r}')
         if ma.group(1) != ARRIVAL_WORD[kind] or int(ma.group(2)) != tid:
-            raise ProgramRejected(f"line {n} reports the wrong arrival for {kind} {tid}")
+            raise ProgramRejected(f'line {n} reports the wrong arrival for {kind} {tid}')
         if ma.group(3) != nonce:
             raise ProgramRejected(f"line {n} carries another nonce than the 'started' line")
         break
     if not moves:
-        raise ProgramRejected("program has no movel")
-    expect("close")
-    expect("end")
+        raise ProgramRejected('program has no movel')
+    expect('close')
+    expect('end')
     rest = [line for _, line in it]
     if rest:
-        raise ProgramRejected(f"text after the final end: {rest[0][:120]!r}")
+        raise ProgramRejected(f'text after the final end: {rest[0][:120]!r}')
     return ParsedProgram(kind, tid, start_pose, tol, host, port, moves, nonce, payload)
 
 
 # ---- stopping -----------------------------------------------------------------------------
 
-STOP = "stop"
-_RE_STOP = re.compile(r"def softbo_stop\(\):\n  stopl\(" + _F + r"\)\nend\n?")
+STOP = 'stop'
+_RE_STOP = re.compile(r'def softbo_stop\(\):\n  stopl\(' + _F + r'\)\nend\n?')
 
 
 def stop_program(deceleration_mm_s2: float) -> str:
     """A program that replaces whatever runs with a linear stop at this deceleration."""
     if not (math.isfinite(deceleration_mm_s2) and deceleration_mm_s2 > 0):
-        raise ValueError(f"deceleration must be finite and > 0, got {deceleration_mm_s2!r}")
-    return f"def softbo_stop():\n  stopl({_num(deceleration_mm_s2 / 1000.0)})\nend\n"
+        raise ValueError(f'deceleration must be finite and > 0, got {deceleration_mm_s2!r}')
+    return f'def softbo_stop():\n  stopl({_num(deceleration_mm_s2 / 1000.0)})\nend\n'
 
 
 def parse_stop_program(text: str) -> float:
     """The deceleration (m/s^2) of a stop program; ProgramRejected for anything else."""
     m = _RE_STOP.fullmatch(text)
     if not m:
-        raise ProgramRejected("not a softbo stop program")
+        raise ProgramRejected('not a softbo stop program')
     return float(m.group(1))

@@ -15,6 +15,7 @@ Every robot message: uint64 timestamp, int8 source, uint8 robotMessageType, then
   PROGRAM_XXX_STARTED / PROGRAM_XXX_STOPPED with the program's name as text;
 - 10 RUNTIME_EXCEPTION: int32 line, int32 column, text.
 """
+
 from __future__ import annotations
 
 import struct
@@ -29,34 +30,40 @@ SAFETY_MODE = 5
 ERROR_CODE = 6
 KEY = 7
 RUNTIME_EXCEPTION = 10
-KIND_NAMES = {TEXT: "text", VERSION: "version", SAFETY_MODE: "safety mode", ERROR_CODE: "error",
-              KEY: "key", RUNTIME_EXCEPTION: "runtime exception"}
+KIND_NAMES = {
+    TEXT: 'text',
+    VERSION: 'version',
+    SAFETY_MODE: 'safety mode',
+    ERROR_CODE: 'error',
+    KEY: 'key',
+    RUNTIME_EXCEPTION: 'runtime exception',
+}
 
 # ERROR_CODE report levels (URCL datatypes.h ReportLevel): VIOLATION and up stop a program.
-LEVEL_NAMES = {0: "DEBUG", 1: "INFO", 2: "WARNING", 3: "VIOLATION", 4: "FAULT", 5: "CRITICAL_FAULT"}
+LEVEL_NAMES = {0: 'DEBUG', 1: 'INFO', 2: 'WARNING', 3: 'VIOLATION', 4: 'FAULT', 5: 'CRITICAL_FAULT'}
 LEVEL_VIOLATION = 3
 CODE_READ_ONLY = 210
-PROGRAM_STARTED = "PROGRAM_XXX_STARTED"
-PROGRAM_STOPPED = "PROGRAM_XXX_STOPPED"
+PROGRAM_STARTED = 'PROGRAM_XXX_STARTED'
+PROGRAM_STOPPED = 'PROGRAM_XXX_STOPPED'
 
 
 def _text(raw: bytes) -> str:
-    return raw.decode("utf-8", errors="replace").rstrip("\x00")
+    return raw.decode('utf-8', errors='replace').rstrip('\x00')
 
 
 @dataclass(frozen=True)
 class RobotMessage:
-    kind: int                      # TEXT, ERROR_CODE, KEY, ...
+    kind: int  # TEXT, ERROR_CODE, KEY, ...
     timestamp: int = 0
     source: int = 0
-    text: str = ""
-    code: int = 0                  # ERROR_CODE / KEY / SAFETY_MODE
-    level: int = 0                 # ERROR_CODE report level
-    title: str = ""                # KEY
-    line: int = 0                  # RUNTIME_EXCEPTION
+    text: str = ''
+    code: int = 0  # ERROR_CODE / KEY / SAFETY_MODE
+    level: int = 0  # ERROR_CODE report level
+    title: str = ''  # KEY
+    line: int = 0  # RUNTIME_EXCEPTION
     column: int = 0
-    safety_mode: int = 0           # SAFETY_MODE
-    firmware: Optional[Firmware] = None   # VERSION
+    safety_mode: int = 0  # SAFETY_MODE
+    firmware: Optional[Firmware] = None  # VERSION
 
     @property
     def read_only(self) -> bool:
@@ -73,43 +80,57 @@ class RobotMessage:
         """The controller's own words, for a log line or a NOT_READY reason."""
         if self.kind == ERROR_CODE:
             level = LEVEL_NAMES.get(self.level, str(self.level))
-            return f"controller error C{self.code} ({level}): {self.text}"
+            return f'controller error C{self.code} ({level}): {self.text}'
         if self.kind == RUNTIME_EXCEPTION:
-            return (f"controller runtime exception at line {self.line}, column {self.column}: "
-                    f"{self.text}")
+            return (
+                f'controller runtime exception at line {self.line}, column {self.column}: '
+                f'{self.text}'
+            )
         if self.kind == KEY:
-            return f"controller: {self.title} {self.text}"
-        return f"controller: {self.text}"
+            return f'controller: {self.title} {self.text}'
+        return f'controller: {self.text}'
 
 
 def decode_robot_message(body: bytes) -> RobotMessage:
     """One ROBOT_MESSAGE body (after the 5-byte header)."""
     if len(body) < 10:
-        raise ProtocolError(f"ROBOT_MESSAGE too short: {len(body)} bytes")
-    timestamp, source, kind = struct.unpack_from(">QbB", body)
+        raise ProtocolError(f'ROBOT_MESSAGE too short: {len(body)} bytes')
+    timestamp, source, kind = struct.unpack_from('>QbB', body)
     p = body[10:]
     try:
         if kind == VERSION:
             n = p[0]
-            major, minor, bugfix, build = struct.unpack_from(">BBii", p, 1 + n)
-            return RobotMessage(kind, timestamp, source, text=_text(p[1 + n + 10:]),
-                                firmware=Firmware(major, minor, bugfix, build))
+            major, minor, bugfix, build = struct.unpack_from('>BBii', p, 1 + n)
+            return RobotMessage(
+                kind,
+                timestamp,
+                source,
+                text=_text(p[1 + n + 10 :]),
+                firmware=Firmware(major, minor, bugfix, build),
+            )
         if kind == TEXT:
             return RobotMessage(kind, timestamp, source, text=_text(p))
         if kind == ERROR_CODE:
-            code, _arg, level, _dtype, _data = struct.unpack_from(">iiiII", p)
+            code, _arg, level, _dtype, _data = struct.unpack_from('>iiiII', p)
             return RobotMessage(kind, timestamp, source, code=code, level=level, text=_text(p[20:]))
         if kind == KEY:
-            code, _arg, n = struct.unpack_from(">iiB", p)
-            return RobotMessage(kind, timestamp, source, code=code, title=_text(p[9:9 + n]),
-                                text=_text(p[9 + n:]))
+            code, _arg, n = struct.unpack_from('>iiB', p)
+            return RobotMessage(
+                kind,
+                timestamp,
+                source,
+                code=code,
+                title=_text(p[9 : 9 + n]),
+                text=_text(p[9 + n :]),
+            )
         if kind == RUNTIME_EXCEPTION:
-            line, column = struct.unpack_from(">ii", p)
-            return RobotMessage(kind, timestamp, source, line=line, column=column,
-                                text=_text(p[8:]))
+            line, column = struct.unpack_from('>ii', p)
+            return RobotMessage(
+                kind, timestamp, source, line=line, column=column, text=_text(p[8:])
+            )
         if kind == SAFETY_MODE:
-            code, _arg, mode = struct.unpack_from(">iiB", p)
+            code, _arg, mode = struct.unpack_from('>iiB', p)
             return RobotMessage(kind, timestamp, source, code=code, safety_mode=mode)
     except (struct.error, IndexError):
-        raise ProtocolError(f"ROBOT_MESSAGE of type {kind} too short: {len(body)} bytes") from None
+        raise ProtocolError(f'ROBOT_MESSAGE of type {kind} too short: {len(body)} bytes') from None
     return RobotMessage(kind, timestamp, source)

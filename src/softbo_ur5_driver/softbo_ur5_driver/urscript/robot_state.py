@@ -26,6 +26,7 @@ softbo reads three sub-packages and skips every other by its length:
 Only CB3 3.0 and later and e-Series 5.x are supported (`Firmware.supported`); a 1.x stream
 raises UnsupportedFirmware, which the backend reports once and does not retry in a loop.
 """
+
 from __future__ import annotations
 
 import struct
@@ -39,7 +40,7 @@ SUB_MASTERBOARD_DATA = 3
 SUB_CARTESIAN_INFO = 4
 
 # robotMode values (3.x/5.x; URCL include/ur_client_library/ur/datatypes.h, RobotMode).
-ROBOT_MODE_NO_CONTROLLER = 255   # -1 as int8
+ROBOT_MODE_NO_CONTROLLER = 255  # -1 as int8
 ROBOT_MODE_DISCONNECTED = 0
 ROBOT_MODE_CONFIRM_SAFETY = 1
 ROBOT_MODE_BOOTING = 2
@@ -50,11 +51,16 @@ ROBOT_MODE_BACKDRIVE = 6
 ROBOT_MODE_RUNNING = 7
 ROBOT_MODE_UPDATING_FIRMWARE = 8
 ROBOT_MODE_NAMES = {
-    ROBOT_MODE_NO_CONTROLLER: "NO_CONTROLLER", ROBOT_MODE_DISCONNECTED: "DISCONNECTED",
-    ROBOT_MODE_CONFIRM_SAFETY: "CONFIRM_SAFETY", ROBOT_MODE_BOOTING: "BOOTING",
-    ROBOT_MODE_POWER_OFF: "POWER_OFF", ROBOT_MODE_POWER_ON: "POWER_ON", ROBOT_MODE_IDLE: "IDLE",
-    ROBOT_MODE_BACKDRIVE: "BACKDRIVE", ROBOT_MODE_RUNNING: "RUNNING",
-    ROBOT_MODE_UPDATING_FIRMWARE: "UPDATING_FIRMWARE",
+    ROBOT_MODE_NO_CONTROLLER: 'NO_CONTROLLER',
+    ROBOT_MODE_DISCONNECTED: 'DISCONNECTED',
+    ROBOT_MODE_CONFIRM_SAFETY: 'CONFIRM_SAFETY',
+    ROBOT_MODE_BOOTING: 'BOOTING',
+    ROBOT_MODE_POWER_OFF: 'POWER_OFF',
+    ROBOT_MODE_POWER_ON: 'POWER_ON',
+    ROBOT_MODE_IDLE: 'IDLE',
+    ROBOT_MODE_BACKDRIVE: 'BACKDRIVE',
+    ROBOT_MODE_RUNNING: 'RUNNING',
+    ROBOT_MODE_UPDATING_FIRMWARE: 'UPDATING_FIRMWARE',
 }
 
 # safetyMode values (URCL datatypes.h, SafetyMode).
@@ -68,23 +74,37 @@ SAFETY_ROBOT_EMERGENCY_STOP = 7
 SAFETY_VIOLATION = 8
 SAFETY_FAULT = 9
 SAFETY_MODE_NAMES = {
-    1: "NORMAL", 2: "REDUCED", 3: "PROTECTIVE_STOP", 4: "RECOVERY", 5: "SAFEGUARD_STOP",
-    6: "SYSTEM_EMERGENCY_STOP", 7: "ROBOT_EMERGENCY_STOP", 8: "VIOLATION", 9: "FAULT",
-    10: "VALIDATE_JOINT_ID", 11: "UNDEFINED_SAFETY_MODE", 12: "AUTOMATIC_MODE_SAFEGUARD_STOP",
-    13: "SYSTEM_THREE_POSITION_ENABLING_STOP", 14: "TP_THREE_POSITION_ENABLING_STOP",
-    15: "IMMI_EMERGENCY_STOP", 16: "IMMI_SAFEGUARD_STOP", 17: "PROFISAFE_WAITING_FOR_PARAMETERS",
-    18: "PROFISAFE_AUTOMATIC_MODE_SAFEGUARD_STOP", 19: "PROFISAFE_SAFEGUARD_STOP",
-    20: "PROFISAFE_EMERGENCY_STOP", 22: "SAFETY_API_SAFEGUARD_STOP",
+    1: 'NORMAL',
+    2: 'REDUCED',
+    3: 'PROTECTIVE_STOP',
+    4: 'RECOVERY',
+    5: 'SAFEGUARD_STOP',
+    6: 'SYSTEM_EMERGENCY_STOP',
+    7: 'ROBOT_EMERGENCY_STOP',
+    8: 'VIOLATION',
+    9: 'FAULT',
+    10: 'VALIDATE_JOINT_ID',
+    11: 'UNDEFINED_SAFETY_MODE',
+    12: 'AUTOMATIC_MODE_SAFEGUARD_STOP',
+    13: 'SYSTEM_THREE_POSITION_ENABLING_STOP',
+    14: 'TP_THREE_POSITION_ENABLING_STOP',
+    15: 'IMMI_EMERGENCY_STOP',
+    16: 'IMMI_SAFEGUARD_STOP',
+    17: 'PROFISAFE_WAITING_FOR_PARAMETERS',
+    18: 'PROFISAFE_AUTOMATIC_MODE_SAFEGUARD_STOP',
+    19: 'PROFISAFE_SAFEGUARD_STOP',
+    20: 'PROFISAFE_EMERGENCY_STOP',
+    22: 'SAFETY_API_SAFEGUARD_STOP',
 }
 
-_HEADER = struct.Struct(">iB")
-_MODE_COMMON = struct.Struct(">Q???????B")                # 16 bytes, every firmware
-_MODE_1X = struct.Struct(">Q???????Bd")                   # 24
-_MODE_30 = struct.Struct(">Q???????BBdd")                 # 33
-_MODE_32 = struct.Struct(">Q???????BBddd")                # 41 (42 from 3.5: + 1 reserved)
-MODE_BYTES = {"1.x": 24, "3.0": 33, "3.2": 41, "3.5": 42}
+_HEADER = struct.Struct('>iB')
+_MODE_COMMON = struct.Struct('>Q???????B')  # 16 bytes, every firmware
+_MODE_1X = struct.Struct('>Q???????Bd')  # 24
+_MODE_30 = struct.Struct('>Q???????BBdd')  # 33
+_MODE_32 = struct.Struct('>Q???????BBddd')  # 41 (42 from 3.5: + 1 reserved)
+MODE_BYTES = {'1.x': 24, '3.0': 33, '3.2': 41, '3.5': 42}
 MAX_MESSAGE_BYTES = 1 << 20
-SUPPORTED = "CB3 firmware 3.0 or later (3.x) and e-Series 5.x"
+SUPPORTED = 'CB3 firmware 3.0 or later (3.x) and e-Series 5.x'
 
 
 class ProtocolError(RuntimeError):
@@ -103,11 +123,11 @@ class Firmware:
     build: int = 0
 
     def __str__(self) -> str:
-        return f"{self.major}.{self.minor}.{self.bugfix}"
+        return f'{self.major}.{self.minor}.{self.bugfix}'
 
     @property
     def series(self) -> str:
-        return {1: "CB2", 3: "CB3", 5: "e-Series"}.get(self.major, "unknown")
+        return {1: 'CB2', 3: 'CB3', 5: 'e-Series'}.get(self.major, 'unknown')
 
     @property
     def supported(self) -> bool:
@@ -119,14 +139,16 @@ class Firmware:
 
     def mode_layout(self) -> str:
         if self.major == 3:
-            return "3.0" if self.minor < 2 else ("3.2" if self.minor < 5 else "3.5")
+            return '3.0' if self.minor < 2 else ('3.2' if self.minor < 5 else '3.5')
         if self.major == 5:
-            return "3.5"
-        return "1.x"
+            return '3.5'
+        return '1.x'
 
     def unsupported_reason(self) -> str:
-        return (f"controller firmware {self} ({self.series}) is not supported: softbo supports "
-                f"{SUPPORTED}; update the controller's software or use another robot")
+        return (
+            f'controller firmware {self} ({self.series}) is not supported: softbo supports '
+            f"{SUPPORTED}; update the controller's software or use another robot"
+        )
 
 
 @dataclass(frozen=True)
@@ -149,18 +171,18 @@ class RobotModeData:
         """Why no trial may start in this robot-mode state; empty when one may (readiness.py
         puts this in its place among the other checks)."""
         if self.is_emergency_stopped:
-            return "emergency stop"
+            return 'emergency stop'
         if self.is_protective_stopped:
-            return "protective stop"
+            return 'protective stop'
         if not self.is_robot_power_on:
-            return "robot power is off"
+            return 'robot power is off'
         if self.robot_mode != ROBOT_MODE_RUNNING:
-            return f"robot mode is {ROBOT_MODE_NAMES.get(self.robot_mode, self.robot_mode)}, not RUNNING"
+            return f'robot mode is {ROBOT_MODE_NAMES.get(self.robot_mode, self.robot_mode)}, not RUNNING'
         if self.is_program_paused:
-            return "a program is paused"
+            return 'a program is paused'
         if self.is_program_running:
-            return "a program is already running"
-        return ""
+            return 'a program is already running'
+        return ''
 
 
 @dataclass(frozen=True)
@@ -170,13 +192,13 @@ class MasterboardData:
 
     @property
     def safety_mode_name(self) -> str:
-        return SAFETY_MODE_NAMES.get(self.safety_mode, f"unknown ({self.safety_mode})")
+        return SAFETY_MODE_NAMES.get(self.safety_mode, f'unknown ({self.safety_mode})')
 
 
 @dataclass(frozen=True)
 class CartesianInfo:
-    pose: Tuple[float, ...] = (0.0,) * 6          # x, y, z (m), rx, ry, rz (rad)
-    tcp_offset: Tuple[float, ...] = (0.0,) * 6    # the installation's TCP (m, rad)
+    pose: Tuple[float, ...] = (0.0,) * 6  # x, y, z (m), rx, ry, rz (rad)
+    tcp_offset: Tuple[float, ...] = (0.0,) * 6  # the installation's TCP (m, rad)
 
 
 @dataclass
@@ -191,55 +213,87 @@ class RobotState:
 
 # ---- encoding (tests only; the fake controller has its own, fake_ur/wire.py) --------------
 
+
 def _sub(kind: int, payload: bytes) -> bytes:
     return _HEADER.pack(len(payload) + 5, kind) + payload
 
 
-def encode_robot_state(mode: RobotModeData, cartesian: Optional[CartesianInfo] = None,
-                       reserved: bytes = b"\x00",
-                       extra_subpackages: List[Tuple[int, bytes]] = ()) -> bytes:
+def encode_robot_state(
+    mode: RobotModeData,
+    cartesian: Optional[CartesianInfo] = None,
+    reserved: bytes = b'\x00',
+    extra_subpackages: List[Tuple[int, bytes]] = (),
+) -> bytes:
     """One ROBOT_STATE message (type 16): ROBOT_MODE_DATA (3.5 layout), extras, CARTESIAN_INFO."""
-    body = _sub(SUB_ROBOT_MODE_DATA, _MODE_32.pack(
-        int(mode.timestamp), mode.is_real_robot_connected, mode.is_real_robot_enabled,
-        mode.is_robot_power_on, mode.is_emergency_stopped, mode.is_protective_stopped,
-        mode.is_program_running, mode.is_program_paused, int(mode.robot_mode) & 0xFF,
-        int(mode.control_mode) & 0xFF, mode.target_speed_fraction, mode.speed_scaling,
-        mode.target_speed_fraction_limit) + reserved)
+    body = _sub(
+        SUB_ROBOT_MODE_DATA,
+        _MODE_32.pack(
+            int(mode.timestamp),
+            mode.is_real_robot_connected,
+            mode.is_real_robot_enabled,
+            mode.is_robot_power_on,
+            mode.is_emergency_stopped,
+            mode.is_protective_stopped,
+            mode.is_program_running,
+            mode.is_program_paused,
+            int(mode.robot_mode) & 0xFF,
+            int(mode.control_mode) & 0xFF,
+            mode.target_speed_fraction,
+            mode.speed_scaling,
+            mode.target_speed_fraction_limit,
+        )
+        + reserved,
+    )
     for kind, payload in extra_subpackages:
         body += _sub(kind, payload)
     if cartesian is not None:
-        body += _sub(SUB_CARTESIAN_INFO,
-                     struct.pack(">12d", *cartesian.pose, *cartesian.tcp_offset))
+        body += _sub(
+            SUB_CARTESIAN_INFO, struct.pack('>12d', *cartesian.pose, *cartesian.tcp_offset)
+        )
     return _HEADER.pack(len(body) + 5, MSG_ROBOT_STATE) + body
 
 
 def encode_version_message(timestamp: int = 0, major: int = 5, minor: int = 11) -> bytes:
     """A ROBOT_MESSAGE of sub-type VERSION (3), as a controller sends first on connect."""
-    name = b"URControl"
-    payload = (struct.pack(">QbB", timestamp, -1, 3) + struct.pack(">B", len(name)) + name
-               + struct.pack(">BBii", major, minor, 0, 0) + b"01-01-2024, 00:00:00")
+    name = b'URControl'
+    payload = (
+        struct.pack('>QbB', timestamp, -1, 3)
+        + struct.pack('>B', len(name))
+        + name
+        + struct.pack('>BBii', major, minor, 0, 0)
+        + b'01-01-2024, 00:00:00'
+    )
     return _HEADER.pack(len(payload) + 5, MSG_ROBOT_MESSAGE) + payload
 
 
 # ---- decoding ---------------------------------------------------------------------------
 
+
 def decode_robot_mode(payload: bytes, firmware: Optional[Firmware] = None) -> RobotModeData:
     """ROBOT_MODE_DATA in the layout of `firmware` (unknown: chosen by the payload's length)."""
     n = len(payload)
-    layout = firmware.mode_layout() if firmware is not None else (
-        "1.x" if n < MODE_BYTES["3.0"] else "3.0" if n < MODE_BYTES["3.2"] else "3.2")
-    if layout == "1.x":
-        found = (f"firmware {firmware}" if firmware else
-                 f"a {n}-byte ROBOT_MODE_DATA (firmware 1.x, CB2)")
-        raise UnsupportedFirmware(f"controller sends {found}: not supported; softbo supports "
-                                  f"{SUPPORTED}")
+    layout = (
+        firmware.mode_layout()
+        if firmware is not None
+        else ('1.x' if n < MODE_BYTES['3.0'] else '3.0' if n < MODE_BYTES['3.2'] else '3.2')
+    )
+    if layout == '1.x':
+        found = (
+            f'firmware {firmware}'
+            if firmware
+            else f'a {n}-byte ROBOT_MODE_DATA (firmware 1.x, CB2)'
+        )
+        raise UnsupportedFirmware(
+            f'controller sends {found}: not supported; softbo supports {SUPPORTED}'
+        )
     need = MODE_BYTES[layout]
-    if layout == "3.5":
-        need = MODE_BYTES["3.2"]     # the reserved byte is not read
+    if layout == '3.5':
+        need = MODE_BYTES['3.2']  # the reserved byte is not read
     if n < need:
-        raise ProtocolError(f"ROBOT_MODE_DATA too short for firmware {firmware or layout}: "
-                            f"{n} < {need} bytes")
-    if layout == "3.0":
+        raise ProtocolError(
+            f'ROBOT_MODE_DATA too short for firmware {firmware or layout}: {n} < {need} bytes'
+        )
+    if layout == '3.0':
         v = _MODE_30.unpack_from(payload)
         return RobotModeData(*v, target_speed_fraction_limit=1.0)
     return RobotModeData(*_MODE_32.unpack_from(payload))
@@ -247,15 +301,15 @@ def decode_robot_mode(payload: bytes, firmware: Optional[Firmware] = None) -> Ro
 
 def decode_masterboard(payload: bytes) -> MasterboardData:
     if len(payload) < 62:
-        raise ProtocolError(f"MASTERBOARD_DATA too short: {len(payload)} < 62 bytes")
+        raise ProtocolError(f'MASTERBOARD_DATA too short: {len(payload)} < 62 bytes')
     return MasterboardData(payload[60], bool(payload[61]))
 
 
 def decode_cartesian(payload: bytes) -> CartesianInfo:
     if len(payload) < 48:
-        raise ProtocolError(f"CARTESIAN_INFO too short: {len(payload)} bytes")
+        raise ProtocolError(f'CARTESIAN_INFO too short: {len(payload)} bytes')
     n = 12 if len(payload) >= 96 else 6
-    vals = struct.unpack_from(f">{n}d", payload)
+    vals = struct.unpack_from(f'>{n}d', payload)
     return CartesianInfo(tuple(vals[:6]), tuple(vals[6:12]) if n == 12 else (0.0,) * 6)
 
 
@@ -264,11 +318,11 @@ def subpackages(body: bytes) -> Iterator[Tuple[int, bytes]]:
     offset = 0
     while offset < len(body):
         if len(body) - offset < 5:
-            raise ProtocolError("truncated sub-package header")
+            raise ProtocolError('truncated sub-package header')
         length, kind = _HEADER.unpack_from(body, offset)
         if length < 5 or offset + length > len(body):
-            raise ProtocolError(f"bad sub-package length {length} at offset {offset}")
-        yield kind, body[offset + 5: offset + length]
+            raise ProtocolError(f'bad sub-package length {length} at offset {offset}')
+        yield kind, body[offset + 5 : offset + length]
         offset += length
 
 
@@ -297,7 +351,7 @@ class StreamDecoder:
         while len(self.buffer) >= 5:
             length, kind = _HEADER.unpack_from(self.buffer, 0)
             if length < 5 or length > MAX_MESSAGE_BYTES:
-                raise ProtocolError(f"bad message length {length}")
+                raise ProtocolError(f'bad message length {length}')
             if len(self.buffer) < length:
                 return
             body = bytes(self.buffer[5:length])

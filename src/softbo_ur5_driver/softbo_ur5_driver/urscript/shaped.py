@@ -13,6 +13,7 @@ Not yet run on a UR5 nor on the fake controller (docs/motion.md, "What is not do
 lookahead_time filters the setpoints, which delays the arrival by about that much, and the
 t_op check would have to allow for it.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,78 +21,93 @@ from typing import Sequence
 
 from .program import ARRIVAL_WORD, NONCE_RE, SOCKET_NAME, TRIAL, Callback, _host, _num, _pose
 
-SERVO_LOOKAHEAD_S = 0.03     # URScript manual: 0.03-0.2 s; the shortest filters least
-SERVO_GAIN = 1000            # URScript manual: 100-2000
+SERVO_LOOKAHEAD_S = 0.03  # URScript manual: 0.03-0.2 s; the shortest filters least
+SERVO_GAIN = 1000  # URScript manual: 100-2000
 
 
-def shaped_program(trial_id: int, trajectory, rotvec_rad: Sequence[float], callback: Callback,
-                   start_tolerance_mm: float, nonce=None) -> str:
+def shaped_program(
+    trial_id: int,
+    trajectory,
+    rotvec_rad: Sequence[float],
+    callback: Callback,
+    start_tolerance_mm: float,
+    nonce=None,
+) -> str:
     """The trial program that runs the ShapedTrajectory `trajectory` by servoj, one setpoint per
     controller step (get_steptime(): 0.002 s on an e-Series, 0.008 s on a CB3)."""
     if nonce is not None and not (isinstance(nonce, str) and NONCE_RE.fullmatch(nonce)):
-        raise ValueError("nonce must be 16 to 64 lowercase hex digits")
+        raise ValueError('nonce must be 16 to 64 lowercase hex digits')
     if isinstance(trial_id, bool) or int(trial_id) != trial_id or trial_id <= 0:
-        raise ValueError(f"trial_id must be an integer > 0, got {trial_id!r}")
+        raise ValueError(f'trial_id must be an integer > 0, got {trial_id!r}')
     if not (math.isfinite(start_tolerance_mm) and start_tolerance_mm > 0):
-        raise ValueError(f"start_tolerance_mm must be finite and > 0, got {start_tolerance_mm!r}")
+        raise ValueError(f'start_tolerance_mm must be finite and > 0, got {start_tolerance_mm!r}')
     trial_id = int(trial_id)
-    tail = "" if nonce is None else f" {nonce}"
+    tail = '' if nonce is None else f' {nonce}'
     plain, shaper = trajectory.plain, trajectory.shaper
     pts = trajectory.points_mm
-    name = f"softbo_{TRIAL}_{trial_id}"
+    name = f'softbo_{TRIAL}_{trial_id}'
     host = _host(callback.host)
     rx, ry, rz = (float(r) for r in rotvec_rad)
     lines = [
-        f"def {name}():",
-        "  def softbo_dist(tau, t1, t2, tt, vp, acc, dec, length):",
-        "    if tau <= 0.0:",
-        "      return 0.0",
-        "    elif tau < t1:",
-        "      return 0.5 * acc * tau * tau",
-        "    elif tau < t2:",
-        "      return 0.5 * acc * t1 * t1 + vp * (tau - t1)",
-        "    elif tau < tt:",
-        "      return length - 0.5 * dec * (tt - tau) * (tt - tau)",
-        "    end",
-        "    return length",
-        "  end",
-        f"  if point_dist(get_actual_tcp_pose(), {_pose(pts[0], rotvec_rad)}) > "
-        f"{_num(start_tolerance_mm / 1000.0)}:",
+        f'def {name}():',
+        '  def softbo_dist(tau, t1, t2, tt, vp, acc, dec, length):',
+        '    if tau <= 0.0:',
+        '      return 0.0',
+        '    elif tau < t1:',
+        '      return 0.5 * acc * tau * tau',
+        '    elif tau < t2:',
+        '      return 0.5 * acc * t1 * t1 + vp * (tau - t1)',
+        '    elif tau < tt:',
+        '      return length - 0.5 * dec * (tt - tau) * (tt - tau)',
+        '    end',
+        '    return length',
+        '  end',
+        f'  if point_dist(get_actual_tcp_pose(), {_pose(pts[0], rotvec_rad)}) > '
+        f'{_num(start_tolerance_mm / 1000.0)}:',
         f'    textmsg("softbo: TCP not at the start point, {TRIAL} {trial_id} not run")',
-        "    halt",
-        "  end",
+        '    halt',
+        '  end',
         f'  if not socket_open("{host}", {int(callback.port)}, "{SOCKET_NAME}"):',
         f'    textmsg("softbo: cannot reach the PC, {TRIAL} {trial_id} not run")',
-        "    halt",
-        "  end",
+        '    halt',
+        '  end',
         f'  socket_send_line("softbo started {trial_id}{tail}", "{SOCKET_NAME}")',
-        "  q = get_actual_joint_positions()",
-        "  dt = get_steptime()",
-        f"  t_end = {_num(trajectory.t_op_s)}",
-        "  t = 0.0",
-        "  while t < t_end:",
-        "    t = t + dt",
+        '  q = get_actual_joint_positions()',
+        '  dt = get_steptime()',
+        f'  t_end = {_num(trajectory.t_op_s)}',
+        '  t = 0.0',
+        '  while t < t_end:',
+        '    t = t + dt',
     ]
     p0 = pts[0] / 1000.0
-    for axis, p in zip("xyz", p0):
-        lines.append(f"    {axis} = {_num(p)}")
-    for seg, t0 in zip(plain.segments, plain.start_times_s):
+    for axis, p in zip('xyz', p0, strict=False):
+        lines.append(f'    {axis} = {_num(p)}')
+    for seg, t0 in zip(plain.segments, plain.start_times_s, strict=False):
         prof, u = seg.profile, seg.direction
-        args = ", ".join(_num(x) for x in (prof.t_accel, prof.t_accel + prof.t_cruise, prof.duration,
-                                           prof.v_peak / 1000.0, prof.accel / 1000.0, prof.decel / 1000.0,
-                                           prof.length / 1000.0))
-        for amp, delay in zip(shaper.amplitudes, shaper.times_s):
-            lines.append(f"    s = {_num(amp)} * softbo_dist(t - {_num(t0 + delay)}, {args})")
-            for axis, c in zip("xyz", u):
+        args = ', '.join(
+            _num(x)
+            for x in (
+                prof.t_accel,
+                prof.t_accel + prof.t_cruise,
+                prof.duration,
+                prof.v_peak / 1000.0,
+                prof.accel / 1000.0,
+                prof.decel / 1000.0,
+                prof.length / 1000.0,
+            )
+        )
+        for amp, delay in zip(shaper.amplitudes, shaper.times_s, strict=False):
+            lines.append(f'    s = {_num(amp)} * softbo_dist(t - {_num(t0 + delay)}, {args})')
+            for axis, c in zip('xyz', u, strict=False):
                 if abs(c) > 1e-12:
-                    lines.append(f"    {axis} = {axis} + {_num(c)} * s")
+                    lines.append(f'    {axis} = {axis} + {_num(c)} * s')
     lines += [
-        f"    q = get_inverse_kin(p[x, y, z, {_num(rx)}, {_num(ry)}, {_num(rz)}], qnear=q)",
-        f"    servoj(q, t=dt, lookahead_time={_num(SERVO_LOOKAHEAD_S)}, gain={SERVO_GAIN})",
-        "  end",
-        "  stopj(4.0)",
+        f'    q = get_inverse_kin(p[x, y, z, {_num(rx)}, {_num(ry)}, {_num(rz)}], qnear=q)',
+        f'    servoj(q, t=dt, lookahead_time={_num(SERVO_LOOKAHEAD_S)}, gain={SERVO_GAIN})',
+        '  end',
+        '  stopj(4.0)',
         f'  socket_send_line("softbo {ARRIVAL_WORD[TRIAL]} {trial_id}{tail}", "{SOCKET_NAME}")',
         f'  socket_close("{SOCKET_NAME}")',
-        "end",
+        'end',
     ]
-    return "\n".join(lines) + "\n"
+    return '\n'.join(lines) + '\n'

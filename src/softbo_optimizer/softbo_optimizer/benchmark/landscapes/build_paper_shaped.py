@@ -31,6 +31,7 @@ paper_shaped_measured.csv: the same truth "measured" the way the paper built its
 and sample S.D. (ddof = 1) of 10 trials per setting drawn from N(mu, sd^2), fixed seed 0 (not
 selected). Its optimum lands wherever the noise puts it (README.md).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,45 +44,45 @@ from scipy.optimize import brentq
 HERE = Path(__file__).resolve().parent
 
 # Published anchors and the shape constants (see README.md for why each has its value).
-T_FLAT_OUT_S = 17.0        # mu(900, 3700): the paper's "about 5,000 cycles a day" flat out
-SIGMA_GS10_S = 0.42        # spread of GS10's reported optimum (a 10-trial mean)
-MU_GS10_S = 8.17           # GS10's mean reported optimum (s)
-T1_S = 0.3                 # extra ringing at the highest final-leg peak speed (s)
-X_K = 0.65                 # severity knee: puts the truth's optimum at v = 900, a ~ 2300-2500
-W = 0.05                   # knee width (severity units; one acceleration step is ~0.05 at v = 900)
-S_STAR = (900.0, 2500.0)   # centre of the valley: between the paper's (900, 2300) and (900, 2700)
-B_S = 2.0                  # depth of the valley (s)
-L_UNIT = 0.15              # width of the valley (scaled units)
-TRIALS = 10                # trials per setting, as the paper measured Fig. 8
+T_FLAT_OUT_S = 17.0  # mu(900, 3700): the paper's "about 5,000 cycles a day" flat out
+SIGMA_GS10_S = 0.42  # spread of GS10's reported optimum (a 10-trial mean)
+MU_GS10_S = 8.17  # GS10's mean reported optimum (s)
+T1_S = 0.3  # extra ringing at the highest final-leg peak speed (s)
+X_K = 0.65  # severity knee: puts the truth's optimum at v = 900, a ~ 2300-2500
+W = 0.05  # knee width (severity units; one acceleration step is ~0.05 at v = 900)
+S_STAR = (900.0, 2500.0)  # centre of the valley: between the paper's (900, 2300) and (900, 2700)
+B_S = 2.0  # depth of the valley (s)
+L_UNIT = 0.15  # width of the valley (scaled units)
+TRIALS = 10  # trials per setting, as the paper measured Fig. 8
 SEED = 0
-MC_EXPERIMENTS = 2000      # GS10 experiments in the calibration of T0
-D1_MM = 200.0              # final leg length (UPath default d1)
+MC_EXPERIMENTS = 2000  # GS10 experiments in the calibration of T0
+D1_MM = 200.0  # final leg length (UPath default d1)
 
 
 def _t_op():
     try:
         from softbo_ur5_driver.geometry import UPath, t_op_s
     except ImportError:  # not sourced: use the source tree (build-time only dependency)
-        sys.path.insert(0, str(HERE.parents[3] / "softbo_ur5_driver"))
+        sys.path.insert(0, str(HERE.parents[3] / 'softbo_ur5_driver'))
         from softbo_ur5_driver.geometry import UPath, t_op_s
     return lambda v, a: t_op_s(UPath(), v, a)
 
 
 def build():
     sys.path.insert(0, str(HERE.parents[1]))
-    from softbo_optimizer.core.domain import Domain
     from softbo_optimizer.benchmark.landscape import Landscape
+    from softbo_optimizer.core.domain import Domain
 
     domain = Domain.eq28()
     t_op_s = _t_op()
     v, a = domain.settings.T
-    t_op = np.array([t_op_s(vi, ai) for vi, ai in zip(v, a)])
+    t_op = np.array([t_op_s(vi, ai) for vi, ai in zip(v, a, strict=False)])
     v_pk = np.minimum(v, np.sqrt(D1_MM * a))
     x = v_pk * a / np.max(v_pk * a)
 
-    u = domain.scaled() if domain.scaling == "unit" else domain.with_scaling("unit").scaled()
+    u = domain.scaled() if domain.scaling == 'unit' else domain.with_scaling('unit').scaled()
     u_star = u[domain.index_of(S_STAR)]
-    valley = B_S * (1.0 - np.exp(-np.sum((u - u_star) ** 2, axis=1) / (2.0 * L_UNIT ** 2)))
+    valley = B_S * (1.0 - np.exp(-np.sum((u - u_star) ** 2, axis=1) / (2.0 * L_UNIT**2)))
 
     def knee(z):
         return W * np.logaddexp(0.0, (z - X_K) / W)
@@ -94,8 +95,17 @@ def build():
         mean = t_op + t_vib
         i_opt = int(np.argmin(mean))
         cv = np.sqrt(TRIALS) * SIGMA_GS10_S / t_vib[i_opt]
-        return mean, cv * t_vib, {"slope_s": slope, "cv": cv, "t0_s": t0_s,
-                                  "truth_optimum": domain.setting(i_opt), "truth_optimum_s": mean[i_opt]}
+        return (
+            mean,
+            cv * t_vib,
+            {
+                'slope_s': slope,
+                'cv': cv,
+                't0_s': t0_s,
+                'truth_optimum': domain.setting(i_opt),
+                'truth_optimum_s': mean[i_opt],
+            },
+        )
 
     # GS10's reported optimum per experiment = min over settings of a mean of 10 trials; the mean
     # of 10 normal trials is N(mu, sd^2 / 10), so one normal draw per setting and experiment.
@@ -107,31 +117,38 @@ def build():
 
     t0 = brentq(gs10_bias, 1.0, 12.0, xtol=1e-6)
     mean, std, info = landscape(t0)
-    smooth = Landscape(domain, mean, std, source="paper_shaped")
+    smooth = Landscape(domain, mean, std, source='paper_shaped')
 
     rng = np.random.default_rng(SEED)
     trials = mean[:, None] + std[:, None] * rng.standard_normal((domain.size, TRIALS))
-    measured = Landscape(domain, trials.mean(axis=1), trials.std(axis=1, ddof=1),
-                         source="paper_shaped_measured")
+    measured = Landscape(
+        domain, trials.mean(axis=1), trials.std(axis=1, ddof=1), source='paper_shaped_measured'
+    )
     return measured, smooth, info
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--out", type=Path, default=HERE, help="output directory (default: beside this script)")
+    p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    p.add_argument(
+        '--out', type=Path, default=HERE, help='output directory (default: beside this script)'
+    )
     args = p.parse_args(argv)
     measured, smooth, info = build()
     args.out.mkdir(parents=True, exist_ok=True)
-    smooth.to_csv(args.out / "paper_shaped.csv")
-    measured.to_csv(args.out / "paper_shaped_measured.csv")
+    smooth.to_csv(args.out / 'paper_shaped.csv')
+    measured.to_csv(args.out / 'paper_shaped_measured.csv')
     for land in (smooth, measured):
         s, m = land.true_optimum()
         i = land.domain.index_of(s)
-        print(f"{land.source}: optimum {tuple(s)} at {m:.3f} s (sd {land.std_s[i]:.2f} s); (900, 3700) at "
-              f"{land.mean_of((900, 3700)):.2f} s")
-    print(f"T0 {info['t0_s']:.3f} s, knee slope {info['slope_s']:.2f} s, CV {info['cv']:.3f}; "
-          f"wrote {args.out}/paper_shaped.csv, paper_shaped_measured.csv")
+        print(
+            f'{land.source}: optimum {tuple(s)} at {m:.3f} s (sd {land.std_s[i]:.2f} s); (900, 3700) at '
+            f'{land.mean_of((900, 3700)):.2f} s'
+        )
+    print(
+        f'T0 {info["t0_s"]:.3f} s, knee slope {info["slope_s"]:.2f} s, CV {info["cv"]:.3f}; '
+        f'wrote {args.out}/paper_shaped.csv, paper_shaped_measured.csv'
+    )
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     main()

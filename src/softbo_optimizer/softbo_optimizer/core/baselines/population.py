@@ -6,6 +6,7 @@ updates itself and proposes the next batch, or stops. A failed trial gives its m
 possible fitness (+inf) and the batch moves on. The reported optimum is the best single J the
 method has seen (what these algorithms report: the global best fitness) and its setting.
 """
+
 from __future__ import annotations
 
 from typing import List, Optional
@@ -20,7 +21,7 @@ class PopulationOptimizer(Optimizer):
         self._batch: List[int] = []
         self._fitness: List[float] = []
         self._iteration = 0
-        self._best = (-1, float("inf"))
+        self._best = (-1, float('inf'))
         self._init_method()
 
     # subclasses
@@ -47,8 +48,8 @@ class PopulationOptimizer(Optimizer):
             self._fitness = []
         k = len(self._fitness)
         i = self._batch[k]
-        while not self._allowed[i]:          # an excluded setting cannot be tried: worst fitness
-            self._record(float("inf"))
+        while not self._allowed[i]:  # an excluded setting cannot be tried: worst fitness
+            self._record(float('inf'))
             if self.stop_reason is not None:
                 return None, {}
             k = len(self._fitness)
@@ -62,7 +63,7 @@ class PopulationOptimizer(Optimizer):
             nxt = self._next_batch(np.asarray(self._fitness))
             self._fitness = []
             if nxt is None:
-                self.stop_reason = self.stop_reason or f"{self.method} converged"
+                self.stop_reason = self.stop_reason or f'{self.method} converged'
                 self._batch = []
             else:
                 self._batch = [int(i) for i in nxt]
@@ -77,7 +78,7 @@ class PopulationOptimizer(Optimizer):
 
     def _after_fail(self, index):
         if self._batch and index == self._batch[len(self._fitness)]:
-            self._record(float("inf"))
+            self._record(float('inf'))
 
     def _best_index(self):
         return self._best[0]
@@ -86,15 +87,20 @@ class PopulationOptimizer(Optimizer):
         return float(self._best[1])
 
     def _extra_state(self):
-        return {"batch": self._batch, "fitness": self._fitness, "iteration": self._iteration,
-                "best": [self._best[0], self._best[1]], "method": self._method_extra()}
+        return {
+            'batch': self._batch,
+            'fitness': self._fitness,
+            'iteration': self._iteration,
+            'best': [self._best[0], self._best[1]],
+            'method': self._method_extra(),
+        }
 
     def _load_extra(self, extra):
-        self._batch = [int(i) for i in extra["batch"]]
-        self._fitness = [_inf_if_none(f) for f in extra["fitness"]]
-        self._iteration = int(extra["iteration"])
-        self._best = (int(extra["best"][0]), _inf_if_none(extra["best"][1]))
-        self._method_load(extra["method"])
+        self._batch = [int(i) for i in extra['batch']]
+        self._fitness = [_inf_if_none(f) for f in extra['fitness']]
+        self._iteration = int(extra['iteration'])
+        self._best = (int(extra['best'][0]), _inf_if_none(extra['best'][1]))
+        self._method_load(extra['method'])
 
 
 def converged(positions: np.ndarray, radius: float) -> bool:

@@ -11,6 +11,7 @@ one grid step: 1/8 on the velocity axis, 1/11 on the acceleration axis); at most
 iterations (3000 trials) as a safety cap. Initial positions uniform in [0,1]^2 and velocities
 uniform in [-v_max, v_max], from the seeded generator.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,15 +21,22 @@ from .population import PopulationOptimizer, converged
 
 
 class PSOOptimizer(PopulationOptimizer):
-    method = "pso"
-    DEFAULTS = {"n_particles": 10, "w": 0.729, "c1": 1.494, "c2": 1.494, "v_max": 0.2,
-                "radius": 0.1, "max_iterations": 300}
+    method = 'pso'
+    DEFAULTS = {
+        'n_particles': 10,
+        'w': 0.729,
+        'c1': 1.494,
+        'c2': 1.494,
+        'v_max': 0.2,
+        'radius': 0.1,
+        'max_iterations': 300,
+    }
 
     def _init_method(self):
-        n = int(self.options["n_particles"])
+        n = int(self.options['n_particles'])
         if n < 1:
-            raise ValueError("n_particles must be >= 1")
-        vm = float(self.options["v_max"])
+            raise ValueError('n_particles must be >= 1')
+        vm = float(self.options['v_max'])
         self._x = self.rng.uniform(0.0, 1.0, size=(n, 2))
         self._v = self.rng.uniform(-vm, vm, size=(n, 2))
         self._pbest_x = self._x.copy()
@@ -45,22 +53,31 @@ class PSOOptimizer(PopulationOptimizer):
         g = self._pbest_x[int(np.argmin(self._pbest_f))]
         r1 = self.rng.uniform(size=self._x.shape)
         r2 = self.rng.uniform(size=self._x.shape)
-        vm = float(o["v_max"])
-        self._v = np.clip(float(o["w"]) * self._v + float(o["c1"]) * r1 * (self._pbest_x - self._x)
-                          + float(o["c2"]) * r2 * (g - self._x), -vm, vm)
+        vm = float(o['v_max'])
+        self._v = np.clip(
+            float(o['w']) * self._v
+            + float(o['c1']) * r1 * (self._pbest_x - self._x)
+            + float(o['c2']) * r2 * (g - self._x),
+            -vm,
+            vm,
+        )
         self._x = np.clip(self._x + self._v, 0.0, 1.0)
-        if converged(self._x, float(o["radius"])):
+        if converged(self._x, float(o['radius'])):
             return None
-        if self._iteration >= int(o["max_iterations"]):
-            self.stop_reason = f"pso: max_iterations ({int(o['max_iterations'])}) reached"
+        if self._iteration >= int(o['max_iterations']):
+            self.stop_reason = f'pso: max_iterations ({int(o["max_iterations"])}) reached'
             return None
         return self.domain.snap_many(self._x)
 
     def _method_extra(self):
-        return {"x": self._x.tolist(), "v": self._v.tolist(), "pbest_x": self._pbest_x.tolist(),
-                "pbest_f": [float(f) for f in self._pbest_f]}
+        return {
+            'x': self._x.tolist(),
+            'v': self._v.tolist(),
+            'pbest_x': self._pbest_x.tolist(),
+            'pbest_f': [float(f) for f in self._pbest_f],
+        }
 
     def _method_load(self, e):
-        self._x, self._v = np.array(e["x"]), np.array(e["v"])
-        self._pbest_x = np.array(e["pbest_x"])
-        self._pbest_f = np.array([_inf_if_none(f) for f in e["pbest_f"]])
+        self._x, self._v = np.array(e['x']), np.array(e['v'])
+        self._pbest_x = np.array(e['pbest_x'])
+        self._pbest_f = np.array([_inf_if_none(f) for f in e['pbest_f']])

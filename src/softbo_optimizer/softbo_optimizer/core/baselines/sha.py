@@ -10,30 +10,31 @@ Our reading, with every constant an option:
   uniformly from that axis's grid values; after `steps` = 6 steps (6 x 7 = 42 trials) it stops
   and reports the incumbent and its J.
 """
+
 from __future__ import annotations
 
 from .population import PopulationOptimizer
 
 
 class SHAOptimizer(PopulationOptimizer):
-    method = "sha"
-    DEFAULTS = {"steps": 6, "per_step": 7}
+    method = 'sha'
+    DEFAULTS = {'steps': 6, 'per_step': 7}
 
     def _init_method(self):
-        if int(self.options["steps"]) < 1 or int(self.options["per_step"]) < 1:
-            raise ValueError("steps and per_step must be >= 1")
+        if int(self.options['steps']) < 1 or int(self.options['per_step']) < 1:
+            raise ValueError('steps and per_step must be >= 1')
 
     def _first_batch(self):
-        return list(self.rng.integers(self.domain.size, size=int(self.options["per_step"])))
+        return list(self.rng.integers(self.domain.size, size=int(self.options['per_step'])))
 
     def _next_batch(self, fitness):
-        if self._iteration >= int(self.options["steps"]):
+        if self._iteration >= int(self.options['steps']):
             return None
         nv, na = self.domain.shape
         inc = self._best[0] if self._best[0] >= 0 else int(self.rng.integers(self.domain.size))
         iv0, ia0 = divmod(inc, na)
         batch = []
-        for _ in range(int(self.options["per_step"])):
+        for _ in range(int(self.options['per_step'])):
             flip = self.rng.uniform(size=2) < 0.5
             if not flip.any():
                 flip[self.rng.integers(2)] = True

@@ -16,6 +16,7 @@ nbo uses 8 since round 3), so the BoTorch rows in docs/optimizer.md remain repro
 the optimiser's seeded generator and the trial count before every fit and acquisition, so a run
 repeats exactly and reading best() changes nothing later.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -23,12 +24,14 @@ import warnings
 import numpy as np
 
 from ..acquisition import argmin_random_ties
-from ..optimizer import Optimizer
 from ..nbo.acquisition import maximin_next
 from ..nbo.features import features
+from ..optimizer import Optimizer
 
-INSTALL_HINT = ("botorch_qlognei needs torch and botorch, which the default set-up does not "
-                "install: `. scripts/env.sh && pip install -r requirements-botorch.txt`")
+INSTALL_HINT = (
+    'botorch_qlognei needs torch and botorch, which the default set-up does not '
+    'install: `. scripts/env.sh && pip install -r requirements-botorch.txt`'
+)
 
 
 def _import():
@@ -41,9 +44,16 @@ def _import():
         from botorch.sampling import SobolQMCNormalSampler
         from gpytorch.mlls import ExactMarginalLogLikelihood
     except ImportError as e:
-        raise RuntimeError(f"{INSTALL_HINT} ({e})") from None
-    return (torch, qLogNoisyExpectedImprovement, fit_gpytorch_mll, SingleTaskGP, Standardize,
-            SobolQMCNormalSampler, ExactMarginalLogLikelihood)
+        raise RuntimeError(f'{INSTALL_HINT} ({e})') from None
+    return (
+        torch,
+        qLogNoisyExpectedImprovement,
+        fit_gpytorch_mll,
+        SingleTaskGP,
+        Standardize,
+        SobolQMCNormalSampler,
+        ExactMarginalLogLikelihood,
+    )
 
 
 def available() -> bool:
@@ -55,20 +65,20 @@ def available() -> bool:
 
 
 class BoTorchQLogNEI(Optimizer):
-    method = "botorch_qlognei"
-    DEFAULTS = {"budget_trials": 30, "n_init": 12, "mc_samples": 128}
+    method = 'botorch_qlognei'
+    DEFAULTS = {'budget_trials': 30, 'n_init': 12, 'mc_samples': 128}
 
     def _setup(self):
-        for key in ("budget_trials", "n_init", "mc_samples"):
+        for key in ('budget_trials', 'n_init', 'mc_samples'):
             if int(self.options[key]) != self.options[key] or int(self.options[key]) < 1:
-                raise ValueError(f"{key} must be an integer >= 1, got {self.options[key]!r}")
+                raise ValueError(f'{key} must be an integer >= 1, got {self.options[key]!r}')
         self._bt = _import()
-        self._bt[0].set_num_threads(1)     # 2 shared cores: threads only add contention
+        self._bt[0].set_num_threads(1)  # 2 shared cores: threads only add contention
         self.x = features(self.domain, use_v_over_a=False)
         self._post_mean = None
         # Seeds of torch are derived from this draw and the trial count, never from self.rng:
         # asking for best() (as the anytime table does) must not change the later decisions.
-        self._entropy = int(self.rng.integers(2 ** 62))
+        self._entropy = int(self.rng.integers(2**62))
 
     def _seed(self, salt: int) -> int:
         return int(np.random.SeedSequence([self._entropy, self.n_told, salt]).generate_state(1)[0])
@@ -82,37 +92,40 @@ class BoTorchQLogNEI(Optimizer):
         model = STGP(tx, ty, outcome_transform=Standardize(m=1))
         with warnings.catch_warnings():
             # Jitter and optimiser warnings on every fit would bury the benchmark's own output.
-            warnings.simplefilter("ignore")
+            warnings.simplefilter('ignore')
             try:
                 fit_mll(MLL(model.likelihood, model))
             except Exception:  # a failed fit keeps the default hyperparameters, as BoTorch warns
                 pass
         with warnings.catch_warnings(), torch.no_grad():
-            warnings.simplefilter("ignore")
-            self._post_mean = -model.posterior(torch.tensor(self.x, dtype=torch.float64)).mean.numpy().ravel()
+            warnings.simplefilter('ignore')
+            self._post_mean = (
+                -model.posterior(torch.tensor(self.x, dtype=torch.float64)).mean.numpy().ravel()
+            )
         return model, tx
 
     def _after_tell(self, index, value):
-        if self.n_told >= int(self.options["budget_trials"]):
-            self.stop_reason = f"trial budget ({int(self.options['budget_trials'])}) reached"
-            self._fit()        # the answer uses every trial
+        if self.n_told >= int(self.options['budget_trials']):
+            self.stop_reason = f'trial budget ({int(self.options["budget_trials"])}) reached'
+            self._fit()  # the answer uses every trial
         self._post_mean = None
 
     def _propose(self):
         tried = self._counts > 0
-        if self.n_told < int(self.options["n_init"]) or np.count_nonzero(tried) < 2:
+        if self.n_told < int(self.options['n_init']) or np.count_nonzero(tried) < 2:
             return maximin_next(self.x, tried, self._allowed, self.rng), {}
         torch, QLNEI, _, _, _, Sampler, _ = self._bt
         model, tx = self._fit()
-        sampler = Sampler(sample_shape=torch.Size([int(self.options["mc_samples"])]),
-                          seed=self._seed(1))
+        sampler = Sampler(
+            sample_shape=torch.Size([int(self.options['mc_samples'])]), seed=self._seed(1)
+        )
         with warnings.catch_warnings(), torch.no_grad():
-            warnings.simplefilter("ignore")
+            warnings.simplefilter('ignore')
             acq = QLNEI(model, X_baseline=tx, sampler=sampler, prune_baseline=True)
             a = acq(torch.tensor(self.x, dtype=torch.float64)[:, None, :]).numpy().ravel()
         a = np.where(np.isfinite(a), a, -np.inf)
         i = argmin_random_ties(-a, self.rng, self._allowed)
-        return i, {"acquisition_value": float(a[i]), "posterior_mean_s": float(self._post_mean[i])}
+        return i, {'acquisition_value': float(a[i]), 'posterior_mean_s': float(self._post_mean[i])}
 
     def _best_index(self) -> int:
         tried = np.flatnonzero((self._counts > 0) & self._allowed)
@@ -125,8 +138,8 @@ class BoTorchQLogNEI(Optimizer):
         return int(tried[np.argmin(self._post_mean[tried])])
 
     def _extra_state(self) -> dict:
-        return {"entropy": str(self._entropy)}
+        return {'entropy': str(self._entropy)}
 
     def _load_extra(self, extra: dict) -> None:
-        self._entropy = int(extra.get("entropy", self._entropy))
+        self._entropy = int(extra.get('entropy', self._entropy))
         self._post_mean = None

@@ -9,6 +9,7 @@ repeat of a promising setting as much as a new one when the noise is what hides 
 which is the situation on a soft-hand cell (trial S.D. comparable to the gaps between the best
 settings). E_Z is a fixed Gauss-Hermite rule: no random numbers, the same answer every time.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,8 +20,9 @@ _Z, _W = np.polynomial.hermite_e.hermegauss(20)
 _W = _W / _W.sum()
 
 
-def knowledge_gradient(mean: np.ndarray, cov: np.ndarray, noise_var: float, tried: np.ndarray,
-                       candidates: np.ndarray) -> np.ndarray:
+def knowledge_gradient(
+    mean: np.ndarray, cov: np.ndarray, noise_var: float, tried: np.ndarray, candidates: np.ndarray
+) -> np.ndarray:
     """KG(x) for every candidate index (same order); mean/cov of f over the whole grid."""
     mean = np.asarray(mean, dtype=float)
     tried = np.asarray(tried, dtype=bool)
@@ -28,8 +30,8 @@ def knowledge_gradient(mean: np.ndarray, cov: np.ndarray, noise_var: float, trie
     base = float(mean[tried].min()) if tried.any() else float(mean.min())
     denom = np.sqrt(np.clip(np.diag(cov)[cand], 0.0, None) + noise_var)
     t_idx = np.flatnonzero(tried)
-    sig_t = cov[np.ix_(cand, t_idx)] / denom[:, None]                       # (C, T)
-    sig_x = cov[cand, cand] / denom                                          # (C,)
+    sig_t = cov[np.ix_(cand, t_idx)] / denom[:, None]  # (C, T)
+    sig_x = cov[cand, cand] / denom  # (C,)
     # Only the tried settings and x itself can be recommended afterwards: the inner min runs
     # over those |T| + 1 lines, not over the whole grid.
     after = (mean[t_idx][None, None, :] + sig_t[:, None, :] * _Z[None, :, None]).min(axis=2)
@@ -44,12 +46,15 @@ def knowledge_gradient_star(mean, cov, noise_var, tried, candidates, repeats=(1,
     Under heavy noise one trial can rarely change the answer, so plain KG undervalues settings
     that a few trials would settle; the value per trial of r trials does not have that blind spot.
     """
-    per_trial = [knowledge_gradient(mean, cov, noise_var / r, tried, candidates) / r for r in repeats]
+    per_trial = [
+        knowledge_gradient(mean, cov, noise_var / r, tried, candidates) / r for r in repeats
+    ]
     return np.max(per_trial, axis=0)
 
 
-def maximin_next(x: np.ndarray, tried: np.ndarray, allowed: np.ndarray,
-                 rng: np.random.Generator) -> int:
+def maximin_next(
+    x: np.ndarray, tried: np.ndarray, allowed: np.ndarray, rng: np.random.Generator
+) -> int:
     """The allowed setting farthest (in GP inputs) from every tried one; ties broken by rng."""
     allowed_idx = np.flatnonzero(allowed)
     if not tried.any():

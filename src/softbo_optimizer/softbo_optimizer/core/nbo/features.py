@@ -6,13 +6,14 @@ seconds. Valleys of low cycle time therefore run along lines of constant v/a, di
 such a valley away or over-fits everywhere; with v/a as a third input, automatic relevance
 determination (one length per input) can give the valley its own, short length across v/a.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from ..domain import Domain
 
-FEATURE_NAMES = ("velocity", "acceleration", "decel_time_v_over_a")
+FEATURE_NAMES = ('velocity', 'acceleration', 'decel_time_v_over_a')
 
 
 def _unit(x: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ a selection phase, a linear trend, ...) live in scripts/nbo_variants.py, which s
 class through the hooks below (_features, _data, _fit, _posterior, _recommend, _inflation,
 _design_inputs, _acquire, _knowledge_gradient); scripts/nbo-screen runs them.
 """
+
 from __future__ import annotations
 
 import math
@@ -38,31 +39,47 @@ from .stopping import STATISTICS, belief, regret_draws, should_stop
 
 
 class NBOOptimizer(Optimizer):
-    method = "nbo"
+    method = 'nbo'
     #: epsilon_s, budget_trials (and min_trials, stop_statistic) are the lab's stopping rule;
     #: known_motion_time with path_d1_mm / path_d2_mm the lab's U path (the driver's d1_mm, d2_mm).
-    DEFAULTS = {"epsilon_s": 0.05, "stop_statistic": "mean", "budget_trials": 60,
-                "min_trials": 20, "n_init": 8, "confirm_trials": 2, "known_motion_time": True,
-                "path_d1_mm": 200.0, "path_d2_mm": 500.0}
+    DEFAULTS = {
+        'epsilon_s': 0.05,
+        'stop_statistic': 'mean',
+        'budget_trials': 60,
+        'min_trials': 20,
+        'n_init': 8,
+        'confirm_trials': 2,
+        'known_motion_time': True,
+        'path_d1_mm': 200.0,
+        'path_d2_mm': 500.0,
+    }
 
     def _setup(self):
         o = self.options
-        eps = float(o["epsilon_s"])
+        eps = float(o['epsilon_s'])
         if not (math.isfinite(eps) and eps >= 0):
-            raise ValueError(f"epsilon_s must be a finite number of seconds >= 0, got {o['epsilon_s']!r}")
-        if o["stop_statistic"] not in STATISTICS:
-            raise ValueError(f"stop_statistic must be one of {STATISTICS}, got {o['stop_statistic']!r}")
-        for key, low in (("budget_trials", 1), ("min_trials", 0), ("n_init", 1),
-                         ("confirm_trials", 0)):
+            raise ValueError(
+                f'epsilon_s must be a finite number of seconds >= 0, got {o["epsilon_s"]!r}'
+            )
+        if o['stop_statistic'] not in STATISTICS:
+            raise ValueError(
+                f'stop_statistic must be one of {STATISTICS}, got {o["stop_statistic"]!r}'
+            )
+        for key, low in (
+            ('budget_trials', 1),
+            ('min_trials', 0),
+            ('n_init', 1),
+            ('confirm_trials', 0),
+        ):
             if int(o[key]) != o[key] or int(o[key]) < low:
-                raise ValueError(f"{key} must be an integer >= {low}, got {o[key]!r}")
-        for key in ("path_d1_mm", "path_d2_mm"):
+                raise ValueError(f'{key} must be an integer >= {low}, got {o[key]!r}')
+        for key in ('path_d1_mm', 'path_d2_mm'):
             if not (math.isfinite(float(o[key])) and float(o[key]) > 0):
-                raise ValueError(f"{key} must be a finite number > 0, got {o[key]!r}")
+                raise ValueError(f'{key} must be a finite number > 0, got {o[key]!r}')
         # The motion time of the U path is computed, not measured: only the ringing is left for
         # the GP to learn (docs/optimizer.md, round 4).
-        d1, d2 = float(o["path_d1_mm"]), float(o["path_d2_mm"])
-        self._t_op_s = path_time_s(self.domain, (d1, d2, d1)) if o["known_motion_time"] else None
+        d1, d2 = float(o['path_d1_mm']), float(o['path_d2_mm'])
+        self._t_op_s = path_time_s(self.domain, (d1, d2, d1)) if o['known_motion_time'] else None
         self.x = self._features()
         self._theta: Optional[np.ndarray] = None
         self._belief: Optional[dict] = None
@@ -70,7 +87,7 @@ class NBOOptimizer(Optimizer):
         self._post_n = -1
         # One draw at construction: the belief's generator is seeded from it and the trial
         # count, so it never consumes the decision generator and repeats exactly on resume.
-        self._entropy = int(self.rng.integers(2 ** 62))
+        self._entropy = int(self.rng.integers(2**62))
 
     # --- the model -------------------------------------------------------------------------
     def _features(self) -> np.ndarray:
@@ -80,8 +97,9 @@ class NBOOptimizer(Optimizer):
         return Data.from_trials(self._obs_index, self._obs_value)
 
     def _fit(self, data: Data) -> np.ndarray:
-        return fit(self.x, data, start=self._theta, offset=self._offset(data),
-                   restart=self.n_told % 5 == 0)
+        return fit(
+            self.x, data, start=self._theta, offset=self._offset(data), restart=self.n_told % 5 == 0
+        )
 
     def _posterior(self, data: Data) -> Posterior:
         return Posterior(self.x, data, self._theta, self._offset(data))
@@ -129,23 +147,27 @@ class NBOOptimizer(Optimizer):
         return post.calibration_factor()
 
     def _after_tell(self, index, value):
-        if self.n_told >= int(self.options["n_init"]) and np.count_nonzero(self._counts) >= 2:
+        if self.n_told >= int(self.options['n_init']) and np.count_nonzero(self._counts) >= 2:
             self._theta = self._fit(self._data())
             self._post_n = -1
             post = self.model()
             o = self.options
-            if self.n_told < int(o["budget_trials"]) and (self.n_told < int(o["min_trials"])
-                                                          or float(o["epsilon_s"]) == 0):
+            if self.n_told < int(o['budget_trials']) and (
+                self.n_told < int(o['min_trials']) or float(o['epsilon_s']) == 0
+            ):
                 self._check_stop()
-                return      # the belief is only needed once a stopping rule may fire
+                return  # the belief is only needed once a stopping rule may fire
             inflate = self._inflation(post)
             rec = self._recommend(post)
             rng = np.random.default_rng([self._entropy, self.n_told])
             draws = regret_draws(post, rec, inflate, rng)
-            self._belief = {**belief(draws), "n_trials": self.n_told,
-                            "calibration_factor": inflate,
-                            "noise_sd_s": math.sqrt(post.noise_var) * post.scale_s,
-                            "recommendation": list(self.domain.setting(rec))}
+            self._belief = {
+                **belief(draws),
+                'n_trials': self.n_told,
+                'calibration_factor': inflate,
+                'noise_sd_s': math.sqrt(post.noise_var) * post.scale_s,
+                'recommendation': list(self.domain.setting(rec)),
+            }
         self._check_stop()
 
     def _after_fail(self, index):
@@ -153,12 +175,18 @@ class NBOOptimizer(Optimizer):
 
     def _check_stop(self):
         o = self.options
-        b = self._belief or {"expected_regret_s": float("inf"), "p90_regret_s": float("inf")}
-        stop, reason = should_stop(b, self.n_told, float(o["epsilon_s"]), o["stop_statistic"],
-                                   int(o["min_trials"]), int(o["budget_trials"]))
+        b = self._belief or {'expected_regret_s': float('inf'), 'p90_regret_s': float('inf')}
+        stop, reason = should_stop(
+            b,
+            self.n_told,
+            float(o['epsilon_s']),
+            o['stop_statistic'],
+            int(o['min_trials']),
+            int(o['budget_trials']),
+        )
         if stop and self.stop_reason is None:
             self.stop_reason = reason
-            self._stop_rule = "budget" if reason.startswith("trial budget") else "epsilon"
+            self._stop_rule = 'budget' if reason.startswith('trial budget') else 'epsilon'
 
     # --- decisions -------------------------------------------------------------------------
     def _design_inputs(self) -> np.ndarray:
@@ -167,20 +195,23 @@ class NBOOptimizer(Optimizer):
 
     def _propose(self):
         tried = self._counts > 0
-        post = self.model() if self.n_told >= int(self.options["n_init"]) else None
+        post = self.model() if self.n_told >= int(self.options['n_init']) else None
         if post is None:
             return maximin_next(self._design_inputs(), tried, self._allowed, self.rng), {}
         rec = self._recommend(post)
-        if rec >= 0 and self._counts[rec] < int(self.options["confirm_trials"]):
+        if rec >= 0 and self._counts[rec] < int(self.options['confirm_trials']):
             # The recommendation is re-measured until it has confirm_trials trials: a lucky
             # single trial cannot stay the answer, and repeats are what pin the noise down.
-            return rec, self._decision(post, rec, float("nan"))
+            return rec, self._decision(post, rec, float('nan'))
         return self._acquire(post, tried)
 
     def _decision(self, post: Posterior, i: int, value: float) -> dict:
         """What last_decision shows for a choice of setting i by the model."""
-        return {"acquisition_value": value, "posterior_mean_s": float(post.expected_t_cy_s()[i]),
-                "posterior_std_s": float(post.std_s()[i])}
+        return {
+            'acquisition_value': value,
+            'posterior_mean_s': float(post.expected_t_cy_s()[i]),
+            'posterior_std_s': float(post.std_s()[i]),
+        }
 
     def _knowledge_gradient(self, post: Posterior, tried: np.ndarray, cand: np.ndarray):
         return knowledge_gradient_star(post.mean, post.cov, post.noise_var_at[cand], tried, cand)
@@ -192,7 +223,7 @@ class NBOOptimizer(Optimizer):
         if float(kg.max()) > 1e-12:
             i = int(cand[argmin_random_ties(-kg, self.rng)])
             value = float(kg[np.searchsorted(cand, i)])
-        else:   # KG flat to round-off: take the lowest 2-sigma bound instead of a blind draw
+        else:  # KG flat to round-off: take the lowest 2-sigma bound instead of a blind draw
             i = argmin_random_ties(post.mean - 2.0 * np.sqrt(post.var), self.rng, self._allowed)
             value = 0.0
         return i, self._decision(post, i, value)
@@ -200,7 +231,7 @@ class NBOOptimizer(Optimizer):
     # --- results ---------------------------------------------------------------------------
     def _best_index(self) -> int:
         post = self.model()
-        if post is None:   # before the first fit: the lowest mean so far
+        if post is None:  # before the first fit: the lowest mean so far
             means = np.where((self._counts > 0) & self._allowed, self.means(), np.inf)
             return int(np.argmin(means)) if np.isfinite(means).any() else -1
         return self._recommend(post)
@@ -215,34 +246,43 @@ class NBOOptimizer(Optimizer):
         """What the campaign report shows: the rule that fired and the believed regret (s)."""
         o = self.options
         b = self._belief or {}
-        return {"method": self.method, "stop_rule": getattr(self, "_stop_rule", None),
-                "stop_reason": self.stop_reason, "n_trials": self.n_told,
-                "epsilon_s": float(o["epsilon_s"]), "stop_statistic": o["stop_statistic"],
-                "budget_trials": int(o["budget_trials"]),
-                "expected_regret_s": b.get("expected_regret_s"),
-                "p90_regret_s": b.get("p90_regret_s"), "p_best": b.get("p_best"),
-                "calibration_factor": b.get("calibration_factor"),
-                "noise_sd_s": b.get("noise_sd_s")}
+        return {
+            'method': self.method,
+            'stop_rule': getattr(self, '_stop_rule', None),
+            'stop_reason': self.stop_reason,
+            'n_trials': self.n_told,
+            'epsilon_s': float(o['epsilon_s']),
+            'stop_statistic': o['stop_statistic'],
+            'budget_trials': int(o['budget_trials']),
+            'expected_regret_s': b.get('expected_regret_s'),
+            'p90_regret_s': b.get('p90_regret_s'),
+            'p_best': b.get('p_best'),
+            'calibration_factor': b.get('calibration_factor'),
+            'noise_sd_s': b.get('noise_sd_s'),
+        }
 
     # --- state -----------------------------------------------------------------------------
     def state_dict(self) -> dict:
-        return {**super().state_dict(), "version": STATE_VERSION}
+        return {**super().state_dict(), 'version': STATE_VERSION}
 
     @classmethod
-    def from_state(cls, state: dict) -> "NBOOptimizer":
+    def from_state(cls, state: dict) -> 'NBOOptimizer':
         """Any saved nbo state this code can resume exactly (state.py converts older versions)."""
         return super().from_state(current_state(state))
 
     def _extra_state(self) -> dict:
-        return {"theta": None if self._theta is None else [float(v) for v in self._theta],
-                "belief": self._belief, "entropy": str(self._entropy),
-                "stop_rule": getattr(self, "_stop_rule", None)}
+        return {
+            'theta': None if self._theta is None else [float(v) for v in self._theta],
+            'belief': self._belief,
+            'entropy': str(self._entropy),
+            'stop_rule': getattr(self, '_stop_rule', None),
+        }
 
     def _load_extra(self, extra: dict) -> None:
-        theta = extra.get("theta")
+        theta = extra.get('theta')
         self._theta = None if theta is None else np.array(theta, dtype=float)
-        self._belief = extra.get("belief")
-        self._entropy = int(extra.get("entropy", self._entropy))
-        if extra.get("stop_rule") is not None:
-            self._stop_rule = extra["stop_rule"]
+        self._belief = extra.get('belief')
+        self._entropy = int(extra.get('entropy', self._entropy))
+        if extra.get('stop_rule') is not None:
+            self._stop_rule = extra['stop_rule']
         self._post_n = -1

@@ -10,6 +10,7 @@ Version 2 carries only the options nbo ships. Converting a version-1 state:
   does (V1_REMOVED); any other value means the campaign ran a variant, which this code cannot
   resume exactly: the state is refused, and scripts/nbo_variants.py resumes it.
 """
+
 from __future__ import annotations
 
 from typing import List, Tuple
@@ -18,17 +19,35 @@ STATE_VERSION = 2
 
 #: Version 1's options added after the first saved campaigns, with the value that reproduces the
 #: behaviour of a state saved without them.
-V1_MISSING = {"prior_setting_sd": 0.03, "select_from": 0, "select_top_k": 4,
-              "select_share": 1.0, "recommend_kappa": 0.0,
-              "linear_trend": False, "known_motion_time": False}
+V1_MISSING = {
+    'prior_setting_sd': 0.03,
+    'select_from': 0,
+    'select_top_k': 4,
+    'select_share': 1.0,
+    'recommend_kappa': 0.0,
+    'linear_trend': False,
+    'known_motion_time': False,
+}
 
 #: Version 1's options that version 2 dropped, with the value at which each did what version 2
 #: does (None: any value, the option had no effect unless another one was set).
-V1_REMOVED = {"use_v_over_a": True, "calibrate": True, "acquisition": "kg*",
-              "transform": "relative", "beta": None, "design_space": "features", "ts_every": 0,
-              "prior_length": 0.25, "noise_shrink_dof": 0.0, "prior_setting_sd": 0.03,
-              "select_from": 0, "select_top_k": None, "select_share": None,
-              "recommend_kappa": 0.0, "linear_trend": False}
+V1_REMOVED = {
+    'use_v_over_a': True,
+    'calibrate': True,
+    'acquisition': 'kg*',
+    'transform': 'relative',
+    'beta': None,
+    'design_space': 'features',
+    'ts_every': 0,
+    'prior_length': 0.25,
+    'noise_shrink_dof': 0.0,
+    'prior_setting_sd': 0.03,
+    'select_from': 0,
+    'select_top_k': None,
+    'select_share': None,
+    'recommend_kappa': 0.0,
+    'linear_trend': False,
+}
 
 
 def split_v1_options(options: dict) -> Tuple[dict, dict]:
@@ -41,32 +60,39 @@ def split_v1_options(options: dict) -> Tuple[dict, dict]:
 
 def variants_run(removed: dict) -> List[str]:
     """The dropped options whose value ran something else than version 2 does, as key=value."""
-    return [f"{k}={v!r}" for k, v in removed.items()
-            if V1_REMOVED[k] is not None and v != V1_REMOVED[k]]
+    return [
+        f'{k}={v!r}' for k, v in removed.items() if V1_REMOVED[k] is not None and v != V1_REMOVED[k]
+    ]
 
 
 def state_version(state: dict) -> int:
-    version = state.get("version", 1)
+    version = state.get('version', 1)
     if version not in (1, STATE_VERSION) or isinstance(version, bool):
-        raise ValueError(f"nbo state version {version!r} is not one this code reads "
-                         f"(1: no version key, or {STATE_VERSION})")
+        raise ValueError(
+            f'nbo state version {version!r} is not one this code reads '
+            f'(1: no version key, or {STATE_VERSION})'
+        )
     return version
 
 
 def current_state(state: dict) -> dict:
     """A saved nbo state as version 2; ValueError for one this code cannot resume exactly."""
-    if not isinstance(state, dict) or not isinstance(state.get("options"), dict):
-        return state        # not an nbo state: the base class says what is wrong with it
+    if not isinstance(state, dict) or not isinstance(state.get('options'), dict):
+        return state  # not an nbo state: the base class says what is wrong with it
     if state_version(state) == STATE_VERSION:
-        stale = sorted(set(state["options"]) & set(V1_REMOVED))
+        stale = sorted(set(state['options']) & set(V1_REMOVED))
         if stale:
-            raise ValueError(f"nbo state with the screening variants' option(s) {stale}: "
-                             "nbo does not ship them; scripts/nbo_variants.py (load) resumes it")
+            raise ValueError(
+                f"nbo state with the screening variants' option(s) {stale}: "
+                'nbo does not ship them; scripts/nbo_variants.py (load) resumes it'
+            )
         return state
-    options, removed = split_v1_options(state["options"])
+    options, removed = split_v1_options(state['options'])
     ran = variants_run(removed)
     if ran:
-        raise ValueError(f"this nbo state (version 1) ran with {', '.join(ran)}, a variant nbo no "
-                         "longer ships (docs/optimizer.md: measured and rejected); "
-                         "scripts/nbo_variants.py (load) resumes it")
-    return {**state, "options": options, "version": STATE_VERSION}
+        raise ValueError(
+            f'this nbo state (version 1) ran with {", ".join(ran)}, a variant nbo no '
+            'longer ships (docs/optimizer.md: measured and rejected); '
+            'scripts/nbo_variants.py (load) resumes it'
+        )
+    return {**state, 'options': options, 'version': STATE_VERSION}

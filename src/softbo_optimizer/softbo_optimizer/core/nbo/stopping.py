@@ -9,15 +9,17 @@ statistic (expected regret, or its 90th percentile) is below epsilon_s, or at th
 The draws come from a generator seeded by (the optimiser's entropy, number of trials), so the
 belief is a pure function of the data: a resumed campaign believes exactly the same.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-STATISTICS = ("mean", "p90")
+STATISTICS = ('mean', 'p90')
 
 
-def regret_draws(post, rec: int, inflate: float, rng: np.random.Generator,
-                 n_draws: int = 512) -> np.ndarray:
+def regret_draws(
+    post, rec: int, inflate: float, rng: np.random.Generator, n_draws: int = 512
+) -> np.ndarray:
     """Posterior draws (s) of the true regret of recommending setting `rec` (post: model.Posterior)."""
     w, u = np.linalg.eigh(0.5 * (post.cov + post.cov.T) * float(inflate))
     root = u * np.sqrt(np.clip(w, 0.0, None))
@@ -28,21 +30,28 @@ def regret_draws(post, rec: int, inflate: float, rng: np.random.Generator,
 
 def belief(draws: np.ndarray) -> dict:
     """Expected and 90 %-probable regret (s), and P(the recommendation is the true best)."""
-    return {"expected_regret_s": float(np.mean(draws)),
-            "p90_regret_s": float(np.quantile(draws, 0.9)),
-            "p_best": float(np.mean(draws <= 0.0))}
+    return {
+        'expected_regret_s': float(np.mean(draws)),
+        'p90_regret_s': float(np.quantile(draws, 0.9)),
+        'p_best': float(np.mean(draws <= 0.0)),
+    }
 
 
-def should_stop(b: dict, n_told: int, epsilon_s: float, statistic: str, min_trials: int,
-                budget_trials: int):
+def should_stop(
+    b: dict, n_told: int, epsilon_s: float, statistic: str, min_trials: int, budget_trials: int
+):
     """(True, reason) when a rule fires, else (False, None). The budget wins if both fire."""
     if n_told >= budget_trials:
-        return True, (f"trial budget ({budget_trials}) reached; believed regret "
-                      f"{b['expected_regret_s']:.3f} s expected, {b['p90_regret_s']:.3f} s p90")
+        return True, (
+            f'trial budget ({budget_trials}) reached; believed regret '
+            f'{b["expected_regret_s"]:.3f} s expected, {b["p90_regret_s"]:.3f} s p90'
+        )
     if n_told < min_trials:
         return False, None
-    key = "expected_regret_s" if statistic == "mean" else "p90_regret_s"
+    key = 'expected_regret_s' if statistic == 'mean' else 'p90_regret_s'
     if b[key] < epsilon_s:
-        label = "expected" if statistic == "mean" else "90 %-probable"
-        return True, (f"{label} regret {b[key]:.3f} s < epsilon {epsilon_s:g} s after {n_told} trials")
+        label = 'expected' if statistic == 'mean' else '90 %-probable'
+        return True, (
+            f'{label} regret {b[key]:.3f} s < epsilon {epsilon_s:g} s after {n_told} trials'
+        )
     return False, None
