@@ -102,7 +102,7 @@ def _init_worker(width, height):
 
 
 def _run_setting(job):
-    from softbo_ur5_driver.sim.trial import run_setting
+    from softbo_ur5_driver.sim.offline_lab import run_setting
     from softbo_ur5_driver.sim.world import Variations
 
     v, a, seed, indices, threshold, options = job

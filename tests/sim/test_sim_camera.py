@@ -6,7 +6,8 @@ import pytest
 
 from softbo_ur5_driver.geometry import Trajectory
 from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
-from softbo_ur5_driver.sim.trial import FrameClock, measure_trial, reset_to, run_setting
+from softbo_ur5_driver.sim.offline_lab import run_setting
+from softbo_ur5_driver.sim.trial import FrameClock, measure_trial, reset_to
 from softbo_ur5_driver.sim.world import HandParams, Variations, World, trial_rng
 
 WIDTH, HEIGHT = 160, 90  # the CI resolution

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
-from softbo_common.status import MotionPhase, SettledResult
+from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
 from ..backend import Backend, BackendStatus, MotionStamps
 from ..trial.camera_port import ArmAnswer, SettledReport
@@ -190,3 +191,119 @@ def offline_lab(
     sequencer = Sequencer(arm, world.path, Limits(), config, camera.publish_event, camera.arm)
     camera.sequencer = sequencer
     return sequencer, camera
+
+
+@dataclass(frozen=True)
+class SimulatedTrial:
+    velocity_mm_s: float
+    acceleration_mm_s2: float
+    seed: int
+    trial_index: int
+    t_op_s: float
+    t_vib_s: float  # NaN when the camera timed out
+    t_cy_s: float  # t_op + t_vib; NaN when timed out
+    timed_out: bool
+    reason: str
+    frames_used: int
+    family: str = 'trapezoid'  # the motion family (motion.FAMILIES)
+
+
+def run_setting(
+    world: World,
+    clock: FrameClock,
+    velocity_mm_s: float,
+    acceleration_mm_s2: float,
+    seed: int,
+    trial_indices,
+    variations: Variations,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+):
+    """Trials of one setting, each from rest at P_S with its own (seed, trial_index) variation.
+
+    Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
+    t_op, t_vib and t_cy are the sequencer's, as in a campaign.
+    """
+    return _run_trials(
+        world,
+        clock,
+        velocity_mm_s,
+        acceleration_mm_s2,
+        None,
+        seed,
+        trial_indices,
+        variations,
+        threshold,
+        timeout_s,
+        **camera_options,
+    )
+
+
+def run_motion(
+    world: World,
+    clock: FrameClock,
+    motion,
+    seed: int,
+    trial_indices,
+    variations: Variations,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+):
+    """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
+    return _run_trials(
+        world,
+        clock,
+        motion.velocity_mm_s,
+        motion.acceleration_mm_s2,
+        motion,
+        seed,
+        trial_indices,
+        variations,
+        threshold,
+        timeout_s,
+        **camera_options,
+    )
+
+
+def _run_trials(
+    world,
+    clock,
+    velocity_mm_s,
+    acceleration_mm_s2,
+    motion,
+    seed,
+    trial_indices,
+    variations,
+    threshold,
+    timeout_s,
+    **camera_options,
+):
+    if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
+        raise RuntimeError('the flange is not at P_S')
+    sequencer, camera = offline_lab(
+        world, clock, seed, threshold, timeout_s, variations, **camera_options
+    )
+    out = []
+    for index in trial_indices:
+        o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2, motion)
+        if o.status not in (RunTrialStatus.OK, RunTrialStatus.SETTLE_TIMEOUT):
+            raise RuntimeError(f'simulated trial {index} failed: {o.message}')
+        r = camera.last_result
+        out.append(
+            SimulatedTrial(
+                velocity_mm_s,
+                acceleration_mm_s2,
+                seed,
+                index,
+                o.t_op_s,
+                o.t_vib_s,
+                o.t_cy_s,
+                o.status == RunTrialStatus.SETTLE_TIMEOUT,
+                o.message,
+                int(r.frames_used) if r else 0,
+                motion.family if motion is not None else 'trapezoid',
+            )
+        )
+    return out

@@ -91,7 +91,8 @@ def repeat_motion(
 ) -> RepeatSummary:
     """`repeats` trials of `motion` on fresh hands of `seed`; on_trial(result) after each."""
     from .camera_defaults import scaled_threshold
-    from .trial import FrameClock, run_motion
+    from .offline_lab import run_motion
+    from .trial import FrameClock
     from .world import Variations, World
 
     if repeats < 1:

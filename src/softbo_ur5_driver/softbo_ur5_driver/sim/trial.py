@@ -4,7 +4,7 @@
 simulated time of the state they show, exact multiples of the frame period). `start_trial`
 prepares the world for one trial (its seeded variation) and starts the flange on the
 trajectory; `trial_frames` yields its (stamp_s, frame) pairs; `measure_trial` feeds them to
-softbo_camera's measuring code (for plots of E_t). `run_setting` runs whole trials through the
+softbo_camera's measuring code (for plots of E_t). offline_lab.run_setting runs whole trials through the
 driver's own Sequencer (offline_lab.py), so t_cy is computed in one place only.
 """
 
@@ -16,10 +16,8 @@ from typing import Callable, Iterator, Optional, Tuple
 
 import numpy as np
 
-from softbo_common.status import RunTrialStatus
-
 from ..geometry import Trajectory
-from .world import PHYSICS_RATE_HZ, FlangePath, TrialVariation, Variations, World
+from .world import PHYSICS_RATE_HZ, FlangePath, TrialVariation, World
 
 
 class FrameClock:
@@ -112,21 +110,6 @@ def trial_frames(
         yield clock.advance(render=True)
 
 
-@dataclass(frozen=True)
-class SimulatedTrial:
-    velocity_mm_s: float
-    acceleration_mm_s2: float
-    seed: int
-    trial_index: int
-    t_op_s: float
-    t_vib_s: float  # NaN when the camera timed out
-    t_cy_s: float  # t_op + t_vib; NaN when timed out
-    timed_out: bool
-    reason: str
-    frames_used: int
-    family: str = 'trapezoid'  # the motion family (motion.FAMILIES)
-
-
 def measure_trial(
     world: World,
     clock: FrameClock,
@@ -175,106 +158,3 @@ def reset_to(world: World, position_mm) -> None:
     position_mm = np.asarray(position_mm, dtype=float)
     world.follow(FlangePath(position_mm))
     world.data.mocap_pos[0] = position_mm / 1000.0
-
-
-def run_setting(
-    world: World,
-    clock: FrameClock,
-    velocity_mm_s: float,
-    acceleration_mm_s2: float,
-    seed: int,
-    trial_indices,
-    variations: Variations,
-    threshold: float,
-    timeout_s: float = 30.0,
-    **camera_options,
-):
-    """Trials of one setting, each from rest at P_S with its own (seed, trial_index) variation.
-
-    Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
-    t_op, t_vib and t_cy are the sequencer's, as in a campaign.
-    """
-    return _run_trials(
-        world,
-        clock,
-        velocity_mm_s,
-        acceleration_mm_s2,
-        None,
-        seed,
-        trial_indices,
-        variations,
-        threshold,
-        timeout_s,
-        **camera_options,
-    )
-
-
-def run_motion(
-    world: World,
-    clock: FrameClock,
-    motion,
-    seed: int,
-    trial_indices,
-    variations: Variations,
-    threshold: float,
-    timeout_s: float = 30.0,
-    **camera_options,
-):
-    """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
-    return _run_trials(
-        world,
-        clock,
-        motion.velocity_mm_s,
-        motion.acceleration_mm_s2,
-        motion,
-        seed,
-        trial_indices,
-        variations,
-        threshold,
-        timeout_s,
-        **camera_options,
-    )
-
-
-def _run_trials(
-    world,
-    clock,
-    velocity_mm_s,
-    acceleration_mm_s2,
-    motion,
-    seed,
-    trial_indices,
-    variations,
-    threshold,
-    timeout_s,
-    **camera_options,
-):
-    from .offline_lab import offline_lab
-
-    if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
-        raise RuntimeError('the flange is not at P_S')
-    sequencer, camera = offline_lab(
-        world, clock, seed, threshold, timeout_s, variations, **camera_options
-    )
-    out = []
-    for index in trial_indices:
-        o = sequencer.run(int(index) + 1, velocity_mm_s, acceleration_mm_s2, motion)
-        if o.status not in (RunTrialStatus.OK, RunTrialStatus.SETTLE_TIMEOUT):
-            raise RuntimeError(f'simulated trial {index} failed: {o.message}')
-        r = camera.last_result
-        out.append(
-            SimulatedTrial(
-                velocity_mm_s,
-                acceleration_mm_s2,
-                seed,
-                index,
-                o.t_op_s,
-                o.t_vib_s,
-                o.t_cy_s,
-                o.status == RunTrialStatus.SETTLE_TIMEOUT,
-                o.message,
-                int(r.frames_used) if r else 0,
-                motion.family if motion is not None else 'trapezoid',
-            )
-        )
-    return out
