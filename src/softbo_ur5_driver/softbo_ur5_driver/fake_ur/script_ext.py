@@ -107,6 +107,8 @@ def _tokenize(text: str, line: int):
 class _Line(base._Line):
     """script_parser's line reader with arithmetic, names and local functions."""
 
+    functions = FUNCTIONS
+
     def __init__(self, tokens, line, local_functions):
         super().__init__(tokens, line)
         self.local = local_functions
@@ -176,40 +178,6 @@ class _Line(base._Line):
                 f'line {self.line}: {name}() takes {len(self.local[name].params)} arguments'
             )
         return (name, args)
-
-    def call(self):
-        name = self.take('name')[1]
-        if name not in FUNCTIONS:
-            raise ScriptError(f'line {self.line}: {name}() is not a function this controller runs')
-        params, defaults = FUNCTIONS[name]
-        self.take('op', '(')
-        given: Dict[str, tuple] = {}
-        while self.peek() != ('op', ')'):
-            if given:
-                self.take('op', ',')
-            if self.peek()[0] == 'name' and self.peek(1) == ('op', '='):
-                key = self.take()[1]
-                self.take('op', '=')
-                if key not in params:
-                    raise ScriptError(f'line {self.line}: {name}() has no argument {key!r}')
-            elif any(k != p for k, p in zip(given, params, strict=False)):
-                raise ScriptError(
-                    f'line {self.line}: positional argument after a keyword in {name}()'
-                )
-            else:
-                if len(given) >= len(params):
-                    raise ScriptError(f'line {self.line}: too many arguments to {name}()')
-                key = params[len(given)]
-            if key in given:
-                raise ScriptError(f'line {self.line}: {name}() got {key!r} twice')
-            given[key] = self.expr()
-        self.take('op', ')')
-        for key in params:
-            if key not in given:
-                if key not in defaults:
-                    raise ScriptError(f'line {self.line}: {name}() needs {key!r}')
-                given[key] = ('default', defaults[key])
-        return Call(name, given, self.line)
 
 
 def parse_ext(text: str) -> ExtProgram:

@@ -93,6 +93,8 @@ def tokenize(text: str, line: int) -> List[Tuple[str, object]]:
 
 
 class _Line:
+    functions = FUNCTIONS  # the calls this parser knows (script_ext adds the servo ones)
+
     def __init__(self, tokens, line):
         self.t, self.i, self.line = tokens, 0, line
 
@@ -170,9 +172,9 @@ class _Line:
 
     def call(self) -> Call:
         name = self.take('name')[1]
-        if name not in FUNCTIONS:
+        if name not in self.functions:
             raise ScriptError(f'line {self.line}: {name}() is not a function this controller runs')
-        params, defaults = FUNCTIONS[name]
+        params, defaults = self.functions[name]
         self.take('op', '(')
         given: Dict[str, Expr] = {}
         positional = True
