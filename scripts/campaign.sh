@@ -3,20 +3,15 @@
 # node and the optimiser as separate ROS 2 processes, to a converged optimum. The bag, result
 # and report land in a new folder under runs/. Extra arguments go to `bringup`
 # (e.g. --max-trials 20, --set method=ba, --params my.yaml; see `bringup --help`).
-# `--space extended` instead runs the search of the extended motion space (docs/motion.md) on
-# the simulated lab in one process: scripts/extended_campaign.py, its options after it.
+# `--space extended [--seed S]` runs the same graph in the extended motion space (docs/motion.md):
+# input-shaped moves too, tuned to the ringing the camera measures; its budget and stages with
+# --set options.budget=N (options.min_repeats, options.probe_trials, options.screen_trials).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh"
 # shellcheck disable=SC1091
 . "$ROOT/scripts/env.sh"
 cd "$ROOT"
-for arg in "$@"; do
-  if [ "$arg" = "--space" ] || [ "${arg#--space=}" != "$arg" ]; then
-    export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
-    exec python "$ROOT/scripts/extended_campaign.py" "$@"
-  fi
-done
 # The DDS traffic of a campaign stays on this machine unless the caller says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 # One BLAS thread per process: the GP is small, and threads only fight over the cores.

@@ -87,11 +87,6 @@ SMOKE = {
         [],
         300,
     ),
-    'extended_campaign.py': (
-        ['--budget', '14', '--min-repeats', '2', '--out', '{tmp}/ext'],
-        ['file:ext/result.json'],
-        300,
-    ),
 }
 # Shell entry points that CI and the README's two commands run on every submission.
 BY_CI = {

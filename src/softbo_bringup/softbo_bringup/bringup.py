@@ -7,6 +7,10 @@ stops everything at the end or on Ctrl-C (first Ctrl-C: after the current trial;
 SIGTERM: now), and then writes the report. Each campaign gets a new folder under runs/
 (RUNS/<time>-<namespace> with --namespace). DDS discovery stays on this machine unless
 ROS_AUTOMATIC_DISCOVERY_RANGE is set (docs/security.md).
+
+--space extended runs the optimiser's extended motion space (docs/motion.md) over v 100..1000
+mm/s and a 1500..3900 mm/s^2 (EXTENDED_DEFAULTS; --set wins over them); --seed S seeds the
+optimiser and the simulated hands alike.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import sys
 from typing import List, Optional
 
 from softbo_common.interfaces import CAMERA_NODE, DRIVER_NODE, OPTIMIZE_NODE
+from softbo_common.motion_file import motion_label
 
 from .graph import (
     BACKENDS,
@@ -53,6 +58,13 @@ def executable(package: str, name: str) -> str:
 
 
 NODES = (DRIVER_NODE, CAMERA_NODE, OPTIMIZE_NODE)
+# The optimiser's parameters of `--space extended`: the grid of its (v, a) stage reaches the
+# driver's limits (1000 mm/s, 4000 mm/s^2), where the shaped moves are fastest.
+EXTENDED_DEFAULTS = {
+    'space': 'extended',
+    'domain.velocity_max_mm_s': 1000.0,
+    'domain.acceleration_max_mm_s2': 3900.0,
+}
 
 
 def parse_set(values: List[str]) -> dict:
@@ -147,7 +159,36 @@ def build_parser() -> argparse.ArgumentParser:
         help='stop the campaign after this many wall-clock seconds',
     )
     p.add_argument('--no-report', action='store_true', help='skip the report at the end')
+    p.add_argument(
+        '--space',
+        choices=('grid', 'extended'),
+        default=None,
+        help="the optimiser's motion space: grid (the parameter file's, the paper's (v, a)) "
+        'or extended (input-shaped moves too, docs/motion.md); its options with --set '
+        'options.budget=N, options.min_repeats=N, options.probe_trials=N, options.screen_trials=N',
+    )
+    p.add_argument(
+        '--seed',
+        type=int,
+        default=None,
+        help="seed of the optimiser and of the simulated hands (driver's mujoco.seed)",
+    )
     return p
+
+
+def space_overrides(args, overrides: dict) -> dict:
+    """--space and --seed as node parameters, under what --set gave (which wins)."""
+    extra: dict = {}
+    if args.space == 'extended':
+        extra.setdefault(OPTIMIZE_NODE, {}).update(EXTENDED_DEFAULTS)
+    elif args.space == 'grid':
+        extra.setdefault(OPTIMIZE_NODE, {})['space'] = 'grid'
+    if args.seed is not None:
+        extra.setdefault(OPTIMIZE_NODE, {})['seed'] = args.seed
+        extra.setdefault(DRIVER_NODE, {})['mujoco.seed'] = args.seed
+    for node, values in overrides.items():
+        extra.setdefault(node, {}).update(values)
+    return extra
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -159,7 +200,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     if args.max_trials is not None and args.max_trials < 1:
         print(f'bringup: --max-trials must be >= 1, got {args.max_trials}', file=sys.stderr)
         return 2
-    overrides = parse_set(args.set)
+    if args.seed is not None and args.seed < 0:
+        print(f'bringup: --seed must be >= 0, got {args.seed}', file=sys.stderr)
+        return 2
+    overrides = space_overrides(args, parse_set(args.set))
     if args.max_trials is not None:
         overrides.setdefault(OPTIMIZE_NODE, {})['max_trials'] = args.max_trials
     try:
@@ -270,7 +314,17 @@ def print_summary(
             result = json.load(f)
         v, a = result.get('best_velocity_mm_s'), result.get('best_acceleration_mm_s2')
         mean = result.get('best_mean_t_cy_s')
-        if mean is not None:
+        motion = result.get('motion') if result.get('space') == 'extended' else None
+        if motion:
+            print(f'chosen motion  : {motion_label(json.dumps(motion))}')
+            print(f'at             : v = {v:g} mm/s, a = {a:g} mm/s^2')
+            print(f'mean cycle time: {mean:.3f} s over {result.get("best_count")} trials of it')
+            sw = result.get('swing_estimate')
+            if sw:
+                print(
+                    f'swing estimate : {sw["frequency_hz"]:.3f} Hz, zeta {sw["damping_ratio"]:.4f}'
+                )
+        elif mean is not None:
             print(f'chosen setting : v = {v:g} mm/s, a = {a:g} mm/s^2')
             print(f'mean cycle time: {mean:.3f} s over {result.get("best_count")} trials of it')
         else:
@@ -279,7 +333,12 @@ def print_summary(
             f'trials used    : {result.get("trials")} ({result.get("successful_trials")} with a cycle time)'
         )
         print(f'stopped because: {result.get("stop_reason")}')
-        if mean is not None and world is not None:
+        if motion:
+            print(
+                f'check it       : python scripts/sim_repeat.py --motion {result_path} '
+                f'--repeats 20 --seed {result.get("seed")}'
+            )
+        elif mean is not None and world is not None:
             print(world_comparison(world, v, a))
     else:
         print('no result was written (the campaign did not finish a trial)')

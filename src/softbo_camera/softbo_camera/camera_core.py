@@ -23,6 +23,7 @@ from .quality import QualityLimits
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
 from .source_gate import SourceGate
 from .throttle import ThrottledLog
+from .trial_ringing import TrialRinging
 from .trials import TrialBook
 
 # A frame stamped this much before the previous one means the image source's clock restarted
@@ -131,6 +132,7 @@ class CameraCore:
         self.detector.on_sample = self._on_sample
         self.detector.min_interval_s = min_frame_interval_s(self.v)
         self.trials = TrialBook(require_arm=self.v['require_arm'])
+        self.ringing = TrialRinging()
         self.stats = FrameStats()
         self.throttled = ThrottledLog(log)
         self.lock = threading.RLock()
@@ -463,6 +465,7 @@ class CameraCore:
     # -- outputs ----------------------------------------------------------------------------
     def _on_sample(self, s: EnergySample):
         self._sample_published = True
+        self.ringing.add(s)
         index = s.index if s.index is not None else self._frame_index
         self._publish_energy(
             s.trial_id, s.stamp_s, s.energy, s.time_since_arrival_s, index, self._sample_frame_id
@@ -477,6 +480,7 @@ class CameraCore:
             self._emit(r)
 
     def _emit(self, r: SettleResult):
+        r.ringing_frequency_hz, r.ringing_damping_ratio = self.ringing.estimate(r)
         self._publish_settled_cb(r)
         self.trials.on_finished(r.trial_id, r.arrival_s)
         if r.outcome == SETTLED:

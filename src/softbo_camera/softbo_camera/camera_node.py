@@ -199,6 +199,8 @@ class CameraNode(Node):
                 frames_used=r.frames_used,
                 max_frame_gap_s=float(r.max_frame_gap_s),
                 reason=r.reason,
+                ringing_frequency_hz=float(r.ringing_frequency_hz),
+                ringing_damping_ratio=float(r.ringing_damping_ratio),
             )
         )
 

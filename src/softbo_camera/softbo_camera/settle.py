@@ -78,6 +78,8 @@ class SettleResult:
     settle_index: Optional[int] = None  # frame index of the settling frame, if frames are indexed
     outcome: str = ''  # SETTLED, TIMED_OUT or INVALID ('' = from timed_out)
     max_frame_gap_s: float = math.nan  # largest frame interval in the settle window, s
+    ringing_frequency_hz: float = math.nan  # trial_ringing.py's estimate (camera node), Hz
+    ringing_damping_ratio: float = math.nan
 
     def __post_init__(self):
         if not self.outcome:

@@ -14,3 +14,5 @@ builtin_interfaces/Time stamp         # capture stamp of the settling frame (or 
 uint32 frames_used                    # frames after arrival that were evaluated for this trial
 float64 max_frame_gap_s               # the largest interval between consecutive frames from arrival to the end, s
 string reason                         # empty when settled; otherwise why it timed out or is invalid
+float64 ringing_frequency_hz          # the ringing's dominant (damped) frequency estimated from this trial's E_t (softbo_camera/ringing.py), Hz; NaN when not estimated
+float64 ringing_damping_ratio         # its equivalent viscous damping ratio from the decay of E_t's peaks; NaN when not estimated

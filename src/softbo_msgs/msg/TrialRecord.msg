@@ -31,3 +31,6 @@ float64 best_acceleration_mm_s2       # current s_opt acceleration after this tr
 float64 best_mean_t_cy_s              # mean of J(s_opt) after this trial (eq. 27), s
 bool done                             # the optimiser's stopping rule fired after this trial
 string optimizer_state_json           # the optimiser's serialised state after this trial (for resume)
+string motion                         # the motion file JSON sent in RunTrial.motion (docs/motion.md); '' = the plain trapezoid at (v, a)
+float64 ringing_frequency_hz          # the camera's ringing frequency estimate of the trial (RunTrial answer), Hz; NaN when not estimated
+float64 ringing_damping_ratio         # the camera's ringing damping ratio estimate of the trial; NaN when not estimated

@@ -178,6 +178,8 @@ class CameraLink:
                 msg.reason,
                 stamp_s(msg.stamp),
                 float(msg.max_frame_gap_s),
+                float(msg.ringing_frequency_hz),
+                float(msg.ringing_damping_ratio),
             )
         if self.sequencer.on_settled(report):
             self.gate.close()

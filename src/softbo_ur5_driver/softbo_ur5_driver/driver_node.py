@@ -210,6 +210,7 @@ class DriverNode(Node):
 
     # ---- the service ---------------------------------------------------------------------------
     def _on_run_trial(self, request: RunTrial.Request, response: RunTrial.Response):
+        response.ringing_frequency_hz = response.ringing_damping_ratio = math.nan  # not 0 Hz
         twin = self.uniqueness.after_discovery()
         if twin:  # the request reached both drivers: neither may move
             response.status, response.moved, response.success = (
@@ -235,6 +236,8 @@ class DriverNode(Node):
         response.message = out.message
         response.t_op_s, response.t_op_measured_s = out.t_op_s, out.t_op_measured_s
         response.t_vib_s, response.t_cy_s = out.t_vib_s, out.t_cy_s
+        response.ringing_frequency_hz = float(out.ringing_frequency_hz)
+        response.ringing_damping_ratio = float(out.ringing_damping_ratio)
         summary = (
             f'trial {request.trial_id} (v={request.velocity_mm_s:g} mm/s, '
             f'a={request.acceleration_mm_s2:g} mm/s^2{", shaped" if motion else ""}): '

@@ -4,7 +4,9 @@ Prints JSON with the four points (points_mm), each segment's profile kind and ti
 and the exact URScript program the urscript backend would send. An invalid request exits 2
 with the reason on stderr. Run it before pointing the driver at a real robot. With
 `--script`, prints only the trial's URScript program as the robot receives it (no JSON
-escaping), e.g. to read it or to load it on the pendant.
+escaping), e.g. to read it or to load it on the pendant: the program the urscript backend
+sends, its `set_payload` line included (--payload-kg, --payload-cog-mm: the driver's
+urscript.payload_kg and urscript.payload_cog_mm), only without the per-program nonce.
 """
 
 from __future__ import annotations
@@ -81,6 +83,15 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument('--pc-host', default='127.0.0.1', help='IPv4 address the robot reports back to')
     cb.add_argument('--callback-port', type=int, default=30010)
     cb.add_argument('--start-tolerance-mm', type=float, default=5.0)
+    cb.add_argument(
+        '--payload-kg', type=float, default=0.0, help='urscript.payload_kg: the set_payload mass'
+    )
+    cb.add_argument(
+        '--payload-cog-mm',
+        type=_floats(3),
+        default=[0.0, 0.0, 0.0],
+        help="urscript.payload_cog_mm: the payload's centre of gravity x,y,z from the flange, mm",
+    )
     ap.add_argument('--home-velocity-mm-s', type=float, default=100.0, help='return velocity, mm/s')
     ap.add_argument(
         '--home-acceleration-mm-s2', type=float, default=500.0, help='return acceleration, mm/s^2'
@@ -112,6 +123,7 @@ def plan(args) -> dict:
     traj = validate_motion(args.trial_id, spec, path, limits)
     home = home_trajectory(path, args.home_velocity_mm_s, args.home_acceleration_mm_s2, limits)
     callback = urscript.Callback(args.pc_host, args.callback_port)
+    payload = urscript.Payload(args.payload_kg, tuple(args.payload_cog_mm))
     check_points(traj.points_mm, limits)
     return {
         'trial_id': args.trial_id,
@@ -122,7 +134,14 @@ def plan(args) -> dict:
         't_op_s': traj.t_op_s,
         'motion': spec.to_dict(),
         'urscript': (
-            shaped_program(args.trial_id, traj, path.rotvec_rad, callback, args.start_tolerance_mm)
+            shaped_program(
+                args.trial_id,
+                traj,
+                path.rotvec_rad,
+                callback,
+                args.start_tolerance_mm,
+                payload=payload,
+            )
             if spec.shaped
             else urscript.program(
                 urscript.TRIAL,
@@ -131,11 +150,18 @@ def plan(args) -> dict:
                 path.rotvec_rad,
                 callback,
                 args.start_tolerance_mm,
+                payload=payload,
             )
         ),
         'home_t_op_s': home.t_op_s,
         'home_urscript': urscript.program(
-            urscript.HOME, args.trial_id, home, path.rotvec_rad, callback, args.start_tolerance_mm
+            urscript.HOME,
+            args.trial_id,
+            home,
+            path.rotvec_rad,
+            callback,
+            args.start_tolerance_mm,
+            payload=payload,
         ),
     }
 

@@ -5,7 +5,13 @@ A softbo campaign bag is a rosbag2 MCAP bag with
     optimiser's state after that trial (optimizer_state_json);
   - the campaign's description in rosbag2's custom_data under `softbo.campaign` (JSON):
     method, seed, the domain, the optimiser options and its state before the first trial,
-    so a campaign can be re-run from the start (replay --offline) and checked on resume.
+    so a campaign can be re-run from the start (replay --offline) and checked on resume;
+    format 2 adds `space` (grid or extended; format 1, from before, is read as grid).
+
+TrialRecord grew fields over time (campaign_id, run_trial_status, then motion and the ringing
+estimate); each file's records decode with the schema stored in that file, so a bag written
+before a field existed reads it as MISSING_FIELD_DEFAULTS says ('' = the plain trapezoid, NaN =
+no ringing estimate), and a resumed campaign's new file records every field.
 
 Resume continues the campaign in the same bag directory, in the next file (`<name>_<i>.mcap`,
 i = number of files already there): the same naming rosbag2 uses for a split bag, so the
@@ -28,7 +34,8 @@ from ..bag.reader import BagReader, BagReadError
 from .ids import new_campaign_id, read_reservation
 
 CAMPAIGN_KEY = 'softbo.campaign'
-DESCRIPTION_FORMAT = 1
+DESCRIPTION_FORMAT = 2
+READABLE_FORMATS = (1, 2)  # 1: before the motion spaces (always grid)
 
 
 def _trial_fields():
@@ -39,17 +46,31 @@ def _trial_fields():
 
 TRIAL_FIELDS = _trial_fields()
 # Fields a bag recorded before they existed reads as (campaign_id, run_trial_status).
-MISSING_FIELD_DEFAULTS = {'campaign_id': '', 'run_trial_status': 0}
+MISSING_FIELD_DEFAULTS = {
+    'campaign_id': '',
+    'run_trial_status': 0,
+    'motion': '',
+    'ringing_frequency_hz': math.nan,
+    'ringing_damping_ratio': math.nan,
+}
 
 
 class CampaignBagError(RuntimeError):
     """A bag that cannot be used the way asked (foreign, empty, other method/domain...)."""
 
 
-def describe(method: str, seed, options: dict, initial_state: dict, campaign_id: str = '') -> str:
+def describe(
+    method: str,
+    seed,
+    options: dict,
+    initial_state: dict,
+    campaign_id: str = '',
+    space: str = 'grid',
+) -> str:
     return json.dumps(
         {
             'format': DESCRIPTION_FORMAT,
+            'space': space,
             'method': method,
             'seed': seed,
             'campaign_id': campaign_id,
@@ -76,6 +97,10 @@ class CampaignBag:
     @property
     def method(self) -> str:
         return self.description['method']
+
+    @property
+    def space(self) -> str:
+        return self.description.get('space', 'grid')
 
     @property
     def domain(self) -> dict:
@@ -158,8 +183,11 @@ def read_campaign_bag(path: str) -> CampaignBag:
         description = json.loads(raw)
         if not isinstance(description, dict):
             raise ValueError(f'a JSON {type(description).__name__}, not an object')
-        if description.get('format') != DESCRIPTION_FORMAT:
-            raise ValueError(f'description format {description.get("format")!r}')
+        if description.get('format') not in READABLE_FORMATS:
+            raise ValueError(
+                f'description format {description.get("format")!r} (this softbo reads '
+                f'{", ".join(map(str, READABLE_FORMATS))})'
+            )
         for key in ('method', 'domain', 'initial_state'):
             description[key]  # noqa: B018 (presence check)
     except (ValueError, KeyError, TypeError, AttributeError) as error:
@@ -178,8 +206,13 @@ def read_campaign_bag(path: str) -> CampaignBag:
     return bag
 
 
-def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str):
+def check_resumable(bag: CampaignBag, method: str, domain: dict, path: str, space='grid'):
     """The configured campaign must be the recorded one; say exactly what differs."""
+    if bag.space != space:
+        raise CampaignBagError(
+            f'cannot resume {path}: it is a campaign of space {bag.space!r}, but this run is '
+            f'configured for {space!r} (set space: {bag.space}, or start a new bag)'
+        )
     if bag.method != method:
         raise CampaignBagError(
             f'cannot resume {path}: it is a campaign of method {bag.method!r}, but this run is '

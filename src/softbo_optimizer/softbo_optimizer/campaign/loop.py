@@ -237,6 +237,12 @@ class Campaign:
                 # trial in progress ("shutdown") while this loop is stopping. No retry then;
                 # the aborted trial is recorded with its reason, never dropped.
                 break
+        ringing = (
+            finite_or_nan(result.ringing_frequency_hz),
+            finite_or_nan(result.ringing_damping_ratio),
+        )
+        if hasattr(opt, 'note_ringing'):  # the extended space tunes its shaper to it
+            opt.note_ringing(*ringing)
         if result.success:
             opt.tell(setting, float(result.t_cy_s))
             self._check_motion_time(n, setting, result.t_op_s)
@@ -247,8 +253,6 @@ class Campaign:
             opt.tell_failed(setting, reason)
         done = bool(opt.done)  # may decide the next setting; the state below then holds it
         state_json = json.dumps(opt.state_dict(), allow_nan=True, separators=(',', ':'))
-        counts = opt.counts()
-        index = opt.domain.index_of(setting)
         best = opt.best()
         delta = decision.get('delta')
         outcome = TrialRecordData(
@@ -272,7 +276,7 @@ class Campaign:
             tau_th=finite_or_nan(decision.get('tau_th')),
             posterior_mean_s=finite_or_nan(decision.get('posterior_mean_s')),
             posterior_std_s=finite_or_nan(decision.get('posterior_std_s')),
-            count_at_setting=int(counts[index]),
+            count_at_setting=opt.count_at(setting),
             best_velocity_mm_s=float(best.setting[0]) if best else NAN,
             best_acceleration_mm_s2=float(best.setting[1]) if best else NAN,
             best_mean_t_cy_s=float(best.mean_s) if best else NAN,
@@ -280,6 +284,9 @@ class Campaign:
             optimizer_state_json=state_json,
             stamp_ns=int(self.wall_clock_ns()),
             trial_ids=ids,
+            motion=getattr(setting, 'motion', ''),
+            ringing_frequency_hz=ringing[0],
+            ringing_damping_ratio=ringing[1],
         )
         self.record(outcome)  # on disk before the next trial is asked for
         self.n = n

@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field, make_dataclass
 from typing import List
 
 from softbo_common.interfaces import message_field_types
+from softbo_common.motion_file import motion_label
 from softbo_common.status import RecordStatus, RunTrialStatus, code_name
 from softbo_msgs.msg import TrialRecord
 
@@ -46,6 +47,8 @@ class RunTrialAnswer:
     t_vib_s: float = NAN
     t_cy_s: float = NAN
     moved: bool = False  # the driver's flag: the robot may have moved for this request
+    ringing_frequency_hz: float = NAN  # the camera's ringing estimate of the trial, Hz
+    ringing_damping_ratio: float = NAN
 
     @classmethod
     def ok(
@@ -142,6 +145,10 @@ def progress_line(o: TrialRecordData) -> str:
         f'a={o.acceleration_mm_s2:g}mm/s^2 t_cy={t_cy} |J(s)|={o.count_at_setting} {best} '
         f'status={status}'
     )
+    if o.motion:
+        line += f' motion="{motion_label(o.motion)}"'
+    if math.isfinite(o.ringing_frequency_hz) and math.isfinite(o.ringing_damping_ratio):
+        line += f' ringing={o.ringing_frequency_hz:.3f}Hz/{o.ringing_damping_ratio:.4f}'
     if o.status != RecordStatus.OK:
         line += f' run_trial={code_name(RunTrialStatus, o.run_trial_status)}'
     if o.attempts > 1:

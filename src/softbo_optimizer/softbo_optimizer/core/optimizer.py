@@ -233,6 +233,10 @@ class Optimizer:
     def failures(self) -> np.ndarray:
         return self._failures.copy()
 
+    def count_at(self, setting) -> int:
+        """|J(s)| of one setting."""
+        return int(self._counts[self.domain.index_of(setting)])
+
     def observations(self) -> List[Tuple[Setting, float]]:
         return [
             (self.domain.setting(i), v)

@@ -35,7 +35,8 @@ from softbo_common.interfaces import IMAGE_TOPIC
 
 from ..campaign.loop import LIMITS
 from ..core.domain import Domain
-from ..core.methods import METHODS, default_options, make_optimizer
+from ..core.methods import METHODS
+from ..extended.space import SPACES, make_campaign_optimizer, space_options
 
 BIG_S = 1e9  # an upper end for "no upper limit" ranges (rcl ranges need both ends)
 BIG_INT = 2**31 - 1
@@ -81,6 +82,15 @@ def _limit(name, text, default):
 
 
 SPECS: Dict[str, Spec] = {
+    'space': Spec(
+        'grid',
+        "motion space: grid = the paper's (v, a) grid searched by method; extended = probe, "
+        'screen, search and replicate over (v, a) x input shapers (docs/motion.md), method '
+        'searching its (v, a) stage and options.* its probe_trials, screen_trials, budget, '
+        'min_repeats',
+        f'one of {", ".join(SPACES)}',
+        lambda v: v in SPACES,
+    ),
     'method': Spec(
         'proposed',
         "optimisation method (proposed = the paper's)",
@@ -244,12 +254,17 @@ class NodeParameters:
         for name, spec in SPECS.items():
             self._declare(name, spec, overrides)
         method = node.get_parameter('method').value
-        if method in METHODS:
-            for name, default in default_options(method).items():
+        space = node.get_parameter('space').value
+        if method in METHODS and space in SPACES:
+            for name, default in space_options(space, method).items():
                 if default is not None:
                     self._declare(
                         f'options.{name}',
-                        Spec(default, f'{method} option {name} (default {default!r})'),
+                        Spec(
+                            default,
+                            f'{method if space == "grid" else space} option {name} '
+                            f'(default {default!r})',
+                        ),
                         overrides,
                     )
         declared = set(self._specs) | RCLPY_OWN
@@ -347,14 +362,16 @@ class NodeParameters:
             except ValueError as error:
                 raise ConfigError(str(error)) from None
         options = {}
-        for name, default in default_options(method).items():
+        for name, default in space_options(self.value('space'), method).items():
             key = f'options.{name}'
             if default is not None and key in self._defaults and self.value(key) != default:
                 options[name] = self.value(key)
+        space = self.value('space')
         try:
-            make_optimizer(method, domain, seed=self.value('seed'), **options)
+            make_campaign_optimizer(space, method, domain, self.value('seed'), options)
         except (ValueError, TypeError) as error:
-            raise ConfigError(f'options for {method}: {error}') from None
+            owner = method if space == 'grid' else f'the {space} space'
+            raise ConfigError(f'options for {owner}: {error}') from None
         resume, bag_path = self.value('resume_bag'), self.value('bag_path')
         if resume and os.path.isfile(resume):
             raise ConfigError(

@@ -21,8 +21,8 @@ from ..campaign import bag_contents as campaign_bag
 from ..campaign.ids import TrialIds, new_campaign_id
 from ..campaign.loop import Campaign
 from ..campaign.outcome import RunTrialAnswer
-from ..campaign.result import campaign_result
 from ..campaign.result_file import check_writable, result_path, save_atomically
+from ..extended.space import result_of
 from .console import NOT_SENT
 from .parameters import ConfigError
 from .recorder import RecordingFailed, new_bag_dir
@@ -77,22 +77,24 @@ def _complete_cut_files(previous, path, node):
 
 def _prepare(node, cfg):
     """(optimizer, previous bag or None, first n, custom data, campaign id); ConfigError."""
-    from ..core.methods import load_optimizer, make_optimizer
+    from ..extended.space import load_campaign_optimizer, make_campaign_optimizer
 
-    method, domain = cfg['method'], cfg['domain']
+    method, domain, space = cfg['method'], cfg['domain'], cfg['space']
     if not cfg['resume_bag']:
         campaign_id = new_campaign_id()
-        optimizer = make_optimizer(method, domain, seed=cfg['seed'], **cfg['options'])
+        optimizer = make_campaign_optimizer(space, method, domain, cfg['seed'], cfg['options'])
         custom = {
             campaign_bag.CAMPAIGN_KEY: campaign_bag.describe(
-                method, cfg['seed'], cfg['options'], optimizer.state_dict(), campaign_id
+                method, cfg['seed'], cfg['options'], optimizer.state_dict(), campaign_id, space
             )
         }
         return optimizer, None, 1, custom, campaign_id
     try:
         previous = campaign_bag.read_campaign_bag(cfg['resume_bag'])
-        campaign_bag.check_resumable(previous, method, domain.to_dict(), cfg['resume_bag'])
-        optimizer = load_optimizer(previous.last_state)
+        campaign_bag.check_resumable(
+            previous, method, domain.to_dict(), cfg['resume_bag'], space=space
+        )
+        optimizer = load_campaign_optimizer(previous.last_state)
     except (campaign_bag.CampaignBagError, ValueError, KeyError) as error:
         raise ConfigError(f'cannot resume: {error}') from None
     recorded = previous.description
@@ -140,7 +142,7 @@ def run_campaign(node) -> int:
         return EXIT_CONFIG
     recorder.start(cfg['record_images'], cfg['image_topic'], cfg['image_qos'])
     reporter.started(
-        cfg['method'],
+        cfg['method'] if cfg['space'] == 'grid' else f'extended space ({cfg["method"]} on (v, a))',
         cfg['domain'],
         cfg['seed'] if previous is None else previous.description.get('seed'),
         bag_dir,
@@ -218,15 +220,14 @@ def run_campaign(node) -> int:
         if problem:
             reporter.error(problem)
 
-    result = campaign_result(optimizer, cfg['method'], stop_reason, trials=campaign.n)
-    data = result.to_dict()
+    data, summary = result_of(optimizer, cfg['method'], stop_reason, campaign.n)
     data.update(
         bag=bag_dir,
         campaign_id=campaign_id,
         domain=cfg['domain'].to_dict(),
         seed=cfg['seed'] if previous is None else previous.description.get('seed'),
     )
-    reporter.summary(result.summary_lines())
+    reporter.summary(summary)
     try:
         save_atomically(result_at, data)
         reporter.result_saved(result_at)

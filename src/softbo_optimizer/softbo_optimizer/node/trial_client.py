@@ -75,6 +75,7 @@ class TrialClient:
                 trial_id=int(trial_id),
                 velocity_mm_s=float(setting[0]),
                 acceleration_mm_s2=float(setting[1]),
+                motion=getattr(setting, 'motion', ''),  # '': the plain trapezoid
             )
         )
         try:
@@ -172,4 +173,6 @@ def from_response(response) -> RunTrialAnswer:
         t_vib_s=response.t_vib_s,
         t_cy_s=response.t_cy_s,
         moved=bool(response.moved),
+        ringing_frequency_hz=response.ringing_frequency_hz,
+        ringing_damping_ratio=response.ringing_damping_ratio,
     )

@@ -10,9 +10,11 @@ without rosbag2. Subscribers that measure stamps (the camera node, the driver) s
 recorded stamps, so a replay measures what the live run measured.
 
 Offline (--offline): no ROS graph. The optimiser is rebuilt from the campaign's recorded
-initial state and fed the recorded results in order (t_cy, or the failure); every setting it
-asks for must be the recorded one, and its stopping rule must fire where the recording's did.
-Prints the verdict; exits 0 when every decision matches, 1 at the first mismatch.
+initial state and fed the recorded results in order (t_cy, or the failure; in the extended
+space also the camera's ringing estimate, which tunes its shapers); every setting it asks for
+must be the recorded one (and its motion the recorded motion), and its stopping rule must fire
+where the recording's did. Prints one line per trial with its motion and ringing estimate, then
+the verdict; exits 0 when every decision matches, 1 at the first mismatch.
 
 Exit codes: 0 ok, 1 mismatch (offline), 2 bad input (no bag, foreign bag, bad option).
 """
@@ -76,7 +78,9 @@ def parse_args(argv):
 
 # ---------------------------------------------------------------------------- offline
 def offline_check(path: str, out=sys.stdout) -> int:
-    from ..core.methods import load_optimizer
+    from softbo_common.motion_file import motion_label, ringing_label
+
+    from ..extended.space import load_campaign_optimizer
 
     try:
         bag = read_campaign_bag(path)
@@ -87,7 +91,7 @@ def offline_check(path: str, out=sys.stdout) -> int:
         print(f'replay: {path} holds no trial records: nothing to check', file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        opt = load_optimizer(bag.description['initial_state'])
+        opt = load_campaign_optimizer(bag.description['initial_state'])
     except (ValueError, KeyError, TypeError) as error:
         print(f'replay: cannot rebuild the optimiser from {path}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -114,6 +118,14 @@ def offline_check(path: str, out=sys.stdout) -> int:
                 file=out,
             )
             return EXIT_MISMATCH
+        motion = getattr(chosen, 'motion', '')
+        if motion != t['motion']:
+            print(
+                f'MISMATCH at trial {n}: recorded motion {motion_label(t["motion"])}, the '
+                f're-run chose {motion_label(motion)}',
+                file=out,
+            )
+            return EXIT_MISMATCH
         value = opt.last_decision.get('acquisition_value', math.nan)
         if not _same_float(value, t['acquisition_value']):
             print(
@@ -122,6 +134,14 @@ def offline_check(path: str, out=sys.stdout) -> int:
                 file=out,
             )
             return EXIT_MISMATCH
+        ringing = ringing_label(t['ringing_frequency_hz'], t['ringing_damping_ratio'])
+        print(
+            f'trial {n}: v={recorded[0]:g} a={recorded[1]:g} {motion_label(motion)}'
+            + (f', ringing {ringing}' if ringing else ''),
+            file=out,
+        )
+        if hasattr(opt, 'note_ringing'):
+            opt.note_ringing(t['ringing_frequency_hz'], t['ringing_damping_ratio'])
         if t['status'] == RecordStatus.OK:
             opt.tell(chosen, t['t_cy_s'])
         else:
@@ -143,8 +163,9 @@ def offline_check(path: str, out=sys.stdout) -> int:
             )
             return EXIT_MISMATCH
     best = opt.best()
+    what = bag.method if bag.space == 'grid' else f'{bag.space}-space ({bag.method})'
     print(
-        f'reproducible: all {len(bag.trials)} decisions of the {bag.method} campaign in '
+        f'reproducible: all {len(bag.trials)} decisions of the {what} campaign in '
         f'{path} match the recording'
         + (
             f'; s_opt v={best.setting[0]:g} mm/s, a={best.setting[1]:g} mm/s^2, mean '

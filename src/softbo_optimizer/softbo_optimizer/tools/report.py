@@ -8,6 +8,10 @@ Writes into DIR (default: <bag directory>_report beside the bag):
   cycle_times.png   t_cy of every trial and the reported optimum's mean after each (Fig. 9)
   energy.png        E_t against time since arrival for chosen trials, with E_th (Fig. 6)
   report.md         the campaign in numbers: method, seed, domain, s_opt, eq. 32, every trial
+                    (with its motion, family and shapers, and the camera's ringing estimate)
+
+An extended-space campaign (docs/motion.md) reports its chosen motion; its GP figure is the
+search stage's (the (v, a) grid of the chosen family), when the campaign got that far.
 
 For methods without a GP of their own (grid search, PSO, ...) the surface is the paper's GP
 (the proposed method's defaults) fitted to the campaign's trials, and the figure says so.
@@ -22,6 +26,7 @@ import sys
 from collections import defaultdict
 
 from softbo_common.interfaces import ENERGY_TOPIC, SETTLED_TOPIC
+from softbo_common.motion_file import motion_label, ringing_label
 from softbo_common.status import RecordStatus
 
 from ..campaign.bag_contents import CampaignBagError, read_campaign_bag
@@ -248,8 +253,9 @@ def markdown(bag, opt, chosen, energy_plotted) -> str:
     best = opt.best()
     domain = opt.domain
     v, a = domain.velocities_mm_s, domain.accelerations_mm_s2
+    extended = bag.space != 'grid'
     lines = [
-        f'# softbo campaign: {bag.method}',
+        f'# softbo campaign: {bag.method}' + (f' ({bag.space} space)' if extended else ''),
         '',
         f'- bag: `{bag.reader.bag_dir}` ({len(bag.reader.files)} file(s)'
         + (
@@ -266,13 +272,29 @@ def markdown(bag, opt, chosen, energy_plotted) -> str:
     if bag.trials:
         last = bag.trials[-1]
         lines.append(f'- stopping rule fired: {"yes" if last["done"] else "no"}')
+    if extended and best is not None:
+        r = opt.result()
+        lines.append(f'- chosen motion: {motion_label(json.dumps(r["motion"]))}')
+        sw = r['swing_estimate']
+        if sw:
+            lines.append(
+                f'- swing estimate (camera, probe): '
+                f'{ringing_label(sw["frequency_hz"], sw["damping_ratio"])}'
+            )
     if best is not None:
         lines += [
             f'- s_opt: v = {best.setting[0]:g} mm/s, a = {best.setting[1]:g} mm/s^2; '
             f'mean t_cy {best.mean_s:.3f} s over {best.count} trials',
             f'- cycles per day at s_opt (eq. 32): {cycles_per_day(best.mean_s):,.0f}',
         ]
-    flat = [val for s, val in opt.observations() if s[0] == v[-1] and s[1] == a[-1]]
+    flat = [
+        t['t_cy_s']
+        for t in bag.trials
+        if t['status'] == RecordStatus.OK
+        and not t['motion']
+        and t['velocity_mm_s'] == v[-1]
+        and t['acceleration_mm_s2'] == a[-1]
+    ]
     if flat:
         m = sum(flat) / len(flat)
         lines.append(
@@ -299,8 +321,8 @@ def markdown(bag, opt, chosen, energy_plotted) -> str:
         '## Trials',
         '',
         '| n | trial id | v (mm/s) | a (mm/s^2) | t_op (s) | t_vib (s) | t_cy (s) | '
-        '\\|J(s)\\| | status | best mean (s) |',
-        '|---|---|---|---|---|---|---|---|---|---|',
+        '\\|J(s)\\| | status | best mean (s) | motion | ringing |',
+        '|---|---|---|---|---|---|---|---|---|---|---|---|',
     ]
     status = {0: 'ok', 1: 'failed', 2: 'rejected'}
     for t in bag.trials:
@@ -309,7 +331,8 @@ def markdown(bag, opt, chosen, energy_plotted) -> str:
             f'{t["acceleration_mm_s2"]:g} | {_f(t["t_op_s"])} | {_f(t["t_vib_s"])} | '
             f'{_f(t["t_cy_s"])} | {t["count_at_setting"]} | '
             f'{status.get(t["status"], t["status"])}{": " + t["reason"] if t["reason"] else ""}'
-            f' | {_f(t["best_mean_t_cy_s"])} |'
+            f' | {_f(t["best_mean_t_cy_s"])} | {motion_label(t["motion"])} | '
+            f'{ringing_label(t["ringing_frequency_hz"], t["ringing_damping_ratio"]) or "-"} |'
         )
     return '\n'.join(lines) + '\n'
 
@@ -328,10 +351,10 @@ def main(argv=None) -> int:
     if not bag.trials:
         print(f'report: {args.bag} holds no trial records yet: nothing to report', file=sys.stderr)
         return EXIT_BAD_INPUT
-    from ..core.methods import load_optimizer
+    from ..extended.space import load_campaign_optimizer
 
     try:
-        opt = load_optimizer(bag.last_state)
+        opt = load_campaign_optimizer(bag.last_state)
     except (ValueError, KeyError, TypeError) as error:
         print(f'report: cannot rebuild the optimiser state of {args.bag}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -346,7 +369,10 @@ def main(argv=None) -> int:
     except OSError as error:
         print(f'report: cannot create {out}: {error.strerror}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    figure_gp_mean(bag, opt, os.path.join(out, 'gp_mean.png'))
+    grid = getattr(opt, 'search', None)  # the extended space: its search stage's optimiser
+    grid = opt if grid is None else grid.optimizer
+    if grid is not None:
+        figure_gp_mean(bag, grid, os.path.join(out, 'gp_mean.png'))
     figure_cycle_times(bag, os.path.join(out, 'cycle_times.png'))
     plotted = figure_energy(bag, chosen, os.path.join(out, 'energy.png'))
     with open(os.path.join(out, 'report.md'), 'w', encoding='utf-8') as f:

@@ -33,8 +33,12 @@ def motion_from_file(path: str) -> MotionSpec:
             raise MotionError(f'{path} is not valid JSON: {exc}') from None
     if isinstance(data, dict) and 'schema' in data:
         return from_dict(data)
-    if isinstance(data, dict) and isinstance(data.get('chosen_motion'), dict):
-        return from_dict(data['chosen_motion'])
+    for key in (
+        'motion',
+        'chosen_motion',
+    ):  # a campaign's result.json (chosen_motion: written by the one-process search)
+        if isinstance(data, dict) and isinstance(data.get(key), dict):
+            return from_dict(data[key])
     if (
         isinstance(data, dict)
         and data.get('best_velocity_mm_s') is not None
@@ -43,7 +47,7 @@ def motion_from_file(path: str) -> MotionSpec:
         return MotionSpec.plain(data['best_velocity_mm_s'], data['best_acceleration_mm_s2'])
     raise MotionError(
         f"{path} is neither a motion file (a 'schema' key) nor a campaign result "
-        "(a 'chosen_motion' or best_velocity_mm_s/best_acceleration_mm_s2)"
+        "(a 'motion' or best_velocity_mm_s/best_acceleration_mm_s2)"
     )
 
 

@@ -37,6 +37,8 @@ class SettledReport:
     reason: str = ''
     stamp_s: float = math.nan
     max_frame_gap_s: float = math.nan
+    ringing_frequency_hz: float = math.nan  # the camera's ringing estimate, Hz (NaN: none)
+    ringing_damping_ratio: float = math.nan
 
 
 # arm_camera(trial_id, settle_timeout_s) -> ArmAnswer; raises CameraNotArmed when there is no

@@ -27,6 +27,9 @@ class RunTrialAnswer:
     t_op_measured_s: float = math.nan
     t_vib_s: float = math.nan
     t_cy_s: float = math.nan
+    # the camera's ringing estimate of the trial (Settled), kept when the trial fails after it
+    ringing_frequency_hz: float = math.nan
+    ringing_damping_ratio: float = math.nan
 
     @property
     def success(self) -> bool:

@@ -268,6 +268,9 @@ class Sequencer:
         self, trial_id: int, report: Optional[SettledReport], wait_s: float, out: RunTrialAnswer
     ):
         cfg = self._config
+        if report is not None:
+            out.ringing_frequency_hz = float(report.ringing_frequency_hz)
+            out.ringing_damping_ratio = float(report.ringing_damping_ratio)
         if report is None:
             reason = (
                 f'no Settled for trial {trial_id} within settle_wait_timeout_s='

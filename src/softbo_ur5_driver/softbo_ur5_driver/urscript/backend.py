@@ -225,7 +225,13 @@ class URScriptBackend(Backend, ControllerLink):
         nonce = secrets.token_hex(16)
         if hasattr(trajectory, 'shaper'):  # a motion.ShapedTrajectory: the servoj program
             text = shaped_program(
-                trial_id, trajectory, self._rotvec, self._callback, self._start_tol_mm, nonce=nonce
+                trial_id,
+                trajectory,
+                self._rotvec,
+                self._callback,
+                self._start_tol_mm,
+                nonce=nonce,
+                payload=self._payload,
             )
         else:
             text = urscript.program(

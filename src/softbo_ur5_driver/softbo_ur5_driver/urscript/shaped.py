@@ -32,9 +32,11 @@ def shaped_program(
     callback: Callback,
     start_tolerance_mm: float,
     nonce=None,
+    payload=None,
 ) -> str:
     """The trial program that runs the ShapedTrajectory `trajectory` by servoj, one setpoint per
-    controller step (get_steptime(): 0.002 s on an e-Series, 0.008 s on a CB3)."""
+    controller step (get_steptime(): 0.002 s on an e-Series, 0.008 s on a CB3). payload: a
+    program.Payload, set first as every program of the urscript backend does (None: not set)."""
     if nonce is not None and not (isinstance(nonce, str) and NONCE_RE.fullmatch(nonce)):
         raise ValueError('nonce must be 16 to 64 lowercase hex digits')
     if isinstance(trial_id, bool) or int(trial_id) != trial_id or trial_id <= 0:
@@ -50,6 +52,7 @@ def shaped_program(
     rx, ry, rz = (float(r) for r in rotvec_rad)
     lines = [
         f'def {name}():',
+        *([payload.line()] if payload is not None else []),
         '  def softbo_dist(tau, t1, t2, tt, vp, acc, dec, length):',
         '    if tau <= 0.0:',
         '      return 0.0',
