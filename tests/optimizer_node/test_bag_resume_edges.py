@@ -61,11 +61,19 @@ def _opens_in_strict_readers(bag):
 def test_a_bag_an_earlier_commit_wrote_still_replays_and_resumes(
     tmp_path, spawn, trial_server, optimize_exe, replay_exe
 ):
+    """Its TrialRecords have no motion or ringing fields and its description is format 1:
+    they read as the plain trapezoid and no estimate, and the resumed trial records both."""
+    import math
+
+    from softbo_optimizer.campaign.bag_contents import read_campaign_bag
+    from softbo_optimizer.tools import report
+
     bag = str(tmp_path / 'campaign')
     shutil.copytree(FIXTURE, bag)
     replay = spawn([replay_exe, bag, '--offline'], name='replay')
     assert replay.wait(60) == 0, replay.output()
-    trial_server('--delay-s', '0.05')
+    assert 'trial 6: v=' in replay.output() and 'trapezoid' in replay.output()
+    trial_server('--delay-s', '0.05', '--ringing', '2.875,0.0125')
     resumed = spawn(
         [optimize_exe, '--ros-args', '-p', f'resume_bag:={bag}', '-p', 'max_trials:=7', *COMMON],
         name='resumed',
@@ -74,6 +82,25 @@ def test_a_bag_an_earlier_commit_wrote_still_replays_and_resumes(
     assert 'resuming after trial 6' in resumed.output()
     assert _trial_ns(bag) == list(range(1, 8))
     assert _opens_in_strict_readers(bag) == (7, 7)
+    campaign = read_campaign_bag(bag)
+    assert campaign.space == 'grid' and campaign.description['format'] == 1
+    old, new = campaign.trials[:6], campaign.trials[6]
+    assert all(t['motion'] == '' and math.isnan(t['ringing_frequency_hz']) for t in old)
+    assert math.isnan(old[0]['ringing_damping_ratio'])
+    assert (new['motion'], new['ringing_frequency_hz'], new['ringing_damping_ratio']) == (
+        '',
+        2.875,
+        0.0125,
+    )
+    replay = spawn([replay_exe, bag, '--offline'], name='replay_resumed')
+    assert replay.wait(60) == 0, replay.output()
+    assert 'trial 7: v=' in replay.output() and 'ringing 2.875 Hz, zeta 0.0125' in replay.output()
+    assert report.main([bag, '--out', str(tmp_path / 'report')]) == 0
+    rows = [
+        r for r in (tmp_path / 'report' / 'report.md').read_text().splitlines() if r[:2] == '| '
+    ]
+    assert rows[-1].endswith('| trapezoid | 2.875 Hz, zeta 0.0125 |')
+    assert rows[-2].endswith('| trapezoid | - |')
 
 
 def test_a_cut_closing_magic_is_repaired_and_the_bag_opens_in_strict_readers(

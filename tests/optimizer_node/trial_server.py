@@ -81,7 +81,14 @@ def main(argv=None) -> int:
         default=0.0,
         help='create the energy and Settled publishers only this long after the service',
     )
+    p.add_argument(
+        '--ringing',
+        default='',
+        metavar='F,ZETA',
+        help="the camera's ringing estimate every OK trial answers (default: none, NaN)",
+    )
     args = p.parse_args(argv)
+    ringing = [float(x) for x in args.ringing.split(',')] if args.ringing else [math.nan] * 2
     fail_ids = {int(x) for x in args.fail_requests.split(',') if x}
     invalid_ids = {int(x) for x in args.invalid_requests.split(',') if x}
 
@@ -133,6 +140,7 @@ def main(argv=None) -> int:
         req_id[0] = req.trial_id
         answered[0] += 1
         resp.t_op_s = resp.t_op_measured_s = resp.t_vib_s = resp.t_cy_s = math.nan
+        resp.ringing_frequency_hz = resp.ringing_damping_ratio = math.nan
         if v > args.reject_v_above:
             return refuse(
                 resp,
@@ -233,6 +241,8 @@ def main(argv=None) -> int:
                 stamp=stamp_of(t0 + t_cy),
                 frames_used=3,
                 max_frame_gap_s=1 / 30.0,
+                ringing_frequency_hz=ringing[0],
+                ringing_damping_ratio=ringing[1],
             )
         )
         if args.delay_s:
@@ -244,6 +254,7 @@ def main(argv=None) -> int:
         )
         resp.status, resp.success, resp.moved, resp.message = Response.STATUS_OK, True, True, ''
         resp.t_op_s, resp.t_op_measured_s, resp.t_vib_s, resp.t_cy_s = t_op, t_op, t_vib, t_cy
+        resp.ringing_frequency_hz, resp.ringing_damping_ratio = ringing
         print(json.dumps({'trial_id': req.trial_id, 'v': v, 'a': a, 't_cy_s': t_cy}), flush=True)
         return resp
 
