@@ -56,3 +56,25 @@ def test_short_uneven_or_aperiodic_series_give_no_estimate_and_say_why():
     assert not est.ok and 'peaks of E_t' in est.reason
     flat = estimate_ringing([i / 30 for i in range(60)], [None] + [50.0] * 59)
     assert not flat.ok
+
+
+def test_each_trial_gets_the_estimate_of_its_own_samples_and_only_when_settled():
+    """What the camera node publishes in Settled (trial_ringing.py): samples are kept per trial
+    until its result; a settled trial gets its estimate, any other result NaN."""
+    from softbo_camera.settle import SETTLED, TIMED_OUT, EnergySample, SettleResult
+    from softbo_camera.trial_ringing import TrialRinging
+
+    book = TrialRinging()
+    for trial, f_hz in ((7, 2.85), (8, 4.2)):  # interleaved, as an overtaking trial would be
+        t, e = series(f_hz, 0.011)
+        for s, x in zip(t[1:], e[1:], strict=True):
+            book.add(EnergySample(trial, s, x, s - 10.0))
+
+    def result(trial, outcome):
+        return SettleResult(trial, 4.0, 1.0, 5.0, False, 119, '', 14.0, 10.0, outcome=outcome)
+
+    f, z = book.estimate(result(7, SETTLED))
+    assert f == pytest.approx(2.85, rel=0.01) and z == pytest.approx(0.011, rel=0.15, abs=0.002)
+    assert all(math.isnan(x) for x in book.estimate(result(7, SETTLED)))  # forgotten once used
+    assert all(math.isnan(x) for x in book.estimate(result(8, TIMED_OUT)))
+    assert all(math.isnan(x) for x in book.estimate(result(9, SETTLED)))  # no samples

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 from driver_helpers import P_S_MM
-from fake_ur_helpers import PATH, make_backend, wait_until
+from fake_ur_helpers import PATH, free_port, make_backend, wait_until
 
 from softbo_ur5_driver.backend import MotionAborted, NotReady
 from softbo_ur5_driver.validation import Limits, home_trajectory, validate_request
@@ -104,18 +104,26 @@ def test_late_answer_times_out_and_not_at_start_is_refused(fake, backend):
     )
 
 
-def test_a_shaped_motion_runs_on_the_fake_controller_as_a_servoj_loop(fake, backend):
+def test_a_shaped_motion_runs_on_the_fake_controller_as_a_servoj_loop(fake, tmp_path, capsys):
     """The shaped program (urscript/shaped.py), interpreted by the fake controller on its own
-    (fake_ur/script_ext.py, servo_runner.py): P_S -> P_E in the shaped t_op, reports and all."""
-    from softbo_ur5_driver.motion import MotionSpec, validate_motion
+    (fake_ur/script_ext.py, servo_runner.py): P_S -> P_E in the shaped t_op, reports and all.
+    It sets the payload first, like every program, and `plan --script` prints it exactly as
+    sent (but for the per-program nonce)."""
+    import re
 
-    traj = validate_motion(
-        11,
-        MotionSpec.with_shapers(900, 3700, ('zvd', 2.85, 0.014), ('zvd', 15.0, 0.07)),
-        PATH,
-        Limits(),
+    from softbo_ur5_driver.motion import MotionSpec, save, validate_motion
+    from softbo_ur5_driver.plan import main as plan_main
+
+    port = free_port()
+    backend = make_backend(
+        fake.primary_port, callback_port=port, payload_kg=1.25, payload_cog_mm=[0.0, 5.0, 80.0]
     )
-    stamps = backend.run_motion(traj, 11, None, None, timeout_s=10.0)
+    motion = MotionSpec.with_shapers(900, 3700, ('zvd', 2.85, 0.014), ('zvd', 15.0, 0.07))
+    traj = validate_motion(11, motion, PATH, Limits())
+    try:
+        stamps = backend.run_motion(traj, 11, None, None, timeout_s=10.0)
+    finally:
+        backend.close()
     # one setpoint per controller step (CB3: 8 ms), the last one on or after t_op
     assert stamps.arrived_s - stamps.started_s == pytest.approx(traj.t_op_s, abs=0.3)
     _wait(
@@ -128,3 +136,16 @@ def test_a_shaped_motion_runs_on_the_fake_controller_as_a_servoj_loop(fake, back
     assert 'servoj(' in entry['text'] and 'movel(' not in entry['text']
     true_t_op = entry['arrived_true_s'] - entry['started_true_s']
     assert true_t_op == pytest.approx(traj.t_op_s, abs=0.02)
+    assert fake.cmd('status')['payload'] == [1.25, [0.0, 0.005, 0.08]]  # kg, m: set_payload ran
+    save(str(tmp_path / 'm.json'), motion)
+    p_s = ','.join(str(x) for x in PATH.p_s_mm)
+    args = ['--motion', str(tmp_path / 'm.json'), '--trial-id', '11', '--p-s-mm', p_s]
+    args += ['--d1-mm', str(PATH.d1_mm), '--d2-mm', str(PATH.d2_mm), '--callback-port', str(port)]
+    args += ['--payload-kg', '1.25', '--payload-cog-mm', '0,5,80', '--script']
+    capsys.readouterr()
+    assert plan_main(args) == 0
+    (nonce,) = set(re.findall(r'softbo (?:started|arrived) 11 ([0-9a-f]+)', entry['text']))
+    assert capsys.readouterr().out == entry['text'].replace(f' {nonce}', '')
+    assert (
+        entry['text'].splitlines()[1] == '  set_payload(1.250000, [0.000000, 0.005000, 0.080000])'
+    )
