@@ -92,7 +92,11 @@ class ExtendedCampaignOptimizer:
 
     @property
     def stop_reason(self) -> str:
-        return self.search.stop_reason
+        # the loop says 'optimiser stopped (...)' itself; the search's own wording of an inner
+        # stop says it too
+        reason = self.search.stop_reason
+        wrap = 'optimiser stopped ('
+        return reason[len(wrap) : -1] if reason.startswith(wrap) else reason
 
     def ask(self) -> Optional[ExtendedSetting]:
         request = self.search.ask()
