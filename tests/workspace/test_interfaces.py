@@ -65,6 +65,16 @@ def test_units_are_in_field_names():
     )
 
 
+def test_the_ringing_estimate_and_the_motion_are_appended_at_the_end():
+    """New fields go last: a reader of the older layout still finds every field it knew in
+    its place."""
+    ringing = ('ringing_frequency_hz', 'ringing_damping_ratio')
+    assert tuple(Settled.get_fields_and_field_types())[-2:] == ringing
+    assert tuple(RunTrial.Response.get_fields_and_field_types())[-2:] == ringing
+    assert tuple(TrialRecord.get_fields_and_field_types())[-3:] == ('motion', *ringing)
+    assert tuple(RunTrial.Request.get_fields_and_field_types())[-1] == 'motion'
+
+
 def test_nan_survives_for_failed_results():
     r = RunTrial.Response(success=False, message='timed out', t_vib_s=math.nan, t_cy_s=math.nan)
     back = deserialize_message(serialize_message(r), RunTrial.Response)

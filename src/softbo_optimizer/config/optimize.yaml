@@ -7,7 +7,8 @@
 # others are read-only once the node runs.
 "/**/optimize":
   ros__parameters:
-    method: proposed            # proposed (the paper's), gs1, gs10, ba, pso, sha, ssa
+    space: grid                 # grid (the paper's (v, a)) or extended (input shapers too, docs/motion.md)
+    method: proposed            # proposed (the paper's), gs1, gs10, ba, pso, sha, ssa, nbo
     seed: 0                     # the optimiser's numpy Generator seed (>= 0)
 
     # The search grid S (paper eq. 28). Or give domain_file: a YAML with
