@@ -207,3 +207,42 @@ def test_offline_replay_verifies_decisions(tmp_path, spawn, replay_exe):
     assert 'MISMATCH at trial 5' in moved.output()
     assert result.wait(30) == 1, result.output()
     assert 'MISMATCH at trial' in result.output()
+
+
+def test_a_bag_recorded_before_a_field_existed_replays_as_the_installed_type(
+    tmp_path, spawn, replay_exe, ros_context
+):
+    """The fixture bag's Settled and TrialRecord were recorded without the ringing estimate
+    (and motion): played as recorded, no subscriber of today's types could read them."""
+    import math
+    import os
+
+    from softbo_optimizer.bag import BagReader
+
+    fixture = os.path.join(os.path.dirname(__file__), 'fixtures', 'bag_d76fe50', 'campaign')
+    reader = BagReader(fixture)
+    recorded = [reader.decode(m) for m in reader.messages(['/softbo/settled'])]
+    node = Node('old_bag_listener', context=ros_context)
+    got = []
+    latched = QoSProfile(
+        depth=10,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    node.create_subscription(Settled, '/softbo/settled', got.append, latched)
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    args = [replay_exe, fixture, '--topics', 'softbo/settled', '--rate', '50']
+    proc = spawn(args + ['--wait-for-subscribers', '20', '--delay-s', '0.3'], name='replay')
+    deadline = time.monotonic() + 40
+    while time.monotonic() < deadline and len(got) < len(recorded):
+        executor.spin_once(timeout_sec=0.05)
+    assert proc.wait(30) == 0, proc.output()
+    executor.shutdown()
+    node.destroy_node()
+    assert [(m.trial_id, m.t_vib_s, m.stamp.sec) for m in got] == [
+        (m.trial_id, m.t_vib_s, m.stamp.sec) for m in recorded
+    ]
+    assert all(
+        math.isnan(m.ringing_frequency_hz) and math.isnan(m.ringing_damping_ratio) for m in got
+    )

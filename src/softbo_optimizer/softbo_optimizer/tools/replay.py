@@ -6,7 +6,10 @@
 Online: every recorded message is published again (the CDR bytes as recorded) on its topic
 with the QoS it was recorded with (a transient-local topic stays latched), in log-time order
 and with its original spacing divided by --rate: what `ros2 bag play` does, for machines
-without rosbag2. Subscribers that measure stamps (the camera node, the driver) see the
+without rosbag2. A message recorded with an older definition of its type than the installed one
+(a bag from before a field was added: TrialRecord's motion, Settled's ringing estimate) is
+decoded with its recorded schema and published as the installed type, the fields it lacks NaN
+(numbers) or empty; its recorded bytes would be unreadable to every subscriber of the new type. Subscribers that measure stamps (the camera node, the driver) see the
 recorded stamps, so a replay measures what the live run measured.
 
 Offline (--offline): no ROS graph. The optimiser is rebuilt from the campaign's recorded
@@ -22,6 +25,7 @@ Exit codes: 0 ok, 1 mismatch (offline), 2 bad input (no bag, foreign bag, bad op
 import argparse
 import json
 import math
+import os
 import sys
 import time
 
@@ -222,6 +226,12 @@ def play(args) -> int:
             print(f'replay: message type {t.type} of {name} is not installed here', file=sys.stderr)
             return EXIT_BAD_INPUT
 
+    try:
+        payloads = _payloads(reader, messages, topics, classes)
+    except Exception as error:  # a recorded schema that cannot be decoded
+        print(f'replay: cannot convert the older messages of {args.bag}: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+
     import rclpy
     from rclpy.node import Node
 
@@ -260,12 +270,12 @@ def play(args) -> int:
         while True:
             start_wall = time.monotonic()
             first = messages[0].log_time_ns
-            for m in messages:
+            for m, data in zip(messages, payloads, strict=True):
                 due = start_wall + (m.log_time_ns - first) / 1e9 / args.rate
                 delay = due - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
-                pubs[m.topic].publish(m.data)
+                pubs[m.topic].publish(data)
             print(f'replay: played {len(messages)} messages', flush=True)
             if not args.loop:
                 break
@@ -276,6 +286,50 @@ def play(args) -> int:
     finally:
         end_process(node, code, name='replay')
     return code
+
+
+def _payloads(reader, messages, topics, classes) -> list:
+    """The bytes to publish: as recorded, or re-encoded as the installed type where the file's
+    schema of it is another definition than the installed one."""
+    from rclpy.serialization import serialize_message
+
+    from ..bag import definitions
+
+    stale = {}
+    for content in reader.files:
+        for channel in content.channels.values():
+            schema = content.schemas.get(channel.schema_id)
+            if schema is None or channel.topic not in topics:
+                continue
+            try:
+                current = definitions.full_definition(schema.name)
+            except definitions.DefinitionNotFound:
+                continue
+            if schema.data.decode('utf-8', 'replace') != current:
+                stale[(os.path.basename(content.path), channel.schema_id)] = classes[channel.topic]
+    out = []
+    for m in messages:
+        cls = stale.get(m.schema_key)
+        out.append(m.data if cls is None else serialize_message(_as(cls, reader.decode(m))))
+    return out
+
+
+def _as(cls, decoded):
+    """An instance of the installed message class from a message decoded with an older schema
+    (nested messages too); a field it lacks: NaN for a float, else the class's default."""
+    msg = cls()
+    for name, kind in cls.get_fields_and_field_types().items():
+        if not hasattr(decoded, name):
+            if kind in ('double', 'float'):
+                setattr(msg, name, math.nan)
+            continue
+        value = getattr(decoded, name)
+        if '/' in kind and '[' not in kind and '<' not in kind:
+            value = _as(type(getattr(msg, name)), value)
+        elif kind.startswith('sequence<uint8') or kind.startswith('uint8['):
+            value = bytes(value)
+        setattr(msg, name, value)
+    return msg
 
 
 def main(argv=None) -> int:
