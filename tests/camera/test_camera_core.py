@@ -10,7 +10,7 @@ from camera_synth import render_clip
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
-from softbo_camera.params import BETWEEN, BY_NAME, LIVE, READ_ONLY, SPECS, defaults, validate
+from softbo_camera.parameters import BETWEEN, LIVE, READ_ONLY, SPECS, defaults, validate
 from softbo_camera.settle import INVALID, REASON_OVERTAKEN, SETTLED, TIMED_OUT
 from softbo_camera.trials import TrialBook
 
@@ -70,9 +70,9 @@ def test_require_arm_and_memory_bound():
 
 # -- parameters --------------------------------------------------------------------------------
 def test_every_parameter_is_live_between_trials_or_read_only_and_described():
-    assert {s.when for s in SPECS} == {LIVE, BETWEEN, READ_ONLY}
-    for s in SPECS:
-        assert len(s.description) > 20, s.name
+    assert {s.when for s in SPECS.values()} == {LIVE, BETWEEN, READ_ONLY}
+    for name, s in SPECS.items():
+        assert len(s.description) > 20, name
     for name in (
         'source',
         'device',
@@ -83,7 +83,7 @@ def test_every_parameter_is_live_between_trials_or_read_only_and_described():
         'downscale',
         'calibration_file',
     ):
-        assert BY_NAME[name].when == READ_ONLY
+        assert SPECS[name].when == READ_ONLY
     values, errors = validate(defaults())
     assert errors == [] and values == defaults()
 
@@ -103,9 +103,9 @@ def test_validate_names_every_bad_value_and_accepts_integers_for_floats():
         }
     )
     assert errors == [
-        'energy_threshold must be > 0 and <= 1e+12 grey levels, got 0.0',
-        'max_frame_gap_s must be > 0 and <= 3600 s, got nan',
-        'debounce_frames must be an integer, got 2.5',
+        'energy_threshold must be a number > 0 and <= 1e+12 grey levels, got 0.0',
+        'max_frame_gap_s must be a number > 0 and <= 3600 s, got nan',
+        'debounce_frames must be an integer >= 1 and <= 1000, got 2.5',
         "repeated_frames must be one of 'auto', 'on', 'off', got 'maybe'",
         'roi must be 4 integers >= 0 [x, y, width, height] px, got [1, 2]',
         "require_arm must be true or false, got 'yes'",
@@ -247,7 +247,7 @@ def test_the_core_modules_never_import_rclpy():
     import sys
 
     code = (
-        'import sys; import softbo_camera.camera_core, softbo_camera.opencv_source, softbo_camera.params; '
+        'import sys; import softbo_camera.camera_core, softbo_camera.opencv_source, softbo_camera.parameters; '
         'print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "rcl_interfaces")))'
     )
     out = subprocess.run(

@@ -121,8 +121,8 @@ def test_bad_parameters_stop_the_node_with_what_is_allowed(spawn):
     )
     assert cam.wait(30) == 2, cam.output()
     log = cam.output()
-    assert 'expected_fps must be >= 0 and <= 10000 1/s, got -1.0' in log
-    assert 'debounce_frames must be >= 1 and <= 1000, got 0' in log
+    assert 'expected_fps must be a number >= 0 and <= 10000 1/s, got -1.0' in log
+    assert 'debounce_frames must be an integer >= 1 and <= 1000, got 0' in log
     assert "image_qos must be one of 'sensor_data', 'reliable', got 'fast'" in log
-    assert len([line for line in log.splitlines() if 'invalid camera parameters' in line]) == 1
+    assert len([line for line in log.splitlines() if line.startswith('camera: ')]) == 1
     assert 'Traceback' not in log

@@ -11,7 +11,7 @@ from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
 from softbo_camera.input_guard import InputGuard
-from softbo_camera.params import defaults, validate
+from softbo_camera.parameters import defaults, validate
 from softbo_camera.settle import INVALID, SETTLED
 from softbo_common.graph_sources import (
     UNKNOWN_NAMESPACE,

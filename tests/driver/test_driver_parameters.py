@@ -4,13 +4,8 @@ an integer for a double is accepted (`d1_mm:=200`)."""
 import pytest
 from driver_helpers import executable, free_port
 
-from softbo_ur5_driver.parameters import (
-    SPECS,
-    ParameterError,
-    backend_relations,
-    backend_spec,
-    coerce,
-)
+from softbo_common.parameters import ParameterError, coerce
+from softbo_ur5_driver.parameters import SPECS
 
 BAD = [
     ('d1_mm', 'abc', 'd1_mm must be a number > 0'),
@@ -35,7 +30,7 @@ BAD = [
         '0.1',
         'urscript.reconnect_backoff_max_s (0.1) must be >= urscript.reconnect_backoff_initial_s (0.5)',
     ),
-    ('backend', 'kuka', "backend must be one of ['urscript', 'mujoco']"),
+    ('backend', 'kuka', "backend must be one of 'urscript', 'mujoco', got 'kuka'"),
     ('image_qos', 'best', 'image_qos must be one of'),
     ('max_velocity_mm_s', 'nan', 'max_velocity_mm_s must be a number > 0'),
 ]
@@ -50,13 +45,7 @@ def test_coerce_refuses_with_one_line(name, value, fragment):
         if name.startswith('urscript.'):
             from softbo_ur5_driver.urscript.backend import URScriptBackend
 
-            short = name.split('.', 1)[1]
-            default, description = URScriptBackend.PARAMETERS[short][:2]
-            values = {
-                'reconnect_backoff_initial_s': 0.5,
-                short: coerce(name, parsed, backend_spec(short, default, description)),
-            }
-            backend_relations('urscript.', values)
+            URScriptBackend.checked_params({name.split('.', 1)[1]: parsed})
         else:
             coerce(name, parsed, SPECS[name])
     assert fragment in str(err.value) and '\n' not in str(err.value)

@@ -175,9 +175,12 @@ def test_a_late_arrival_is_reported_with_its_true_stamp(fake, backend):
     [
         (
             {'primary_port': 70000},
-            'urscript.primary_port must be an integer in [1, 65535], got 70000',
+            'urscript.primary_port must be an integer >= 1 and <= 65535, got 70000',
         ),
-        ({'callback_port': -1}, 'urscript.callback_port must be an integer in [1, 65535], got -1'),
+        (
+            {'callback_port': -1},
+            'urscript.callback_port must be an integer >= 1 and <= 65535, got -1',
+        ),
         ({'callback_port': 0}, 'urscript.callback_port must be'),
         ({'primary_port': 30001.0}, 'urscript.primary_port must be an integer'),
         ({'robot_host': ''}, 'urscript.robot_host must be a non-empty string'),
@@ -186,16 +189,13 @@ def test_a_late_arrival_is_reported_with_its_true_stamp(fake, backend):
             {'reconnect_backoff_initial_s': 2.0, 'reconnect_backoff_max_s': 1.0},
             'urscript.reconnect_backoff_max_s (1.0) must be >= urscript.reconnect_backoff_initial_s (2.0)',
         ),
-        ({'start_timeout_s': 0.0}, 'urscript.start_timeout_s must be a finite number > 0, got 0.0'),
-        ({'state_timeout_s': math.nan}, 'urscript.state_timeout_s must be a finite number > 0'),
+        ({'start_timeout_s': 0.0}, 'urscript.start_timeout_s must be a number > 0, got 0.0'),
+        ({'state_timeout_s': math.nan}, 'urscript.state_timeout_s must be a number > 0'),
         ({'stop_ack_timeout_s': -1.0}, 'urscript.stop_ack_timeout_s must be'),
     ],
 )
 def test_bad_parameters_are_refused_with_one_line_each(bad, fragment):
-    defaults = {
-        k: getattr(e, 'default', None) if hasattr(e, 'default') else e[0]
-        for k, e in URScriptBackend.PARAMETERS.items()
-    }
+    defaults = {k: spec.default for k, spec in URScriptBackend.PARAMETERS.items()}
     assert URScriptBackend.validate_params(defaults) == []
     errors = URScriptBackend.validate_params({**defaults, **bad})
     assert len(errors) == 1 and fragment in errors[0], errors

@@ -108,9 +108,9 @@ def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, nam
     [
         (
             ['-p', 'max_trials:=ten'],
-            "max_trials must be an integer (like its default 0), got 'ten'",
+            "max_trials must be an integer >= 0, got 'ten'",
         ),
-        (['-p', 'retries:=101'], 'retries must be an integer 0..100, got 101'),
+        (['-p', 'retries:=101'], 'retries must be an integer >= 0 and <= 100, got 101'),
         (['-p', 'max_time_s:=true'], 'max_time_s must be a number'),
         (['-p', 'domain.velocity_max:=3.0'], "unknown parameter(s) ['domain.velocity_max']"),
     ],

@@ -526,13 +526,13 @@ def test_no_driver_is_a_clear_error_and_creates_no_bag(tmp_path, spawn, optimize
 
 
 BAD_PARAMETERS = [
-    (['-p', 'method:=newton'], 'method must be one of proposed, gs1'),
-    (['-p', 'retries:=-1'], 'retries must be an integer 0..100'),
+    (['-p', 'method:=newton'], "method must be one of 'proposed', 'gs1'"),
+    (['-p', 'retries:=-1'], 'retries must be an integer >= 0 and <= 100'),
     (['-p', 'seed:=-3'], 'seed must be an integer >= 0'),
     (['-p', 'domain.velocity_step_mm_s:=0.0'], 'velocity_mm_s.step must be > 0'),
     (['-p', 'domain.velocity_min_mm_s:=-100.0'], 'values must be > 0'),
     (['-p', 'options.beta:=fast'], 'options.beta must be a number'),
-    (['-p', 'max_trials:=ten'], "max_trials must be an integer (like its default 0), got 'ten'"),
+    (['-p', 'max_trials:=ten'], "max_trials must be an integer >= 0, got 'ten'"),
     (['-p', 'record_images:=3'], 'record_images must be true or false'),
     (['-p', 'options.not_an_option:=1'], "unknown parameter(s) ['options.not_an_option']"),
     (['-p', 'max_time_s:=-1.0'], 'max_time_s must be a number >= 0'),

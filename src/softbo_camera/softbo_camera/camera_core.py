@@ -18,7 +18,7 @@ from .calibration import CalibrationError, load_calibration, preprocessing_misma
 from .energy import FrameError, PreprocessConfig
 from .frame_stats import FrameStats
 from .input_guard import InputGuard
-from .params import BETWEEN, BY_NAME
+from .parameters import BETWEEN, SPECS
 from .quality import QualityLimits
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
 from .source_gate import SourceGate
@@ -156,7 +156,7 @@ class CameraCore:
     # -- parameters -------------------------------------------------------------------------
     def guard(self, changes: Dict[str, Any]) -> Optional[str]:
         """Why a valid parameter change is refused now (a trial is being measured), or None."""
-        between = sorted(n for n in changes if BY_NAME[n].when == BETWEEN)
+        between = sorted(n for n in changes if SPECS[n].when == BETWEEN)
         with self.lock:
             armed = self.detector.armed_trial
         if armed is not None and between:

@@ -4,7 +4,7 @@ A thin adapter: camera_core.CameraCore does the work (frames, arming, settle, ch
 module turns messages into its calls and its outputs into messages. Frames come from a
 sensor_msgs/Image topic (`source: topic`) or straight from OpenCV (`source: opencv`, see
 opencv_source.py); softbo/arm_camera arms a trial, MotionEvent ARRIVED starts its measurement,
-ABORTED drops it. Names and QoS from softbo_common.interfaces; parameters as params.py declares.
+ABORTED drops it. Names and QoS from softbo_common.interfaces; parameters as parameters.py lists them.
 """
 
 import math
@@ -23,6 +23,7 @@ from std_msgs.msg import Header
 from softbo_common import interfaces as ifc
 from softbo_common import node_uniqueness
 from softbo_common.graph_sources import TrustedSources, endpoints_from, trusted_node_name
+from softbo_common.node_parameters import NodeParameters
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
@@ -31,8 +32,8 @@ from .camera_core import CameraCore, apply_calibration
 from .energy import FrameError
 from .image_msg import image_to_array, s_to_stamp, stamp_to_s
 from .input_guard import InputGuard
-from .node_params import NodeParameters
 from .opencv_source import OpenCVSource
+from .parameters import SPECS, relations
 from .settle import INVALID, SETTLED, TIMED_OUT, SettleResult
 
 RESULT_CODES = {
@@ -46,7 +47,9 @@ class CameraNode(Node):
     def __init__(self, **kwargs):
         super().__init__(ifc.CAMERA_NODE, **kwargs)
         node_uniqueness.watch(self, 'camera')  # a second camera: the driver arms neither
-        self.params = NodeParameters(self, guard=self._guard, apply=self._apply)
+        self.params = NodeParameters(
+            self, SPECS, relations=relations, guard=self._guard, apply=self._apply
+        )
         v = apply_calibration(self.params.values, self.get_name(), self.get_logger())
         calibrated = [
             Parameter(k, value=v[k])

@@ -25,7 +25,7 @@ from .cli_options import (
 )
 from .energy import FrameError
 from .offline import VideoError, measure_video, open_video
-from .params import defaults
+from .parameters import defaults
 from .settle import SETTLED
 
 

@@ -14,12 +14,20 @@ from __future__ import annotations
 
 import abc
 import importlib
-import math
 import threading
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Mapping, Optional, Tuple
+from typing import Callable, Dict, List, Mapping, Optional
 
 import numpy as np
+
+from softbo_common.parameters import (
+    ParameterError,
+    Spec,
+    check_values,
+    coerce,
+    defaults,
+    prefixed,
+)
 
 from .geometry import Trajectory
 
@@ -113,57 +121,6 @@ class MotionStamps:
     arrived_s: float  # the TCP reached the last point (backend clock, s)
 
 
-@dataclass(frozen=True)
-class ParamRange:
-    """The allowed values of one backend parameter, as plain data.
-
-    Numbers: low/high bounds (None: unbounded), each inclusive or not; integer=True for
-    ports and counts. Strings: nonempty=True when "" is not allowed. The node can build an
-    rclpy IntegerRange/FloatingPointRange descriptor from low/high when both are inclusive;
-    `check` is the one place the rule is applied.
-    """
-
-    low: Optional[float] = None
-    high: Optional[float] = None
-    low_inclusive: bool = True
-    high_inclusive: bool = True
-    integer: bool = False
-    nonempty: bool = False
-
-    def describe(self) -> str:
-        if self.nonempty:
-            return 'a non-empty string'
-        kind = 'an integer' if self.integer else 'a finite number'
-        if self.low is not None and self.high is not None:
-            lo, hi = ('[' if self.low_inclusive else '('), (']' if self.high_inclusive else ')')
-            return f'{kind} in {lo}{self.low:g}, {self.high:g}{hi}'
-        if self.low is not None:
-            return f'{kind} {">=" if self.low_inclusive else ">"} {self.low:g}'
-        if self.high is not None:
-            return f'{kind} {"<=" if self.high_inclusive else "<"} {self.high:g}'
-        return kind
-
-    def check(self, name: str, value) -> str:
-        """'' when `value` is allowed, else one line saying what is wrong and what is allowed."""
-        bad = f'{name} must be {self.describe()}, got {value!r}'
-        if self.nonempty:
-            return '' if isinstance(value, str) and value.strip() else bad
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return bad
-        if self.integer and not isinstance(value, int):
-            return bad
-        x = float(value)
-        if not math.isfinite(x):
-            return bad
-        if self.low is not None and (x < self.low or (x == self.low and not self.low_inclusive)):
-            return bad
-        if self.high is not None and (
-            x > self.high or (x == self.high and not self.high_inclusive)
-        ):
-            return bad
-        return ''
-
-
 class Backend(abc.ABC):
     """What the driver node needs from a robot, real or simulated.
 
@@ -172,29 +129,40 @@ class Backend(abc.ABC):
     from other threads and must be cheap and thread-safe.
     """
 
-    # Backend-specific ROS parameters: name -> (default, description). The node declares them
-    # as "<backend>.<name>" (e.g. "urscript.robot_host") and passes their values to the
-    # constructor without the prefix, in the same dict as the common parameters.
-    PARAMETERS: Dict[str, Tuple[object, str]] = {}
-    # Allowed values of some PARAMETERS (name -> ParamRange), checked by validate_params.
-    PARAMETER_RANGES: Dict[str, ParamRange] = {}
+    #: The backend's own parameters (name -> softbo_common.parameters.Spec): the node declares
+    #: them as "<NAME>.<name>" (e.g. "urscript.robot_host") and passes their values to the
+    #: constructor without the prefix, in the same dict as the common parameters.
+    NAME = ''
+    PARAMETERS: Dict[str, Spec] = {}
+
+    @classmethod
+    def relations(cls, values: Mapping[str, object]) -> List[str]:
+        """Problems with rules between the backend's parameters (names without the prefix)."""
+        return []
 
     @classmethod
     def validate_params(cls, params: Mapping[str, object]) -> List[str]:
-        """Every problem with these backend parameter values (names without the prefix), one line each.
-
-        An empty list means valid. Checks PARAMETER_RANGES for the names present; backends
-        add relations between parameters (e.g. a backoff maximum >= its initial value). The
-        node calls it before constructing the backend and on every parameter change, and the
-        constructor calls it too, so a backend never runs with values it refuses.
-        """
-        errors = []
-        for name, rule in cls.PARAMETER_RANGES.items():
-            if name in params:
-                problem = rule.check(name, params[name])
-                if problem:
-                    errors.append(problem)
+        """Every problem with these backend parameter values (names without the prefix), one
+        line each naming "<NAME>.<name>"; [] means valid. The node checks them before it builds
+        the backend and at every change; the constructor checks them too, so a backend never
+        runs with values it refuses."""
+        specs = prefixed(cls.NAME, cls.PARAMETERS)
+        values = {f'{cls.NAME}.{k}': v for k, v in params.items()}
+        _, errors = check_values(specs, values)
+        if not errors:
+            merged = {**defaults(cls.PARAMETERS), **params}
+            errors = cls.relations(merged)
         return errors
+
+    @classmethod
+    def checked_params(cls, params: Mapping[str, object]) -> Dict[str, object]:
+        """The backend's own values from `params` (defaults for the missing), in their types;
+        ParameterError (a ValueError) naming every problem."""
+        values = {k: params.get(k, spec.default) for k, spec in cls.PARAMETERS.items()}
+        errors = cls.validate_params(values)
+        if errors:
+            raise ParameterError('; '.join(errors))
+        return {k: coerce(k, v, cls.PARAMETERS[k]) for k, v in values.items()}
 
     #: How the node paces the frames this backend renders itself (the simulated webcam's
     #: backpressure, sim/frame_gate.py); the default, stateless, paces nothing.

@@ -25,7 +25,7 @@ from .geometry import UPath
 from .parameters import SPECS
 from .urscript import program as urscript
 from .urscript import readiness
-from .urscript.backend import URScriptBackend, _default
+from .urscript.backend import URScriptBackend
 from .urscript.link import ControllerLink
 from .urscript.robot_messages import decode_robot_message
 from .urscript.robot_state import (
@@ -86,7 +86,7 @@ class Probe(ControllerLink):
 def _load_params(path: Optional[str]) -> Dict[str, object]:
     """The driver's parameters: defaults, then a driver params file's `driver.ros__parameters`."""
     p = {k: s.default for k, s in SPECS.items()}
-    p.update({f'urscript.{k}': _default(e) for k, e in URScriptBackend.PARAMETERS.items()})
+    p.update({f'urscript.{k}': s.default for k, s in URScriptBackend.PARAMETERS.items()})
     if path:
         import yaml
 
@@ -286,12 +286,10 @@ def main(argv=None) -> int:
     for name in ('primary_port', 'dashboard_port'):
         if getattr(args, name) is not None:
             link[name] = getattr(args, name)
-    for k, v in list(link.items()):
-        if isinstance(_default(URScriptBackend.PARAMETERS[k]), float):
-            link[k] = float(v)
-    errors = URScriptBackend.validate_params(link)
-    if errors:
-        print('check_robot: ' + '; '.join(errors), file=sys.stderr)
+    try:
+        link = URScriptBackend.checked_params(link)
+    except ValueError as exc:
+        print(f'check_robot: {exc}', file=sys.stderr)
         return EXIT_USAGE
     link['reconnect_backoff_max_s'] = min(float(link['reconnect_backoff_max_s']), 1.0)
     probe = Probe(link)

@@ -1,6 +1,6 @@
 """The `driver` node: serves softbo/run_trial, one trial of the U-path per call.
 
-A thin adapter: parameters (parameters.py, node_parameters.py), the RunTrial service, the
+A thin adapter: parameters (the parameters.py table, declared by softbo_common.node_parameters), the RunTrial service, the
 MotionEvent publisher, the camera link (ArmCamera, trusted Settled, frame acknowledgements:
 camera_link.py) and the frames of the mujoco backend. What a trial is lives in
 trial/sequencer.py, the same for every backend; what moves lives in a Backend (backend.py).
@@ -31,16 +31,17 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
 
 from softbo_common import interfaces, node_uniqueness
+from softbo_common.node_parameters import NodeParameters
+from softbo_common.parameters import prefixed
 from softbo_common.status import MotionPhase, RunTrialStatus
 from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
 
-from . import node_parameters
 from .backend import FramePacing, load_backend_class
 from .camera_link import CameraLink
 from .geometry import UPath
-from .parameters import SPECS, ParameterError, Spec, backend_relations, backend_spec
+from .parameters import SPECS, ParameterError
 from .trial.sequencer import Sequencer, SequencerConfig
 from .validation import Limits
 
@@ -79,7 +80,10 @@ def limits_from(p: dict) -> Limits:
 class DriverNode(Node):
     def __init__(self, **kwargs):
         super().__init__(interfaces.DRIVER_NODE, **kwargs)
-        p = node_parameters.declare(self, SPECS)
+        self.parameters = NodeParameters(
+            self, SPECS, guard=self._validate_live, apply=self._apply_live
+        )
+        p = dict(self.parameters.values)
         try:
             self.path = UPath(
                 tuple(p['p_s_mm']), p['d1_mm'], p['d2_mm'], tuple(p['tool_rotvec_rad'])
@@ -89,21 +93,15 @@ class DriverNode(Node):
             raise ParameterError(str(exc)) from None
         self.params = p
         backend_cls = load_backend_class(p['backend'])
-        # A backend's entry is (default, description[, ...]) or a parameters.Spec of its own.
-        ranges = backend_cls.PARAMETER_RANGES
-        specs = {
-            f'{p["backend"]}.{name}': entry
-            if isinstance(entry, Spec)
-            else backend_spec(name, *entry[:2], rule=ranges.get(name))
-            for name, entry in backend_cls.PARAMETERS.items()
-        }
-        values = {k.split('.', 1)[1]: v for k, v in node_parameters.declare(self, specs).items()}
-        backend_relations(f'{p["backend"]}.', values)
-        errors = backend_cls.validate_params(values)
-        if errors:
-            raise ParameterError(
-                errors[0] + (f' (and {len(errors) - 1} more)' if len(errors) > 1 else '')
-            )
+        name = backend_cls.NAME or p['backend']
+        own = NodeParameters(
+            self,
+            prefixed(name, backend_cls.PARAMETERS),
+            relations=lambda v: backend_cls.relations(
+                {k.split('.', 1)[1]: x for k, x in v.items()}
+            ),
+        )
+        values = {k.split('.', 1)[1]: v for k, v in own.values.items()}
         backend_params = dict(p, path=self.path, **values)
 
         self._events = self.create_publisher(
@@ -131,7 +129,6 @@ class DriverNode(Node):
             self, self.sequencer, p['trusted_camera_node'], p['arm_timeout_s'], self.gate
         )
         self.sequencer.arm_camera = self.camera.arm
-        node_parameters.watch(self, SPECS, self._validate_live, self._apply_live)
         self.uniqueness = node_uniqueness.watch(self, 'driver')
         self.create_service(
             RunTrial,

@@ -28,8 +28,9 @@ from __future__ import annotations
 import json
 import math
 import time
-from typing import Callable, Iterator, List, Optional
+from typing import Callable, Dict, Iterator, List, Optional
 
+from softbo_common.parameters import LIVE, Spec, coerce
 from softbo_common.status import RecordStatus, RunTrialStatus
 
 from .outcome import NAN, RunTrialAnswer, TrialRecordData, checked, finite_or_nan
@@ -45,35 +46,56 @@ class AbortCampaign(Exception):
 
 
 # The numbers the loop runs by, and what each may be; `update()` changes them between trials
-# (the node applies `ros2 param set` through it), checked the same way as at construction.
-LIMITS = {
-    'max_trials': (
-        lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
-        'an integer >= 0 (0 = no cap)',
+# (the node declares them as its live parameters and applies `ros2 param set` through it).
+LIMITS: Dict[str, Spec] = {
+    'max_trials': Spec(
+        0,
+        'stop after this many trials, failed ones included, counted over the whole campaign '
+        '(0 = no cap); live',
+        lo=0,
+        when=LIVE,
     ),
-    'max_time_s': (lambda v: _number(v) and v >= 0, 'a number >= 0 s (0 = no cap)'),
-    'retries': (
-        lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 100,
-        'an integer 0..100',
+    'max_time_s': Spec(
+        0.0,
+        'stop starting trials after this long, s (0 = no cap); live',
+        lo=0.0,
+        when=LIVE,
+        unit='s',
     ),
-    'retry_delay_s': (lambda v: _number(v) and v >= 0, 'a number >= 0 s'),
-    'pause_poll_s': (lambda v: _number(v) and v > 0, 'a number > 0 s'),
-    'max_pause_s': (
-        lambda v: _number(v) and v >= 0,
-        'a number >= 0 s (0 = wait as long as it takes)',
+    'retries': Spec(
+        2,
+        'extra RunTrial calls for a failed trial, each with a fresh trial id, before it is told '
+        'as failed; live',
+        lo=0,
+        hi=100,
+        when=LIVE,
+    ),
+    'retry_delay_s': Spec(
+        2.0, 'wait before retrying a failed attempt, s; live', lo=0.0, when=LIVE, unit='s'
+    ),
+    'pause_poll_s': Spec(
+        2.0,
+        'while the driver is busy or the robot not ready, ask again this often, s; such refusals '
+        'use up no retry; live',
+        lo=0.0,
+        lo_open=True,
+        when=LIVE,
+        unit='s',
+    ),
+    'max_pause_s': Spec(
+        0.0,
+        'after this long paused, refusals count as failed attempts again, s (0 = wait as long as '
+        'it takes); live',
+        lo=0.0,
+        when=LIVE,
+        unit='s',
     ),
 }
 
 
-def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def check_limit(name: str, value):
-    """ValueError naming the setting and what is allowed, unless value is allowed."""
-    ok, allowed = LIMITS[name]
-    if not ok(value):
-        raise ValueError(f'{name} must be {allowed}, got {value!r}')
+    """The value in its type; ValueError naming the setting and what is allowed otherwise."""
+    return coerce(name, value, LIMITS[name])
 
 
 class Campaign:
@@ -153,12 +175,12 @@ class Campaign:
 
     def update(self, **settings):
         """Change the caps, retries and pause settings; all checked before any is applied."""
-        for name, value in settings.items():
+        for name in settings:
             if name not in LIMITS:
                 raise ValueError(f'{name} is not a campaign setting ({", ".join(LIMITS)})')
-            check_limit(name, value)
-        for name, value in settings.items():
-            setattr(self, name, float(value) if name.endswith('_s') else int(value))
+        values = {name: check_limit(name, value) for name, value in settings.items()}
+        for name, value in values.items():
+            setattr(self, name, value)
 
     # ------------------------------------------------------------------ stopping
     def _check_stop(self) -> Optional[str]:

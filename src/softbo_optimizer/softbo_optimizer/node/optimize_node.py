@@ -5,7 +5,7 @@
     ros2 run softbo_optimizer optimize --ros-args -p resume_bag:=runs/<ts>/campaign
 
 A thin adapter: the loop is campaign.Campaign, and the node only wires ROS to it:
-node_parameters (declared parameters, live changes), trial_client (RunTrial calls),
+parameters (declared parameters, live changes), trial_client (RunTrial calls),
 recorder (the bag, softbo/trials and softbo/latest_trial), console (what people read),
 campaign_session (start to end), node_runtime (signals, executor).
 

@@ -27,6 +27,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from softbo_common.parameters import Spec
+
 from ..backend import Backend, BackendStatus, MotionAborted, MotionStamps, NotReady
 from ..geometry import Trajectory, UPath
 from ..parameters import SPECS
@@ -49,38 +51,50 @@ def scaled_variations(scale: float) -> Variations:
 
 class MujocoBackend(Backend):
     RUNS_SHAPED_MOTIONS = True
+    NAME = 'mujoco'
     PARAMETERS = {
-        'camera_width_px': (640, 'width of the rendered webcam images, px'),
-        'camera_height_px': (360, 'height of the rendered webcam images, px'),
-        'camera_fps': (
+        'camera_width_px': Spec(640, 'width of the rendered webcam images, px', lo=16, hi=4096),
+        'camera_height_px': Spec(360, 'height of the rendered webcam images, px', lo=16, hi=4096),
+        'camera_fps': Spec(
             30.0,
             'frame rate of the webcam in simulated time, Hz (must divide 960 Hz into whole '
             'physics steps: 30, 60, 120, ...)',
+            lo=0.0,
+            hi=960.0,
+            lo_open=True,
         ),
-        'real_time_factor': (
+        'real_time_factor': Spec(
             1.0,
             'simulated seconds per wall-clock second to run at; 0 = as fast as possible '
             '(frames are then still limited by max_frame_rate_hz)',
+            lo=0.0,
+            hi=1000.0,
         ),
-        'max_frame_rate_hz': (
+        'max_frame_rate_hz': Spec(
             200.0,
             'at most this many frames per wall-clock second, so that the camera node '
             'keeps up with its reliable keep-last-100 queue; 0 = no limit',
+            lo=0.0,
+            hi=100000.0,
         ),
-        'seed': (
+        'seed': Spec(
             0,
             "seed of the hand's per-trial variations: the k-th trial this driver runs (k = 1, 2, ...) "
             'uses numpy Generator([seed, k]); trial ids are random and do not enter the draw',
+            lo=0,
         ),
-        'variation_scale': (
+        'variation_scale': Spec(
             1.0,
             'scale of the per-trial variations of the hand (0 = the same hand every trial)',
+            lo=0.0,
+            hi=10.0,
         ),
-        'hand': (
+        'hand': Spec(
             'soft',
             "'soft' (the calibrated silicone hand) or 'stiff' (rigid and damped, t_vib about 0)",
+            choices=('soft', 'stiff'),
         ),
-        'shadows': (False, "render the key light's shadows (more realistic, about 2x slower)"),
+        'shadows': Spec(False, "render the key light's shadows (more realistic, about 2x slower)"),
     }
 
     def __init__(self, params: dict, frame_publisher: Callable[[float, np.ndarray], None], logger):
@@ -94,7 +108,7 @@ class MujocoBackend(Backend):
         )
         self._path: UPath = params.get('path') or UPath()
         # The defaults live once, in PARAMETERS; the node passes every one of them.
-        p = {name: params.get(name, default) for name, (default, _) in self.PARAMETERS.items()}
+        p = self.checked_params(params)
         self._width = int(p['camera_width_px'])
         self._height = int(p['camera_height_px'])
         self._fps = float(p['camera_fps'])

@@ -42,8 +42,7 @@ from ..backend import (
     ProtectiveStop,
 )
 from ..geometry import Trajectory
-from ..parameters import Spec
-from . import params as urscript_params
+from . import parameters as urscript_parameters
 from . import program as urscript
 from . import readiness
 from .callback import CallbackServer
@@ -58,30 +57,20 @@ STOP_COMMAND = 'stop program\n'
 STOPPED_GRACE_S = 0.3
 
 
-def _default(entry):
-    return entry.default if isinstance(entry, Spec) else entry[0]
-
-
 class URScriptBackend(Backend, ControllerLink):
-    PARAMETERS = urscript_params.PARAMETERS
-    PARAMETER_RANGES = urscript_params.PARAMETER_RANGES
+    NAME = 'urscript'
+    PARAMETERS = urscript_parameters.PARAMETERS
 
     @classmethod
-    def validate_params(cls, params) -> List[str]:
-        return urscript_params.validate(params)
+    def relations(cls, values) -> List[str]:
+        return urscript_parameters.relations(values)
 
     def __init__(self, params: dict, frame_publisher=None, logger=None):
         self._log = logger
-        self._p = {k: params.get(k, _default(e)) for k, e in self.PARAMETERS.items()}
-        errors = self.validate_params(self._p)
-        if errors:
-            raise ValueError('; '.join(errors))
+        self._p = self.checked_params(params)
         self._rotvec = [float(x) for x in params.get('tool_rotvec_rad', (0.0, math.pi, 0.0))]
         self._start_tol_mm = float(params.get('start_tolerance_mm', 5.0))
         self._callback = urscript.Callback(str(self._p['pc_host']), int(self._p['callback_port']))
-        for key, entry in self.PARAMETERS.items():
-            if isinstance(_default(entry), float):
-                self._p[key] = float(self._p[key])
         self._tcp_offset = [float(c) / 1000.0 for c in self._p['tcp_offset_mm']] + [
             float(r) for r in self._p['tcp_rotvec_rad']
         ]
