@@ -40,10 +40,11 @@ def main(argv=None) -> int:
     os.environ.setdefault('MUJOCO_GL', 'egl')
     from softbo_ur5_driver.motion import MotionSpec
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    from softbo_ur5_driver.sim.hand import Variations
     from softbo_ur5_driver.sim.offline_lab import run_motion
     from softbo_ur5_driver.sim.repeat import repeat_motion
     from softbo_ur5_driver.sim.trial import FrameClock
-    from softbo_ur5_driver.sim.world import Variations, World
+    from softbo_ur5_driver.sim.world import World
 
     vs = [float(x) for x in args.velocities.split(',')]
     accs = [float(x) for x in args.accelerations.split(',')]

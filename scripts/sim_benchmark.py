@@ -29,8 +29,9 @@ def parse_resolution(text: str):
 
 def one_trial(width, height, velocity, acceleration, ring_s, render, repeats):
     from softbo_ur5_driver.geometry import Trajectory
+    from softbo_ur5_driver.sim.hand import Variations, trial_rng
     from softbo_ur5_driver.sim.trial import FrameClock, reset_to, start_trial
-    from softbo_ur5_driver.sim.world import Variations, World, trial_rng
+    from softbo_ur5_driver.sim.world import World
 
     world = World(width_px=width, height_px=height, render=render)
     clock = FrameClock(world)

@@ -102,8 +102,8 @@ def _init_worker(width, height):
 
 
 def _run_setting(job):
+    from softbo_ur5_driver.sim.hand import Variations
     from softbo_ur5_driver.sim.offline_lab import run_setting
-    from softbo_ur5_driver.sim.world import Variations
 
     v, a, seed, indices, threshold, options = job
     return run_setting(

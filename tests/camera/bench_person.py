@@ -72,8 +72,9 @@ def rendered_clips(n_settings, seed, width, height, indices=None):
     n_settings of 15 settings (or those at `indices`), trial i drawn as (seed, i)."""
     from softbo_ur5_driver.geometry import Trajectory
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    from softbo_ur5_driver.sim.hand import Variations, trial_rng
     from softbo_ur5_driver.sim.trial import FrameClock, reset_to, start_trial, trial_frames
-    from softbo_ur5_driver.sim.world import Variations, World, trial_rng
+    from softbo_ur5_driver.sim.world import World
 
     th = scaled_threshold(width, height)
     world = World(width_px=width, height_px=height)

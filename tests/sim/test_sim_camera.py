@@ -6,9 +6,10 @@ import pytest
 
 from softbo_ur5_driver.geometry import Trajectory
 from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+from softbo_ur5_driver.sim.hand import HandParams, Variations, trial_rng
 from softbo_ur5_driver.sim.offline_lab import run_setting
 from softbo_ur5_driver.sim.trial import FrameClock, measure_trial, reset_to
-from softbo_ur5_driver.sim.world import HandParams, Variations, World, trial_rng
+from softbo_ur5_driver.sim.world import World
 
 WIDTH, HEIGHT = 160, 90  # the CI resolution
 THRESHOLD = scaled_threshold(WIDTH, HEIGHT)

@@ -5,15 +5,9 @@ import numpy as np
 import pytest
 
 from softbo_ur5_driver.geometry import Trajectory, UPath
+from softbo_ur5_driver.sim.hand import TrialVariation, Variations, trial_rng
 from softbo_ur5_driver.sim.trial import reset_to, start_trial
-from softbo_ur5_driver.sim.world import (
-    PHYSICS_RATE_HZ,
-    TrialVariation,
-    Variations,
-    World,
-    sample_trajectory,
-    trial_rng,
-)
+from softbo_ur5_driver.sim.world import PHYSICS_RATE_HZ, World, sample_trajectory
 
 
 @pytest.fixture(scope='module')

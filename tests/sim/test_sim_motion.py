@@ -12,10 +12,11 @@ import pytest
 from softbo_ur5_driver.geometry import UPath
 from softbo_ur5_driver.motion import MotionSpec, save, validate_motion
 from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+from softbo_ur5_driver.sim.hand import Variations
 from softbo_ur5_driver.sim.offline_lab import run_motion, run_setting
 from softbo_ur5_driver.sim.repeat import motion_from_file
 from softbo_ur5_driver.sim.trial import FrameClock
-from softbo_ur5_driver.sim.world import PHYSICS_RATE_HZ, FlangePath, Variations, World
+from softbo_ur5_driver.sim.world import PHYSICS_RATE_HZ, FlangePath, World
 from softbo_ur5_driver.validation import Limits
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -33,8 +33,9 @@ from ..backend import Backend, BackendStatus, MotionAborted, MotionStamps, NotRe
 from ..geometry import Trajectory, UPath
 from ..parameters import SPECS
 from .frame_gate import FrameGate
+from .hand import HandParams, Variations, trial_rng
 from .trial import FrameClock, start_trial
-from .world import FlangePath, HandParams, Variations, World, trial_rng
+from .world import FlangePath, World
 
 HANDS = ('soft', 'stiff')
 # The flange must be this close to a trajectory's first point for the trajectory to start, mm:

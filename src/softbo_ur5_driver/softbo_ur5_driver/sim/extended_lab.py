@@ -16,10 +16,11 @@ from softbo_common.status import RunTrialStatus
 
 from ..motion.spec import MotionSpec
 from .camera_defaults import scaled_threshold
+from .hand import Variations
 from .offline_lab import offline_lab
 from .repeat import CAMPAIGN_DEBOUNCE_FRAMES, CAMPAIGN_SETTLE_TIMEOUT_S
 from .trial import FrameClock
-from .world import Variations, World
+from .world import World
 
 
 def request_motion(request: dict) -> MotionSpec:

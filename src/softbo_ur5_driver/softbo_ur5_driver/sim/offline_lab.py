@@ -24,8 +24,9 @@ from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
 from ..backend import Backend, BackendStatus, MotionStamps
 from ..trial.camera_port import ArmAnswer, SettledReport
+from .hand import Variations, trial_rng
 from .trial import FrameClock, reset_to, start_trial, trial_frames
-from .world import Variations, World, trial_rng
+from .world import World
 
 
 class OfflineCamera:

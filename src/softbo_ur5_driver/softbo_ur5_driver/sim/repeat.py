@@ -91,9 +91,10 @@ def repeat_motion(
 ) -> RepeatSummary:
     """`repeats` trials of `motion` on fresh hands of `seed`; on_trial(result) after each."""
     from .camera_defaults import scaled_threshold
+    from .hand import Variations
     from .offline_lab import run_motion
     from .trial import FrameClock
-    from .world import Variations, World
+    from .world import World
 
     if repeats < 1:
         raise ValueError(f'repeats must be >= 1, got {repeats}')

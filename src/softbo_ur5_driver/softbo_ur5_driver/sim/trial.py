@@ -17,7 +17,8 @@ from typing import Callable, Iterator, Optional, Tuple
 import numpy as np
 
 from ..geometry import Trajectory
-from .world import PHYSICS_RATE_HZ, FlangePath, TrialVariation, World
+from .hand import TrialVariation
+from .world import PHYSICS_RATE_HZ, FlangePath, World
 
 
 class FrameClock:
