@@ -47,14 +47,11 @@ from . import program as urscript
 from . import readiness
 from .callback import CallbackServer
 from .link import ControllerLink
-from .robot_messages import KEY, PROGRAM_STOPPED, TEXT
 from .shaped import shaped_program
 
 FULL_SPEED = readiness.FULL_SPEED
 # The primary interface's command that stops the running program (URCL commandStop).
 STOP_COMMAND = 'stop program\n'
-# A PROGRAM_XXX_STOPPED may be read just before the arrival line it follows: wait this long (s).
-STOPPED_GRACE_S = 0.3
 
 
 class URScriptBackend(Backend, ControllerLink):
@@ -303,17 +300,6 @@ class URScriptBackend(Backend, ControllerLink):
             on_arrived(arrived.stamp_s)
         return stamps
 
-    def _slowest_speed(self, from_mono: float, to_mono: float) -> float:
-        """The lowest speed slider / speed scaling in state packets read during the motion
-        (speed scaling only from packets that say the program runs: it is 0.0 otherwise)."""
-        with self._cond:
-            seen = [
-                min(f, f if s is None else s)
-                for t, f, s in (self._watch or [])
-                if from_mono <= t <= to_mono
-            ]
-        return min(seen, default=1.0)
-
     def _wait_program_end(self, after_mono: float):
         """Wait for a state packet newer than the arrival line saying no program runs.
 
@@ -330,36 +316,6 @@ class URScriptBackend(Backend, ControllerLink):
         with self._cond:
             if not self._wait_for(ended, self._p['state_timeout_s'] + 0.5, "the program's end"):
                 self._warn('the controller still reports a running program after the arrival')
-
-    def _controller_refusal_locked(self) -> str:
-        """The controller's own words when it refused or ended the program sent; '' otherwise."""
-        stopped_at = None
-        for mono, msg in self.messages[::-1]:
-            if mono < self._sent_mono:
-                break
-            if msg.read_only:
-                return (
-                    f'{msg.words()}: the robot is in Local control (or was when the link '
-                    f'was opened): switch it to Remote control on the teach pendant'
-                )
-            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith('softbo:')):
-                return msg.words()
-            if msg.kind == KEY and msg.title == PROGRAM_STOPPED and msg.text == self._program_name:
-                stopped_at = mono
-        if stopped_at is not None and time.monotonic() - stopped_at > STOPPED_GRACE_S:
-            return f'the controller reports {self._program_name} stopped before it reported back'
-        return ''
-
-    def _stop_reason_locked(self) -> str:
-        """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
-        mode = self._state.mode
-        if mode is None or not self._connected:
-            return ''
-        if mode.is_emergency_stopped:
-            return 'emergency stop'
-        if mode.is_protective_stopped:
-            return 'protective stop'
-        return ''
 
     def run_motion(self, trajectory, trial_id, on_started, on_arrived, timeout_s):
         self._last_trial_id = int(trial_id)

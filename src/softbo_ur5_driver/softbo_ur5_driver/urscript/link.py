@@ -9,7 +9,9 @@ reconnecting with exponential backoff when it drops, except:
 - error C210 (read-only interface): the link is reopened at once, as URCL does, because a
   connection opened in Local control stays read-only after the switch to Remote.
 On an e-Series a second thread asks the dashboard server once a second whether the robot is
-in Remote control. The mixin's fields live under the backend's condition (self._cond).
+in Remote control. What the stream says about the program sent (a stop, the controller's own
+refusal, the lowest speed scaling) is read here too. The mixin's fields live under the
+backend's condition (self._cond).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import List, Optional, Tuple
 
 from . import dashboard
 from .readiness import Snapshot
-from .robot_messages import RobotMessage, decode_robot_message
+from .robot_messages import KEY, PROGRAM_STOPPED, TEXT, RobotMessage, decode_robot_message
 from .robot_state import (
     MSG_ROBOT_MESSAGE,
     MSG_ROBOT_STATE,
@@ -37,6 +39,8 @@ from .robot_state import (
 STILL_M = 5e-5
 MAX_MESSAGES = 500
 REMOTE_POLL_S = 1.0
+# A PROGRAM_XXX_STOPPED may be read just before the arrival line it follows: wait this long (s).
+STOPPED_GRACE_S = 0.3
 
 
 class ControllerLink:
@@ -216,3 +220,44 @@ class ControllerLink:
 
     def messages_since_locked(self, mono: float) -> List[RobotMessage]:
         return [m for t, m in self.messages if t >= mono]
+
+    def _slowest_speed(self, from_mono: float, to_mono: float) -> float:
+        """The lowest speed slider / speed scaling in state packets read during the motion
+        (speed scaling only from packets that say the program runs: it is 0.0 otherwise)."""
+        with self._cond:
+            seen = [
+                min(f, f if s is None else s)
+                for t, f, s in (self._watch or [])
+                if from_mono <= t <= to_mono
+            ]
+        return min(seen, default=1.0)
+
+    def _controller_refusal_locked(self) -> str:
+        """The controller's own words when it refused or ended the program sent; '' otherwise."""
+        stopped_at = None
+        for mono, msg in self.messages[::-1]:
+            if mono < self._sent_mono:
+                break
+            if msg.read_only:
+                return (
+                    f'{msg.words()}: the robot is in Local control (or was when the link '
+                    f'was opened): switch it to Remote control on the teach pendant'
+                )
+            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith('softbo:')):
+                return msg.words()
+            if msg.kind == KEY and msg.title == PROGRAM_STOPPED and msg.text == self._program_name:
+                stopped_at = mono
+        if stopped_at is not None and time.monotonic() - stopped_at > STOPPED_GRACE_S:
+            return f'the controller reports {self._program_name} stopped before it reported back'
+        return ''
+
+    def _stop_reason_locked(self) -> str:
+        """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
+        mode = self._state.mode
+        if mode is None or not self._connected:
+            return ''
+        if mode.is_emergency_stopped:
+            return 'emergency stop'
+        if mode.is_protective_stopped:
+            return 'protective stop'
+        return ''
