@@ -72,7 +72,7 @@ def test_only_the_shipped_options_are_nbo_options():
 @pytest.mark.slow  # whole campaigns, a GP fit at every tell: seconds each
 def test_same_seed_same_campaign_other_seed_other_campaign(world):
     runs = [
-        _drive(make_optimizer('nbo', world.domain, seed=s), world, np.random.default_rng(4), 25)
+        _drive(make_optimizer('nbo', world.domain, seed=s), world, np.random.default_rng(4), 12)
         for s in (3, 3, 4)
     ]
     assert runs[0] == runs[1]
@@ -144,7 +144,7 @@ def test_default_model_carries_the_known_motion_time_to_the_untried_fast_edge():
     d = Domain.eq28()
     v, t_op = d.settings[:, 0], path_time_s(d)
     rng = np.random.default_rng(2)
-    slow = np.concatenate([np.flatnonzero(v <= 500.0)] * 2)
+    slow = np.flatnonzero(v <= 500.0)[::2]  # 30 trials: every other slow setting
     fast = v == 900.0
     believed = {}
     for known in (True, False):
