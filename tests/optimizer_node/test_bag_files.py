@@ -213,13 +213,13 @@ def test_completing_a_cut_file_keeps_every_message_and_adds_the_summary(tmp_path
     (cut / 'cut_0.mcap').write_bytes(data[: sizes[-2] + 40])  # inside trial 3's chunk
     before = read_mcap_file(str(cut / 'cut_0.mcap'))
     assert not before.complete
-    assert complete_file(str(cut / 'cut_0.mcap')) == len(before.messages)
+    assert complete_file(str(cut / 'cut_0.mcap')) == before.message_count
     after = read_mcap_file(str(cut / 'cut_0.mcap'))
     assert after.complete and after.has_summary
-    assert [(m.topic, m.data, m.log_time_ns) for m in after.messages] == [
-        (m.topic, m.data, m.log_time_ns) for m in before.messages
+    assert [(m.topic, m.data, m.log_time_ns) for m in after.messages()] == [
+        (m.topic, m.data, m.log_time_ns) for m in before.messages()
     ]
     with open(cut / 'cut_0.mcap', 'rb') as f:
         summary = make_reader(f).get_summary()
-    assert summary.statistics.message_count == len(before.messages) == 10  # trials 1 and 2
+    assert summary.statistics.message_count == before.message_count == 10  # trials 1 and 2
     assert complete_file(str(cut / 'cut_0.mcap')) == 0  # complete now: left alone

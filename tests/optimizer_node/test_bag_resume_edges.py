@@ -106,7 +106,7 @@ def test_a_cut_that_removed_recorded_trials_is_refused_naming_them(
         from softbo_optimizer.bag.reader import read_mcap_file
 
         content = read_mcap_file(os.path.join(FIXTURE, FILE))
-        third = [m for m in content.messages if m.topic == '/softbo/trials'][2]
+        third = [m for m in content.messages() if m.topic == '/softbo/trials'][2]
         data = open(os.path.join(FIXTURE, FILE), 'rb').read()
         keep_bytes = data.index(third.data) + len(third.data) + 200
         lost, held = '3 recorded trial(s), n = 4..6', 3

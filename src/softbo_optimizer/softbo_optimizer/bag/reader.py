@@ -1,18 +1,20 @@
-"""Read a rosbag2 MCAP bag directory (or one .mcap file), complete or cut short.
+"""Read a rosbag2 MCAP bag directory (or one .mcap file), complete or cut short, streaming.
 
 A campaign killed with kill -9 leaves its last MCAP file without summary or footer, maybe
-with half a record at the end. The reader walks the file record by record, stops before
-the first record that is incomplete (or whose chunk fails its CRC), and reads everything
-before it with mcap's streaming reader, so every flushed trial comes back. `truncated`
-tells which files ended early.
+with half a record at the end. mcap's own StreamReader yields a record only once it is whole
+(and a chunk only if its CRC holds), and stops with an error at the first that is not: every
+record before it is what was flushed, so every flushed trial comes back. `truncated` tells
+which files did not end with their footer and closing magic.
 
-Messages come back as raw CDR plus their topic, type and times; `decoded()` decodes them
-with mcap-ros2-support from the schema stored in the file (no rclpy, no installed types
-needed), so reports and resume work on any machine that has the bag.
+Nothing is held in memory but the file's schemas, channels and metadata records: opening a
+bag walks each file once for those (and for its message counts and times), and `messages()`
+walks the files again, yielding one message at a time (camera images included). Messages come
+back as raw CDR plus their topic, type and times; `decoded()` decodes them with
+mcap-ros2-support from the schema stored in the file (no rclpy, no installed types needed),
+so reports and resume work on any machine that has the bag.
 """
 
 import glob
-import io
 import os
 import re
 import struct
@@ -20,15 +22,17 @@ from dataclasses import dataclass, field
 from typing import Dict, Iterator, List, Optional, Sequence
 
 import yaml
-from mcap.exceptions import McapError
-from mcap.records import Channel, Footer, Message, Metadata, Schema
-from mcap.stream_reader import MAGIC_SIZE, StreamReader
+from mcap.exceptions import EndOfFile, McapError
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 from .metadata import FileStats, TopicStats
 from .qos import Qos
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+# What mcap's reader raises at the first record that is not whole or not intact.
+_CUT = (McapError, struct.error, ValueError, UnicodeDecodeError)
 
 
 class BagReadError(RuntimeError):
@@ -94,121 +98,96 @@ class BagMessage:
 
 @dataclass
 class FileContent:
+    """One MCAP file: everything but its messages, which `messages()` streams."""
+
     path: str
     profile: str = ''
     library: str = ''
-    complete: bool = False  # footer read: the file was closed properly
-    truncated_at: Optional[int] = None  # byte offset of the first unusable record
+    complete: bool = False  # footer and closing magic read: the file was closed properly
     schemas: Dict[int, Schema] = field(default_factory=dict)
     channels: Dict[int, Channel] = field(default_factory=dict)
     metadata: List[Metadata] = field(default_factory=list)
-    messages: List[BagMessage] = field(default_factory=list)
+    message_counts: Dict[int, int] = field(default_factory=dict)  # channel id -> messages
+    stats: FileStats = None
     has_summary: bool = False
     empty: bool = False  # nothing after the magic (killed while opening)
 
+    @property
+    def message_count(self) -> int:
+        return sum(self.message_counts.values())
 
-def _complete_prefix_length(f, size: int):
-    """(bytes from the start of the file that hold only whole records, magic included;
-    whether the file is closed: its footer and the whole closing magic are there)."""
-    pos = MAGIC_SIZE
-    while pos + 9 <= size:
-        f.seek(pos)
-        head = f.read(9)
-        opcode, length = struct.unpack('<BQ', head)
-        end = pos + 9 + length
-        if end > size:
-            break
-        pos = end
-        if opcode == 0x02:  # footer; the closing magic follows
-            f.seek(pos)
-            if f.read(MAGIC_SIZE) == MCAP_MAGIC:
-                return pos + MAGIC_SIZE, True
-            # A cut inside the closing magic: the records are whole, but readers that seek
-            # from the end (mcap's SeekingReader, rosbags) cannot open the file.
-            return pos, False
-    return pos, False
-
-
-class _Limited(io.RawIOBase):
-    """The first `limit` bytes of a file, for the streaming reader."""
-
-    def __init__(self, f, limit):
-        self._f, self._left = f, limit
-
-    def readable(self):
-        return True
-
-    def readinto(self, b):
-        n = min(len(b), self._left)
-        if n <= 0:
-            return 0
-        data = self._f.read(n)
-        b[: len(data)] = data
-        self._left -= len(data)
-        return len(data)
+    def messages(self) -> Iterator[BagMessage]:
+        """The file's messages in the order they were written, as many as the scan found."""
+        left = self.message_count
+        if left == 0:
+            return
+        base = os.path.basename(self.path)
+        with open(self.path, 'rb') as f:
+            try:
+                for record in StreamReader(f, validate_crcs=True).records:
+                    if not isinstance(record, Message) or record.channel_id not in self.channels:
+                        continue
+                    channel = self.channels[record.channel_id]
+                    schema = self.schemas.get(channel.schema_id)
+                    yield BagMessage(
+                        topic=channel.topic,
+                        type_name=schema.name if schema else '',
+                        data=record.data,
+                        log_time_ns=record.log_time,
+                        publish_time_ns=record.publish_time,
+                        sequence=record.sequence,
+                        file=base,
+                        schema_key=(base, channel.schema_id),
+                        channel_id=record.channel_id,
+                    )
+                    left -= 1
+                    if left == 0:  # a file still being written is read as it was scanned
+                        return
+            except _CUT:
+                return
 
 
 def read_mcap_file(path: str) -> FileContent:
-    content = FileContent(path=path)
+    """Scan one file: header, schemas, channels, metadata, message counts, and whether it
+    was closed; BagReadError when it is not an MCAP file at all."""
+    content = FileContent(path=path, stats=FileStats(path=os.path.basename(path)))
     try:
         f = open(path, 'rb')
     except OSError as error:
         raise BagReadError(f'cannot open {path}: {error.strerror}') from error
     with f:
-        size = os.fstat(f.fileno()).st_size
-        magic = f.read(MAGIC_SIZE)
-        if len(magic) < MAGIC_SIZE and MCAP_MAGIC.startswith(magic):
-            # Created, then killed before its first record was on disk: an empty file.
-            content.empty, content.truncated_at = True, 0
+        magic = f.read(len(MCAP_MAGIC))
+        if len(magic) < len(MCAP_MAGIC) and MCAP_MAGIC.startswith(magic):
+            content.empty = True  # created, then killed before its first record was on disk
             return content
         if magic != MCAP_MAGIC:
             raise BagReadError(f'{path} is not an MCAP file (bad magic bytes)')
-        limit, closed = _complete_prefix_length(f, size)
-        if limit < size or not closed:
-            content.truncated_at = limit
         f.seek(0)
-        reader = StreamReader(io.BufferedReader(_Limited(f, limit)), validate_crcs=True)
-        base = os.path.basename(path)
+        footer = None
         try:
-            for record in reader.records:
-                if isinstance(record, Schema):
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Message):
+                    if record.channel_id in content.channels:
+                        counts = content.message_counts
+                        counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                        content.stats.add(record.log_time)
+                elif isinstance(record, Schema):
                     content.schemas[record.id] = record
                 elif isinstance(record, Channel):
                     content.channels[record.id] = record
-                elif isinstance(record, Message):
-                    channel = content.channels.get(record.channel_id)
-                    if channel is None:
-                        continue
-                    schema = content.schemas.get(channel.schema_id)
-                    content.messages.append(
-                        BagMessage(
-                            topic=channel.topic,
-                            type_name=schema.name if schema else '',
-                            data=record.data,
-                            log_time_ns=record.log_time,
-                            publish_time_ns=record.publish_time,
-                            sequence=record.sequence,
-                            file=base,
-                            schema_key=(base, channel.schema_id),
-                            channel_id=record.channel_id,
-                        )
-                    )
                 elif isinstance(record, Metadata):
                     content.metadata.append(record)
-                elif isinstance(record, Footer):
-                    content.complete = True
-                    content.has_summary = record.summary_start != 0
-                elif type(record).__name__ == 'Header':
+                elif isinstance(record, Header):
                     content.profile, content.library = record.profile, record.library
-        except (McapError, struct.error, ValueError, UnicodeDecodeError) as error:
-            # A chunk that fails its CRC (torn write) or a record cut by the limit: keep
-            # everything before it.
-            if content.truncated_at is None:
-                content.truncated_at = -1
-            if not content.profile and limit > MAGIC_SIZE:
+                elif isinstance(record, Footer):
+                    footer = record
+            content.complete = footer is not None
+        except _CUT as error:
+            # A record cut short or a chunk that fails its CRC: keep everything before it.
+            if not content.profile and not isinstance(error, EndOfFile):
                 raise BagReadError(f'{path}: unreadable MCAP data ({error})') from error
             content.empty = not content.profile
-    content.complete = content.complete and closed
+        content.has_summary = footer is not None and footer.summary_start != 0
     return content
 
 
@@ -269,7 +248,7 @@ class BagReader:
     # ------------------------------------------------------------------ contents
     @property
     def truncated(self) -> List[str]:
-        return [c.path for c in self.files if c.truncated_at is not None or not c.complete]
+        return [c.path for c in self.files if not c.complete]
 
     def custom_data(self) -> Dict[str, str]:
         """rosbag2 custom_data: from metadata.yaml, else the last `rosbag2` record of a file."""
@@ -311,28 +290,20 @@ class BagReader:
                     type_description_hash=channel.metadata.get('topic_type_hash', ''),
                     serialization_format=channel.message_encoding,
                 )
-            for message in content.messages:
-                out[message.topic].message_count += 1
+            for channel_id, count in content.message_counts.items():
+                out[content.channels[channel_id].topic].message_count += count
         return out
 
     def file_stats(self) -> List[FileStats]:
         """Per-file statistics of the files that hold anything (empty files are skipped, as
         rosbag2 could not open them)."""
-        stats = []
-        for content in self.files:
-            if content.empty:
-                continue
-            s = FileStats(path=os.path.basename(content.path))
-            for message in content.messages:
-                s.add(message.log_time_ns)
-            stats.append(s)
-        return stats
+        return [content.stats for content in self.files if not content.empty]
 
     def messages(self, topics: Optional[Sequence[str]] = None) -> Iterator[BagMessage]:
         """Messages in file order (the order they were written)."""
         wanted = set(topics) if topics else None
         for content in self.files:
-            for message in content.messages:
+            for message in content.messages():
                 if wanted is None or message.topic in wanted:
                     yield message
 

@@ -13,6 +13,7 @@ being written when the process died are dropped; they were never readable.
 """
 
 import os
+from itertools import zip_longest
 
 from mcap.writer import CompressionType, IndexType, Writer
 
@@ -29,17 +30,31 @@ class RepairError(RuntimeError):
     """The completed copy did not read back identical; the original was kept."""
 
 
-def _signature(content: FileContent):
+def _layout(content: FileContent):
     schemas = [(s.id, s.name, s.encoding, bytes(s.data)) for s in content.schemas.values()]
     channels = [
         (c.id, c.schema_id, c.topic, c.message_encoding, dict(c.metadata))
         for c in content.channels.values()
     ]
-    messages = [
-        (m.channel_id, m.log_time_ns, m.publish_time_ns, m.sequence, bytes(m.data))
-        for m in content.messages
-    ]
-    return sorted(schemas), sorted(channels), messages
+    return sorted(schemas), sorted(channels), content.message_counts
+
+
+def _same(a: FileContent, b: FileContent) -> bool:
+    """Same schemas, channels and messages (compared one at a time, streaming)."""
+    if _layout(a) != _layout(b):
+        return False
+    for m, n in zip_longest(a.messages(), b.messages()):
+        if m is None or n is None:
+            return False
+        if (m.channel_id, m.log_time_ns, m.publish_time_ns, m.sequence, bytes(m.data)) != (
+            n.channel_id,
+            n.log_time_ns,
+            n.publish_time_ns,
+            n.sequence,
+            bytes(n.data),
+        ):
+            return False
+    return True
 
 
 def complete_file(path: str) -> int:
@@ -73,7 +88,7 @@ def complete_file(path: str) -> int:
             )
         for record in content.metadata:
             w.add_metadata(record.name, dict(record.metadata))
-        for m in content.messages:
+        for m in content.messages():
             w.add_message(
                 channel_id=channel_ids[m.channel_id],
                 log_time=m.log_time_ns,
@@ -90,11 +105,11 @@ def complete_file(path: str) -> int:
     ids_kept = all(schema_ids[k] == k for k in schema_ids) and all(
         channel_ids[k] == k for k in channel_ids
     )
-    if not (copy.complete and ids_kept and _signature(copy) == _signature(content)):
+    if not (copy.complete and ids_kept and _same(copy, content)):
         os.unlink(tmp)
         raise RepairError(
             f'the completed copy of {path} did not read back identical; the file was left as it was'
         )
     os.replace(tmp, path)
     fsync_dir(os.path.dirname(os.path.abspath(path)))
-    return len(content.messages)
+    return content.message_count
