@@ -11,15 +11,14 @@ from a capture thread while events come from the executor.
 import math
 import threading
 import time
-from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
-from .calibration import CalibrationError, load_calibration, preprocessing_mismatch
-from .energy import FrameError, PreprocessConfig
-from .frame_stats import FrameStats
+from .arming import ArmAnswer, arm_refusal
+from .energy import FrameError
+from .frame_stats import FrameStats, slow_frames_warning
 from .input_guard import InputGuard
 from .parameters import BETWEEN, SPECS
-from .quality import QualityLimits
+from .settings import configure_detector, preprocess_config, quality_limits
 from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
 from .source_gate import SourceGate
 from .throttle import ThrottledLog
@@ -28,67 +27,8 @@ from .trials import TrialBook
 # A frame stamped this much before the previous one means the image source's clock restarted
 # (s); smaller steps back are late or duplicate frames, skipped.
 CLOCK_RESTART_S = 1.0
-# Fast DDS's default shared-memory segment: best-effort samples larger than this lose frames.
-FASTDDS_DEFAULT_SHM_SEGMENT_BYTES = 512 * 1024
 # An ARRIVED this far from the newest frame stamp is probably on another clock, s.
 CLOCK_MISMATCH_S = 60.0
-
-
-@dataclass(frozen=True)
-class ArmAnswer:
-    accepted: bool
-    message: str
-    frame_rate_hz: float
-    last_frame_stamp_s: float  # NaN when there is no frame
-
-
-def quality_limits(v: Dict[str, Any]) -> QualityLimits:
-    return QualityLimits(
-        v['repeated_frames'],
-        v['noise_rms_min'],
-        v['max_brightness_change'],
-        v['max_changed_fraction'],
-        v['changed_level'],
-        v['max_stray_fraction'],
-    )
-
-
-def min_frame_interval_s(v: Dict[str, Any]) -> float:
-    """The shortest frame interval the camera can deliver, s (0 = no check)."""
-    fps, tol = v['expected_fps'], v['frame_interval_tolerance']
-    return (1.0 - tol) / fps if fps > 0 and tol > 0 else 0.0
-
-
-def apply_calibration(values: Dict[str, Any], node_name: str, log) -> Dict[str, Any]:
-    """values with energy_threshold (and repeated_frames, if it has one) from calibration_file.
-    Raises ValueError with the reason for a file that cannot be used."""
-    path = values['calibration_file']
-    if not path:
-        return values
-    try:
-        params = load_calibration(path, node_name)
-    except CalibrationError as exc:
-        raise ValueError(str(exc)) from exc
-    config = PreprocessConfig(
-        roi=values['roi'],
-        grayscale=values['grayscale'],
-        blur=values['blur'],
-        downscale=values['downscale'],
-    )
-    mismatch = preprocessing_mismatch(params, config)
-    if mismatch:
-        raise ValueError(
-            f'calibration file {path} was measured with other preprocessing, its E_th does '
-            f'not apply ({mismatch}); recalibrate or match the parameters'
-        )
-    out = dict(values, energy_threshold=float(params['energy_threshold']))
-    if params.get('repeated_frames') in ('on', 'off', 'auto'):
-        out['repeated_frames'] = params['repeated_frames']
-    log.info(
-        f'E_th = {out["energy_threshold"]:g} from calibration file {path} '
-        f'(parameter energy_threshold {values["energy_threshold"]:g} ignored)'
-    )
-    return out
 
 
 class CameraCore:
@@ -112,24 +52,17 @@ class CameraCore:
         self._publish_settled_cb = publish_settled
         self._publish_energy = publish_energy
         self._best_effort = best_effort_frames
-        self.config = PreprocessConfig(
-            roi=self.v['roi'],
-            grayscale=self.v['grayscale'],
-            blur=self.v['blur'],
-            downscale=self.v['downscale'],
-        )
-        timeout = self.v['settle_timeout_s'] or math.inf
+        self.config = preprocess_config(self.v)
         self.detector = SettleDetector(
             self.v['energy_threshold'],
             self.v['debounce_frames'],
             self.v['min_wait_s'],
-            timeout,
+            self.v['settle_timeout_s'] or math.inf,
             config=self.config,
-            max_frame_gap_s=self.v['max_frame_gap_s'],
             quality=quality_limits(self.v),
         )
+        configure_detector(self.detector, self.v)
         self.detector.on_sample = self._on_sample
-        self.detector.min_interval_s = min_frame_interval_s(self.v)
         self.trials = TrialBook(require_arm=self.v['require_arm'])
         self.stats = FrameStats()
         self.throttled = ThrottledLog(log)
@@ -169,16 +102,8 @@ class CameraCore:
     def apply(self, changes: Dict[str, Any]):
         with self.lock:
             self.v.update(changes)
-            det, v = self.detector, self.v
-            det.energy_threshold = v['energy_threshold']
-            det.debounce_frames = v['debounce_frames']
-            det.min_wait_s = v['min_wait_s']
-            det.timeout_s = v['settle_timeout_s'] or math.inf
-            det.max_frame_gap_s = v['max_frame_gap_s']
-            det.min_interval_s = min_frame_interval_s(v)
-            det.quality = quality_limits(v)
-            det.noise.mode, det.noise.noise_rms_min = v['repeated_frames'], v['noise_rms_min']
-            self.trials.require_arm = v['require_arm']
+            configure_detector(self.detector, self.v)
+            self.trials.require_arm = self.v['require_arm']
         self.log.info(
             'parameters changed: '
             + ', '.join(f'{k} = {val!r}' for k, val in sorted(changes.items()))
@@ -196,27 +121,17 @@ class CameraCore:
         with self.lock:
             ready = self.stats.readiness(self.v['min_frame_rate_hz'])
             timeout_s = float(settle_timeout_s)
-            why = ''
-            if trial_id == 0:
-                why = 'trial_id must be > 0'
-            elif not (math.isfinite(timeout_s) and timeout_s > self.detector.min_wait_s):
-                why = (
-                    f'settle_timeout_s must be a finite number of seconds above min_wait_s = '
-                    f'{self.detector.min_wait_s:g} s, got {timeout_s!r}'
-                )
-            elif not events_matched:
-                why = f'no publisher of {events_topic} is matched yet: an ARRIVED sent now would not reach it'
-            elif not ready.ok:
-                why = ready.message
-            elif (
-                self.v['max_frame_age_s'] > 0
-                and time.monotonic() - self._frame_wall > self.v['max_frame_age_s']
-            ):
-                why = (
-                    f'the newest frame came in {time.monotonic() - self._frame_wall:.1f} s ago (wall clock), '
-                    f'longer than max_frame_age_s = {self.v["max_frame_age_s"]:g} s: frames stopped?'
-                )
-            elif self.sources is not None:
+            why = arm_refusal(
+                trial_id,
+                timeout_s,
+                self.detector.min_wait_s,
+                events_matched,
+                events_topic,
+                ready,
+                time.monotonic() - self._frame_wall,
+                self.v['max_frame_age_s'],
+            )
+            if not why and self.sources is not None:
                 why = self.sources.refusal()
             if why:
                 message = f'camera not ready for trial {trial_id}: {why}'
@@ -438,27 +353,14 @@ class CameraCore:
                 f'never captured, {self.stats.frames_lost} since start',
             )
             return
-        typical = self.stats.typical_interval_s()
-        expected = self.v['expected_fps']
-        if (
-            typical is None
-            or not expected > 0
-            or not typical > 0
-            or 1.0 / typical >= 0.8 * expected
-        ):
-            return
-        why = (
-            f'frames arrive at about {1.0 / typical:.1f} fps by their stamps, expected '
-            f'{expected:g} (parameter expected_fps): t_vib is resolved only to {typical * 1e3:.0f} ms'
+        why = slow_frames_warning(
+            self.stats.typical_interval_s(),
+            self.v['expected_fps'],
+            self._best_effort,
+            self._frame_bytes,
         )
-        if self._best_effort and self._frame_bytes > FASTDDS_DEFAULT_SHM_SEGMENT_BYTES:
-            why += (
-                f'. Frames of {self._frame_bytes} bytes over best-effort QoS: Fast DDS drops frames '
-                f'over its {FASTDDS_DEFAULT_SHM_SEGMENT_BYTES} byte shared-memory segment unless the '
-                'camera driver runs with FASTRTPS_DEFAULT_PROFILES_FILE=<share of softbo_camera>/'
-                'config/fastdds_large_frames.xml (see docs/camera.md)'
-            )
-        self.throttled.warn('slow frames', why)
+        if why:
+            self.throttled.warn('slow frames', why)
 
     # -- outputs ----------------------------------------------------------------------------
     def _on_sample(self, s: EnergySample):

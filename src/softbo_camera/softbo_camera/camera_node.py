@@ -28,12 +28,13 @@ from softbo_common.teardown import end_process
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import ArmCamera
 
-from .camera_core import CameraCore, apply_calibration
+from .camera_core import CameraCore
 from .energy import FrameError
 from .image_msg import image_to_array, s_to_stamp, stamp_to_s
 from .input_guard import InputGuard
 from .opencv_source import OpenCVSource
 from .parameters import SPECS, relations
+from .settings import apply_calibration
 from .settle import INVALID, SETTLED, TIMED_OUT, SettleResult
 
 RESULT_CODES = {

@@ -113,3 +113,31 @@ class FrameStats:
                 last,
             )
         return Readiness(True, '', rate, last)
+
+
+# Fast DDS's default shared-memory segment: best-effort samples larger than this lose frames.
+FASTDDS_DEFAULT_SHM_SEGMENT_BYTES = 512 * 1024
+
+
+def slow_frames_warning(
+    typical_s: Optional[float], expected_fps: float, best_effort: bool, frame_bytes: int
+) -> str:
+    """'' unless frames come at under 0.8 of expected_fps by their stamps; else what that
+    costs, and the likely cause when large frames travel best-effort."""
+    if typical_s is None or not expected_fps > 0 or not typical_s > 0:
+        return ''
+    if 1.0 / typical_s >= 0.8 * expected_fps:
+        return ''
+    why = (
+        f'frames arrive at about {1.0 / typical_s:.1f} fps by their stamps, expected '
+        f'{expected_fps:g} (parameter expected_fps): t_vib is resolved only to '
+        f'{typical_s * 1e3:.0f} ms'
+    )
+    if best_effort and frame_bytes > FASTDDS_DEFAULT_SHM_SEGMENT_BYTES:
+        why += (
+            f'. Frames of {frame_bytes} bytes over best-effort QoS: Fast DDS drops frames '
+            f'over its {FASTDDS_DEFAULT_SHM_SEGMENT_BYTES} byte shared-memory segment unless the '
+            'camera driver runs with FASTRTPS_DEFAULT_PROFILES_FILE=<share of softbo_camera>/'
+            'config/fastdds_large_frames.xml (see docs/camera.md)'
+        )
+    return why

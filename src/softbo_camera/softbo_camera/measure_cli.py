@@ -15,7 +15,6 @@ import math
 import os
 import sys
 
-from .camera_core import min_frame_interval_s, quality_limits
 from .cli_options import (
     add_preprocess_options,
     nonnegative,
@@ -26,6 +25,7 @@ from .cli_options import (
 from .energy import FrameError
 from .offline import VideoError, measure_video, open_video
 from .parameters import defaults
+from .settings import min_frame_interval_s, quality_limits
 from .settle import SETTLED
 
 
