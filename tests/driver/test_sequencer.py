@@ -9,7 +9,8 @@ from fake_lab import FakeBackend, FakeCamera
 from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 from softbo_ur5_driver.backend import BackendStatus, ProtectiveStop
 from softbo_ur5_driver.geometry import Trajectory, UPath
-from softbo_ur5_driver.trial.sequencer import Sequencer, SequencerConfig
+from softbo_ur5_driver.trial.config import SequencerConfig
+from softbo_ur5_driver.trial.sequencer import Sequencer
 from softbo_ur5_driver.validation import Limits
 
 P_S = (250.0, -400.0, 150.0)

@@ -5,7 +5,8 @@ from softbo_common.status import RunTrialStatus
 from softbo_ur5_driver.backend import Backend
 from softbo_ur5_driver.geometry import UPath
 from softbo_ur5_driver.motion import MotionSpec, dumps
-from softbo_ur5_driver.trial.sequencer import Sequencer, SequencerConfig
+from softbo_ur5_driver.trial.config import SequencerConfig
+from softbo_ur5_driver.trial.sequencer import Sequencer
 from softbo_ur5_driver.urscript.backend import URScriptBackend
 from softbo_ur5_driver.validation import Limits
 

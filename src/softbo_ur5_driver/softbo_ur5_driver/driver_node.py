@@ -42,7 +42,8 @@ from .backend import FramePacing, load_backend_class
 from .camera_link import CameraLink
 from .geometry import UPath
 from .parameters import SPECS, ParameterError
-from .trial.sequencer import Sequencer, SequencerConfig
+from .trial.config import SequencerConfig
+from .trial.sequencer import Sequencer
 from .validation import Limits
 
 LIMIT_KEYS = (

@@ -177,7 +177,8 @@ def offline_lab(
     **camera_options,
 ):
     """(Sequencer, OfflineCamera) of an in-thread simulated lab on `world`."""
-    from ..trial.sequencer import Sequencer, SequencerConfig
+    from ..trial.config import SequencerConfig
+    from ..trial.sequencer import Sequencer
     from ..validation import Limits
 
     camera = OfflineCamera(threshold, timeout_s, **camera_options)

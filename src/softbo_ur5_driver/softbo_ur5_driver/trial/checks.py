@@ -12,6 +12,15 @@ from softbo_common.status import SettledResult
 
 from .camera_port import ArmAnswer, SettledReport
 
+# The camera measures t_vib from the ARRIVED stamp, so an arrival report that comes late (the
+# robot's line delayed on its way, inside the t_op tolerance) would shorten t_vib by its delay.
+# A report later than this after the computed arrival (start + t_op, s) is not taken as the
+# arrival: ARRIVED carries the computed one, and its reason says how late the report was.
+# Above the report's own latency: a few controller steps (8 ms each on a CB3) and the network
+# (the fake controller's on-time line comes 12 ms after the computed arrival); the simulated
+# lab reports the computed arrival exactly, so its trials are unchanged.
+ARRIVAL_REPORT_SLACK_S = 0.025
+
 
 def t_op_tolerance_s(t_op_s: float, abs_s: float, rel: float) -> float:
     """How far the measured motion time may be from the computed one: max(abs_s, rel * t_op)."""
@@ -60,3 +69,18 @@ def check_camera_clock(answer: ArmAnswer, backend_now_s: float, max_offset_s: fl
             f'{max_offset_s:g}); both must stamp in the graph clock (docs/interfaces.md)'
         )
     return ''
+
+
+def arrival_stamp(started_s, t_op_s: float, reported_s: float):
+    """(the ARRIVED stamp, '' or why it is not the report's): never later than the computed
+    arrival by more than ARRIVAL_REPORT_SLACK_S, so a late report cannot shorten t_vib."""
+    if started_s is None:
+        return reported_s, ''
+    computed_s = started_s + t_op_s
+    late_s = reported_s - computed_s
+    if late_s <= ARRIVAL_REPORT_SLACK_S:
+        return reported_s, ''
+    return computed_s, (
+        f'arrival report {late_s:.3f} s after the computed arrival (start + t_op '
+        f'{t_op_s:.3f} s): t_vib is measured from the computed arrival'
+    )

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 from softbo_common.status import RunTrialStatus
 
+from ..backend import ProtectiveStop
+
 
 def cycle_time_s(t_op_s: float, t_vib_s: float) -> float:
     """t_cy = t_op + t_vib (paper eq. 12); the one place the project adds them."""
@@ -37,3 +39,15 @@ class RunTrialAnswer:
         self.status, self.message = status, message
         self.t_vib_s = self.t_cy_s = math.nan
         return self
+
+
+def abort_status(exc: BaseException, stopping: bool) -> RunTrialStatus:
+    """The status of a trial a backend error ended: a protective or emergency stop needs a
+    person; anything else, or any error while the driver stops, is an abort."""
+    if stopping:
+        return RunTrialStatus.ABORTED
+    return (
+        RunTrialStatus.PROTECTIVE_STOP
+        if isinstance(exc, ProtectiveStop)
+        else RunTrialStatus.ABORTED
+    )

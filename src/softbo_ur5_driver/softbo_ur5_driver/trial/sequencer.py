@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Callable, Optional
 
 import numpy as np
 
 from softbo_common.status import MotionPhase, RunTrialStatus, SettledResult
 
-from ..backend import BackendError, MeasurementInvalid, NotReady, ProtectiveStop
+from ..backend import BackendError, MeasurementInvalid, NotReady
 from ..geometry import UPath
 from ..motion.validate import parse_motion_text, validate_motion
 from ..validation import (
@@ -30,42 +30,17 @@ from ..validation import (
     validate_request,
 )
 from .camera_port import ArmCamera, CameraNotArmed, SettledReport
-from .checks import check_camera_clock, check_settled, check_t_op
-from .outcome import RunTrialAnswer, cycle_time_s
+from .checks import arrival_stamp, check_camera_clock, check_settled, check_t_op
+from .config import SequencerConfig
+from .outcome import RunTrialAnswer, abort_status, cycle_time_s
 
 # After an aborted trial the TCP is retraced to P_S when farther than this (mm): above the
 # pose noise of a UR (~0.05 mm), well below any start tolerance.
 RETRACE_ABOVE_MM = 0.5
 
-# The camera measures t_vib from the ARRIVED stamp, so an arrival report that comes late (the
-# robot's line delayed on its way, inside the t_op tolerance) would shorten t_vib by its delay.
-# A report later than this after the computed arrival (start + t_op, s) is not taken as the
-# arrival: ARRIVED carries the computed one, and its reason says how late the report was.
-# Above the report's own latency: a few controller steps (8 ms each on a CB3) and the network
-# (the fake controller's on-time line comes 12 ms after the computed arrival); the simulated
-# lab reports the computed arrival exactly, so its trials are unchanged.
-ARRIVAL_REPORT_SLACK_S = 0.025
 
 # publish_event(trial_id, phase, stamp_s, reason)
 EventPublisher = Callable[[int, MotionPhase, float, str], None]
-
-
-@dataclass(frozen=True)
-class SequencerConfig:
-    home_velocity_mm_s: float = 100.0
-    home_acceleration_mm_s2: float = 500.0
-    home_settle_s: float = 3.0
-    settle_wait_timeout_s: float = 30.0  # the camera's settle timeout for the trial (frame stamps)
-    settle_grace_s: float = 2.0  # the driver waits timeout + grace (wall clock) for Settled
-    motion_timeout_margin_s: float = 10.0
-    start_tolerance_mm: float = 5.0
-    ready_wait_s: float = 3.0
-    require_camera_arm: bool = True
-    arm_warmup_s: float = 0.2  # frame-rendering backends hold still this long before arming
-    arm_retry_s: float = 2.0  # a refused arm is asked again for this long (wall clock)
-    max_clock_offset_s: float = 1.0
-    t_op_abs_tolerance_s: float = 0.15
-    t_op_rel_tolerance: float = 0.05
 
 
 class Sequencer:
@@ -247,7 +222,7 @@ class Sequencer:
             self._needs_retrace = True
             reason = self.stop_reason if self.stopping.is_set() else exc.reason
             self._publish(trial_id, MotionPhase.ABORTED, self.backend.now_s(), reason)
-            out.fail(_abort_status(exc, self.stopping.is_set()), f'aborted: {reason}')
+            out.fail(abort_status(exc, self.stopping.is_set()), f'aborted: {reason}')
             return
         out.moved = True
         out.t_op_measured_s = got.arrived_s - got.started_s
@@ -414,28 +389,3 @@ class Sequencer:
         if self.stopping.is_set():
             status = RunTrialStatus.ABORTED
         out.fail(status, message)
-
-
-def arrival_stamp(started_s, t_op_s: float, reported_s: float):
-    """(the ARRIVED stamp, '' or why it is not the report's): never later than the computed
-    arrival by more than ARRIVAL_REPORT_SLACK_S, so a late report cannot shorten t_vib."""
-    if started_s is None:
-        return reported_s, ''
-    computed_s = started_s + t_op_s
-    late_s = reported_s - computed_s
-    if late_s <= ARRIVAL_REPORT_SLACK_S:
-        return reported_s, ''
-    return computed_s, (
-        f'arrival report {late_s:.3f} s after the computed arrival (start + t_op '
-        f'{t_op_s:.3f} s): t_vib is measured from the computed arrival'
-    )
-
-
-def _abort_status(exc: BaseException, stopping: bool) -> RunTrialStatus:
-    if stopping:
-        return RunTrialStatus.ABORTED
-    return (
-        RunTrialStatus.PROTECTIVE_STOP
-        if isinstance(exc, ProtectiveStop)
-        else RunTrialStatus.ABORTED
-    )
