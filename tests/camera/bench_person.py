@@ -24,7 +24,7 @@ from camera_synth import render_clip, with_person  # noqa: E402
 from softbo_camera import measure_frames  # noqa: E402
 from softbo_camera.calibration import noise_floor  # noqa: E402
 from softbo_camera.quality import QualityLimits  # noqa: E402
-from softbo_camera.settle import INVALID, SETTLED  # noqa: E402
+from softbo_camera.settle_result import INVALID, SETTLED
 
 CHECKS = dict(quality=QualityLimits(), max_frame_gap_s=0.1, min_frame_interval_s=0.5 / 30)
 PERSONS = [('stand', 0.1), ('stand', 0.2), ('stand', 0.4), ('cross', 0.1), ('cross', 0.2)]

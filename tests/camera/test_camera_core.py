@@ -11,7 +11,8 @@ from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
 from softbo_camera.parameters import BETWEEN, LIVE, READ_ONLY, SPECS, defaults, validate
-from softbo_camera.settle import INVALID, REASON_OVERTAKEN, SETTLED, TIMED_OUT
+from softbo_camera.settle import REASON_OVERTAKEN
+from softbo_camera.settle_result import INVALID, SETTLED, TIMED_OUT
 from softbo_camera.trials import TrialBook
 
 CLIP = render_clip(noise_sigma=1.0)

@@ -9,7 +9,7 @@ from bench_person import CHECKS, SETTINGS, rendered_clips
 from camera_synth import with_person
 
 from softbo_camera import measure_frames
-from softbo_camera.settle import INVALID, SETTLED
+from softbo_camera.settle_result import INVALID, SETTLED
 
 pytestmark = pytest.mark.slow  # seconds of rendered ringing
 

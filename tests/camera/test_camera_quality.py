@@ -13,7 +13,8 @@ from camera_synth import Clip, render_clip, with_person
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
 from softbo_camera.quality import NOISE_LEARN_FRAMES, NoiseLearner, QualityLimits
-from softbo_camera.settle import INVALID, SETTLED, SettleDetector
+from softbo_camera.settle import SettleDetector
+from softbo_camera.settle_result import INVALID, SETTLED
 
 # A slowly decaying ringing after 40 still frames (the camera's view before the trial, from
 # which it learns that its sensor has noise); at rest from frame 95 on.

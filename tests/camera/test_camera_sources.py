@@ -12,7 +12,7 @@ from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
 from softbo_camera.input_guard import InputGuard
 from softbo_camera.parameters import defaults, validate
-from softbo_camera.settle import INVALID, SETTLED
+from softbo_camera.settle_result import INVALID, SETTLED
 from softbo_common.graph_sources import (
     UNKNOWN_NAMESPACE,
     UNKNOWN_NODE,

@@ -12,7 +12,8 @@ The core (this package's plain modules, no rclpy):
 from .energy import EnergyMeter, FrameError, PreprocessConfig, frame_energy, preprocess
 from .offline import Measurement, measure_frames, measure_video
 from .quality import QualityLimits
-from .settle import SettleDetector, SettleResult
+from .settle import SettleDetector
+from .settle_result import SettleResult
 from .trials import TrialBook
 
 __all__ = [

@@ -19,7 +19,8 @@ from .frame_stats import FrameStats, slow_frames_warning
 from .input_guard import InputGuard
 from .parameters import BETWEEN, SPECS
 from .settings import configure_detector, preprocess_config, quality_limits
-from .settle import INVALID, REASON_OVERTAKEN, SETTLED, EnergySample, SettleDetector, SettleResult
+from .settle import REASON_OVERTAKEN, SettleDetector
+from .settle_result import INVALID, SETTLED, EnergySample, SettleResult
 from .source_gate import SourceGate
 from .throttle import ThrottledLog
 from .trials import TrialBook

@@ -35,7 +35,7 @@ from .input_guard import InputGuard
 from .opencv_source import OpenCVSource
 from .parameters import SPECS, relations
 from .settings import apply_calibration
-from .settle import INVALID, SETTLED, TIMED_OUT, SettleResult
+from .settle_result import INVALID, SETTLED, TIMED_OUT, SettleResult
 
 RESULT_CODES = {
     SETTLED: Settled.RESULT_SETTLED,

@@ -26,7 +26,7 @@ from .energy import FrameError
 from .offline import VideoError, measure_video, open_video
 from .parameters import defaults
 from .settings import min_frame_interval_s, quality_limits
-from .settle import SETTLED
+from .settle_result import SETTLED
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -13,7 +13,8 @@ import numpy as np
 
 from .energy import PreprocessConfig
 from .quality import QualityLimits
-from .settle import SettleDetector, SettleResult
+from .settle import SettleDetector
+from .settle_result import SettleResult
 
 
 @dataclass

@@ -10,7 +10,7 @@ from dataclasses import replace
 from typing import Callable, Dict, Optional, Tuple
 
 from .input_guard import INVALID_SOURCE, OK, InputGuard
-from .settle import INVALID, SETTLED, SettleResult
+from .settle_result import INVALID, SETTLED, SettleResult
 
 
 def invalidated(r: SettleResult, reason: str) -> SettleResult:

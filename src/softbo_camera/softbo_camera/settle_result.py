@@ -1,0 +1,60 @@
+"""What settle detection gives: the end of one armed trial (SettleResult: settled, timed out or
+invalid) and each evaluated frame of it (EnergySample).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+# Outcomes (the node maps them to Settled.RESULT_*).
+SETTLED = 'settled'
+TIMED_OUT = 'timed_out'
+INVALID = 'invalid'
+
+
+@dataclass
+class SettleResult:
+    """The end of one armed trial: settled (t_vib_s set), timed out or invalid (t_vib_s None,
+    reason). `timed_out` is outcome == TIMED_OUT (kept for older readers)."""
+
+    trial_id: int
+    t_vib_s: Optional[float]
+    energy: Optional[float]  # E_t of the settling frame (first of the K), None if timed out
+    threshold: float
+    timed_out: bool
+    frames_used: int  # frames at/after arrival with an E_t, evaluated for this trial
+    reason: str  # '' when settled
+    stamp_s: float  # stamp of the settling frame, or of the timeout
+    arrival_s: float = math.nan
+    decided_stamp_s: float = math.nan  # stamp of the frame at which the result was known (K-th)
+    settle_index: Optional[int] = None  # frame index of the settling frame, if frames are indexed
+    outcome: str = ''  # SETTLED, TIMED_OUT or INVALID ('' = from timed_out)
+    max_frame_gap_s: float = math.nan  # largest frame interval in the settle window, s
+
+    def __post_init__(self):
+        if not self.outcome:
+            self.outcome = TIMED_OUT if self.timed_out else SETTLED
+        self.timed_out = self.outcome == TIMED_OUT
+
+    @property
+    def invalid(self) -> bool:
+        return self.outcome == INVALID
+
+    def as_dict(self) -> dict:
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in self.__dict__.items()
+        }
+
+
+@dataclass
+class EnergySample:
+    """One evaluated frame of an armed trial (what the node publishes as VibrationEnergy)."""
+
+    trial_id: int
+    stamp_s: float
+    energy: float
+    time_since_arrival_s: float
+    index: Optional[int] = None
