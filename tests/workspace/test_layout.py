@@ -1,0 +1,82 @@
+"""The workspace's shape, as issue 22 asks it to stay: small modules, imports in one direction."""
+
+import ast
+import pathlib
+
+SRC = pathlib.Path(__file__).resolve().parents[2] / 'src'
+MAX_LINES = 400
+
+
+def _modules():
+    """{dotted name: path} of every Python module of every package under src/."""
+    out = {}
+    for pkg in sorted(p for p in SRC.iterdir() if (p / p.name / '__init__.py').is_file()):
+        for path in (pkg / pkg.name).rglob('*.py'):
+            parts = list(path.relative_to(pkg).with_suffix('').parts)
+            if parts[-1] == '__init__':
+                parts = parts[:-1]
+            out['.'.join(parts)] = path
+    return out
+
+
+def _imports(name, path, modules):
+    """The modules of `modules` that `name` imports (absolute or relative, at any depth)."""
+    package = name if path.name == '__init__.py' else name.rpartition('.')[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name in modules)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split('.')[: len(package.split('.')) - node.level + 1]
+                target = '.'.join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ''
+            for a in node.names:
+                candidate = f'{target}.{a.name}'
+                found.add(candidate if candidate in modules else target)
+    return found & set(modules) - {name}
+
+
+def test_no_module_is_over_400_lines():
+    long = {
+        str(p.relative_to(SRC)): n
+        for p in _modules().values()
+        if (n := len(p.read_text().splitlines())) > MAX_LINES
+    }
+    assert long == {}
+
+
+def _cycles(modules):
+    """The modules that can reach themselves through imports."""
+    graph = {m: _imports(m, p, modules) for m, p in modules.items()}
+    cycles = []
+    for start in graph:
+        seen, stack = set(), list(graph[start])
+        while stack:
+            m = stack.pop()
+            if m == start:
+                cycles.append(start)
+                break
+            if m not in seen:
+                seen.add(m)
+                stack.extend(graph[m])
+    return cycles
+
+
+def test_no_import_cycle():
+    assert _cycles(_modules()) == []
+
+
+def test_the_check_sees_a_cycle(tmp_path, monkeypatch):
+    """The cycle check on a package whose two modules import each other."""
+    pkg = tmp_path / 'demo' / 'demo'
+    pkg.mkdir(parents=True)
+    (pkg / '__init__.py').write_text('')
+    (pkg / 'a.py').write_text('from .b import x\n')
+    (pkg / 'b.py').write_text('from demo import a\nx = 1\n')
+    monkeypatch.setattr(__import__(__name__), 'SRC', tmp_path)
+    modules = _modules()
+    assert _imports('demo.a', modules['demo.a'], modules) == {'demo.b'}
+    assert _imports('demo.b', modules['demo.b'], modules) == {'demo.a'}
+    assert sorted(_cycles(modules)) == ['demo.a', 'demo.b']
