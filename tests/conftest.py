@@ -110,6 +110,16 @@ def ros_context():
 
 
 @pytest.fixture
+def lab_caller(ros_context):
+    """The optimiser's side of the simulated lab (sim_lab.Caller) in the test process."""
+    from sim_lab import Caller
+
+    caller = Caller(ros_context)
+    yield caller
+    caller.close()
+
+
+@pytest.fixture
 def discovery(ros_context):
     """A test node and a `Discovery` waiting on it: discovery.publishers('softbo/settled')."""
     from rclpy.executors import SingleThreadedExecutor

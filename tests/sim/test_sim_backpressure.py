@@ -6,79 +6,46 @@ import os
 import signal
 
 import pytest
-from test_sim_driver_node import CAMERA, DRIVER, HEIGHT, WIDTH, Caller, ros_args
-
-from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+from sim_lab import start_lab
 
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture
-def caller(ros_context):
-    c = Caller(ros_context)
-    yield c
-    c.close()
-
-
-def test_a_frozen_camera_changes_nothing_but_the_time(spawn, caller):
+def test_a_frozen_camera_changes_nothing_but_the_time(spawn, lab_caller):
     from softbo_msgs.msg import MotionEvent
 
-    camera = spawn(
-        [CAMERA]
-        + ros_args(
-            {
-                'image_qos': 'reliable',
-                'energy_threshold': repr(scaled_threshold(WIDTH, HEIGHT)),
-                'settle_timeout_s': 25.0,
-                'frame_watchdog_s': 20.0,
-            }
-        ),
-        name='camera',
+    camera, driver = start_lab(
+        spawn,
+        lab_caller,
+        camera={'frame_watchdog_s': 20.0},
+        driver={
+            'mujoco.seed': None,
+            'mujoco.variation_scale': 0.0,  # the same hand every trial
+            'mujoco.max_frame_rate_hz': 0.0,  # as fast as the CPU allows
+            'frame_ack_window': int(os.environ.get('SOFTBO_TEST_FRAME_ACK_WINDOW', '8')),
+            'require_camera_arm': 'true',
+        },
     )
-    driver = spawn(
-        [DRIVER]
-        + ros_args(
-            {
-                'backend': 'mujoco',
-                'image_qos': 'reliable',
-                'home_velocity_mm_s': 500.0,
-                'home_acceleration_mm_s2': 2000.0,
-                'home_settle_s': 0.5,
-                'settle_wait_timeout_s': 60.0,
-                'mujoco.camera_width_px': WIDTH,
-                'mujoco.camera_height_px': HEIGHT,
-                'mujoco.real_time_factor': 0.0,
-                'mujoco.variation_scale': 0.0,  # the same hand every trial
-                'mujoco.max_frame_rate_hz': 0.0,  # as fast as the CPU allows
-                'frame_ack_window': int(os.environ.get('SOFTBO_TEST_FRAME_ACK_WINDOW', '8')),
-                'require_camera_arm': 'true',
-            }
-        ),
-        name='driver',
-    )
-    assert camera.wait_for_output('camera ready', 30), camera.output()
-    assert driver.wait_for_output('driver ready', 60), driver.output()
-    assert caller.client.wait_for_service(timeout_sec=30.0)
     # No wait for discovery: the driver arms the camera (softbo/arm_camera) before it moves.
 
-    quiet = caller.call(1, 900.0, 2700.0)
+    quiet = lab_caller.call(1, 900.0, 2700.0)
     assert quiet.success, (quiet.message, driver.output()[-2000:], camera.output()[-2000:])
 
-    future = caller.client.call_async(
-        caller.RunTrial.Request(trial_id=2, velocity_mm_s=900.0, acceleration_mm_s2=2700.0)
+    future = lab_caller.client.call_async(
+        lab_caller.RunTrial.Request(trial_id=2, velocity_mm_s=900.0, acceleration_mm_s2=2700.0)
     )
-    assert caller.spin_until(
+    assert lab_caller.spin_until(
         lambda: any(
-            e.trial_id == 2 and e.phase == MotionEvent.PHASE_ARRIVED for e in caller.events
+            e.trial_id == 2 and e.phase == MotionEvent.PHASE_ARRIVED for e in lab_caller.events
         ),
         60.0,
     )
     camera.signal_group(signal.SIGSTOP)
     try:
-        caller.spin_until(lambda: False, 3.0)
+        lab_caller.spin_until(lambda: False, 3.0)
     finally:
         camera.signal_group(signal.SIGCONT)
-    assert caller.spin_until(future.done, 90.0)
+    assert lab_caller.spin_until(future.done, 90.0)
     frozen = future.result()
     assert frozen.success, (frozen.message, driver.output()[-2000:], camera.output()[-2000:])
     # the same frame settles it (a frame period is 33 ms; stamps differ only by float rounding)
