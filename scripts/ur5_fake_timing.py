@@ -18,7 +18,6 @@ the true end of a move inside a tick, as a real controller does. Writes a histog
 """
 
 import argparse
-import json
 import logging
 import math
 import socket
@@ -31,6 +30,8 @@ import time
 import numpy as np
 
 from softbo_ur5_driver.fake_controller import control
+from softbo_ur5_driver.fake_ur.cli import command as fake_command
+from softbo_ur5_driver.fake_ur.cli import read_ports
 from softbo_ur5_driver.geometry import UPath
 from softbo_ur5_driver.urscript import robot_state as ur_state
 from softbo_ur5_driver.urscript.backend import URScriptBackend
@@ -85,21 +86,7 @@ class StateWatcher:
 def start_fake(path, state_hz, tick_s):
     """The fake controller in its own process (as the robot is its own machine): (proc, ports)."""
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            '-m',
-            'softbo_ur5_driver.fake_controller',
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--tcp-mm',
-            ','.join(str(c) for c in path.p_s_mm),
-            '--state-hz',
-            str(state_hz),
-            '--tick-s',
-            str(tick_s),
-        ],
+        fake_command('--state-hz', state_hz, '--tick-s', tick_s, tcp_mm=path.p_s_mm),
         stdout=subprocess.PIPE,
         text=True,
     )
@@ -107,8 +94,8 @@ def start_fake(path, state_hz, tick_s):
         line = proc.stdout.readline()
         if not line:
             raise RuntimeError('the fake controller did not start')
-        if line.startswith('{'):
-            ports = json.loads(line)
+        ports = read_ports(line)
+        if ports is not None:
             threading.Thread(target=proc.stdout.read, daemon=True).start()  # drain its log
             return proc, ports
 

@@ -42,6 +42,16 @@ class Fake:
         return self.cmd('programs')['programs']
 
 
+def start_fake(spawn, *extra, tcp_mm=P_S_MM, program=None, name='fake'):
+    """The fake UR controller in its own process on ports the OS picks (the only stand-in
+    allowed: the robot itself); extra: more of its options (fake_ur.cli.command)."""
+    from softbo_ur5_driver.fake_ur.cli import command, read_ports
+
+    proc = spawn(command(*extra, tcp_mm=tcp_mm, program=program), name=name)
+    assert proc.wait_for_output('"control_port"', 30), proc.output()
+    return Fake(proc, read_ports(proc.output()))
+
+
 def driver_args(fake, callback_port, **overrides):
     """Command line of a driver process on the fake controller, fast settings for tests."""
     params = {

@@ -4,7 +4,8 @@ capture: the right first reason, the exit code, and nothing ever sent to the con
 import subprocess
 
 import pytest
-from ur_fakes import CB2, URSIM58, start_fake
+from driver_helpers import start_fake
+from ur_fakes import CB2, URSIM58
 
 pytestmark = pytest.mark.slow
 
@@ -63,7 +64,7 @@ STATES = [
     ids=[f'{f}-{"+".join(c) or "ready"}' for f, c, _ in STATES],
 )
 def test_each_modelled_state(spawn, python_exe, firmware, commands, reason):
-    fake = start_fake(spawn, python_exe, '--firmware', firmware)
+    fake = start_fake(spawn, '--firmware', firmware)
     for c in commands:
         fake.cmd(c)
     code, out = check(python_exe, fake)
@@ -77,7 +78,7 @@ def test_each_modelled_state(spawn, python_exe, firmware, commands, reason):
 
 
 def test_reduced_mode_with_limits_that_cover_the_trial(spawn, python_exe, tmp_path):
-    fake = start_fake(spawn, python_exe)
+    fake = start_fake(spawn)
     fake.cmd('reduced 250')
     params = tmp_path / 'lab.yaml'
     params.write_text(
@@ -92,13 +93,13 @@ def test_reduced_mode_with_limits_that_cover_the_trial(spawn, python_exe, tmp_pa
 
 
 def test_tcp_away_from_p_s(spawn, python_exe):
-    fake = start_fake(spawn, python_exe, tcp_mm=(250.0, -400.0, 250.0))
+    fake = start_fake(spawn, tcp_mm=(250.0, -400.0, 250.0))
     code, out = check(python_exe, fake)
     assert code == 1 and 'the TCP is 100.0 mm from P_S' in verdict(out), out
 
 
 def test_cb2_and_unreachable(spawn, python_exe, free_port):
-    fake = start_fake(spawn, python_exe, '--firmware', '1.8', '--replay', CB2)
+    fake = start_fake(spawn, '--firmware', '1.8', '--replay', CB2)
     code, out = check(python_exe, fake)
     assert code == 1 and 'controller firmware 1.8.0 (CB2) is not supported' in verdict(out), out
     proc = subprocess.run(
@@ -140,7 +141,7 @@ def test_the_ursim58_capture_offline_and_replayed(spawn, python_exe):
     assert verdict(offline.stdout) == (
         'verdict: NOT READY: speed slider at 97 %: set it to 100 % on the teach pendant'
     )
-    fake = start_fake(spawn, python_exe, '--firmware', '5.8', '--replay', URSIM58)
+    fake = start_fake(spawn, '--firmware', '5.8', '--replay', URSIM58)
     code, out = check(python_exe, fake)
     assert code == 1 and verdict(out) == verdict(offline.stdout), out
     assert 'remote control   : Remote  [ok]' in out

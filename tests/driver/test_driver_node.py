@@ -4,7 +4,6 @@ The test process plays the optimiser (RunTrial client, MotionEvent listener); th
 controller speaks the UR protocol on 127.0.0.1; settled_peer.py answers ARRIVED with Settled.
 """
 
-import json
 import math
 
 import numpy as np
@@ -15,10 +14,10 @@ from driver_helpers import (
     P_S_MM,
     SETTLED_PEER,
     Caller,
-    Fake,
     driver_args,
     free_port,
     stamp_s,
+    start_fake,
 )
 
 from softbo_msgs.msg import MotionEvent
@@ -222,24 +221,7 @@ def test_a_path_outside_the_workspace_never_starts(spawn, fake):
 
 
 def test_a_robot_away_from_p_s_is_refused(spawn, python_exe, caller):
-    away = spawn(
-        [
-            python_exe,
-            '-m',
-            'softbo_ur5_driver.fake_controller',
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--tcp-mm',
-            '250,-300,150',
-        ],
-        name='fake_away',
-    )
-    assert away.wait_for_output('"control_port"', 30), away.output()
-    fake = Fake(
-        away, json.loads(next(ln for ln in away.output().splitlines() if ln.startswith('{')))
-    )
+    fake = start_fake(spawn, tcp_mm=(250, -300, 150), name='fake_away')
     _start(spawn, python_exe, fake, caller, peer_args=None)
     r = caller.call(30, 900.0, 3700.0)
     assert not r.success and r.message.startswith('robot not ready: TCP is 100.0 mm from P_S'), (

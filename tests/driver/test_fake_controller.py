@@ -6,7 +6,6 @@ failed on it.
 """
 
 import ast
-import json
 import math
 import os
 import socket
@@ -14,6 +13,7 @@ import threading
 import time
 
 import pytest
+from driver_helpers import start_fake
 from fake_ur_helpers import PATH, make_backend, wait_until
 
 import softbo_ur5_driver.fake_ur as fake_ur
@@ -274,24 +274,9 @@ def test_the_executable_refuses_bad_arguments_in_one_line(spawn, python_exe, arg
     assert fragment in proc.output() and 'Traceback' not in proc.output()
 
 
-def test_the_executable_starts_with_the_slider_down(spawn, python_exe):
-    proc = spawn(
-        [
-            python_exe,
-            '-m',
-            'softbo_ur5_driver.fake_controller',
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--speed-fraction',
-            '0.3',
-        ],
-        name='fake_slow',
-    )
-    assert proc.wait_for_output('"control_port"', 30), proc.output()
-    ports = json.loads(next(ln for ln in proc.output().splitlines() if ln.startswith('{')))
-    b = make_backend(ports['primary_port'], ready=False)
+def test_the_executable_starts_with_the_slider_down(spawn):
+    fake = start_fake(spawn, '--speed-fraction', '0.3', tcp_mm=None, name='fake_slow')
+    b = make_backend(fake.primary_port, ready=False)
     try:
         wait_until(
             lambda: 'speed slider at 30 %' in b.status().reason, 10, lambda: b.status().reason

@@ -10,9 +10,9 @@ import threading
 import time
 
 import pytest
-from driver_helpers import P_S_MM
+from driver_helpers import P_S_MM, start_fake
 from fake_ur_helpers import PATH, wait_until
-from ur_fakes import CB2, URSIM58_POSE, backend_on, patched_ursim58, start_fake
+from ur_fakes import CB2, URSIM58_POSE, backend_on, patched_ursim58
 
 from softbo_ur5_driver.backend import MotionAborted, NotReady
 from softbo_ur5_driver.geometry import UPath
@@ -24,14 +24,12 @@ pytestmark = pytest.mark.slow
 
 @pytest.mark.parametrize('mode, name', [(5, 'SAFEGUARD_STOP'), (8, 'VIOLATION')])
 def test_the_ursim58_capture_in_a_safety_stop_is_refused_before_anything_is_sent(
-    spawn, python_exe, tmp_path, mode, name
+    spawn, tmp_path, mode, name
 ):
     capture = tmp_path / 'ursim58.bin'
     capture.write_bytes(patched_ursim58(safety_mode=mode, slider=1.0))
     pose_mm = [1000 * c for c in URSIM58_POSE[:3]]
-    fake = start_fake(
-        spawn, python_exe, '--firmware', '5.8', '--replay', str(capture), tcp_mm=pose_mm
-    )
+    fake = start_fake(spawn, '--firmware', '5.8', '--replay', str(capture), tcp_mm=pose_mm)
     path = UPath(tuple(pose_mm), 20.0, 50.0, tuple(URSIM58_POSE[3:]))
     b = backend_on(fake, ready=False, path=path, tool_rotvec_rad=list(URSIM58_POSE[3:]))
     try:
@@ -46,8 +44,8 @@ def test_the_ursim58_capture_in_a_safety_stop_is_refused_before_anything_is_sent
         b.close()
 
 
-def test_cb2_firmware_is_named_once_and_not_retried_in_a_loop(spawn, python_exe):
-    fake = start_fake(spawn, python_exe, '--firmware', '1.8', '--replay', CB2)
+def test_cb2_firmware_is_named_once_and_not_retried_in_a_loop(spawn):
+    fake = start_fake(spawn, '--firmware', '1.8', '--replay', CB2)
     b = backend_on(fake, ready=False)
     try:
         time.sleep(3.0)  # backoff 0.1-0.4 s: the old backend reconnected ~8 times
@@ -61,8 +59,8 @@ def test_cb2_firmware_is_named_once_and_not_retried_in_a_loop(spawn, python_exe)
         b.close()
 
 
-def test_local_control_is_refused_and_the_switch_to_remote_reopens_the_link(spawn, python_exe):
-    fake = start_fake(spawn, python_exe, '--firmware', '5.11')
+def test_local_control_is_refused_and_the_switch_to_remote_reopens_the_link(spawn):
+    fake = start_fake(spawn, '--firmware', '5.11')
     fake.cmd('local')
     b = backend_on(fake, ready=False)
     try:
@@ -82,8 +80,8 @@ def test_local_control_is_refused_and_the_switch_to_remote_reopens_the_link(spaw
         b.close()
 
 
-def test_order_of_the_reasons(spawn, python_exe):
-    fake = start_fake(spawn, python_exe, '--firmware', '5.11')
+def test_order_of_the_reasons(spawn):
+    fake = start_fake(spawn, '--firmware', '5.11')
     for c in (
         'local',
         'robot_mode IDLE',
@@ -115,8 +113,8 @@ def test_order_of_the_reasons(spawn, python_exe):
         b.close()
 
 
-def test_installation_tcp_and_payload_follow_the_parameters(spawn, python_exe):
-    fake = start_fake(spawn, python_exe)
+def test_installation_tcp_and_payload_follow_the_parameters(spawn):
+    fake = start_fake(spawn)
     fake.cmd('tcp_offset 0 0 120 0 0 0')
     b = backend_on(
         fake, tcp_offset_mm=[0.0, 0.0, 120.0], payload_kg=1.2, payload_cog_mm=[0.0, 0.0, 50.0]
@@ -131,8 +129,8 @@ def test_installation_tcp_and_payload_follow_the_parameters(spawn, python_exe):
         b.close()
 
 
-def test_reduced_mode_runs_only_what_its_limits_cover(spawn, python_exe):
-    fake = start_fake(spawn, python_exe)
+def test_reduced_mode_runs_only_what_its_limits_cover(spawn):
+    fake = start_fake(spawn)
     fake.cmd('reduced 150')
     plain = backend_on(fake, ready=False)
     try:
@@ -154,8 +152,8 @@ def test_reduced_mode_runs_only_what_its_limits_cover(spawn, python_exe):
         b.close()
 
 
-def test_a_runtime_exception_ends_the_trial_at_once_with_the_controllers_words(spawn, python_exe):
-    fake = start_fake(spawn, python_exe)
+def test_a_runtime_exception_ends_the_trial_at_once_with_the_controllers_words(spawn):
+    fake = start_fake(spawn)
     b = backend_on(fake)
     try:
         slow = validate_request(6, 20.0, 1500.0, PATH, Limits())  # ~4.6 s
@@ -182,8 +180,8 @@ def test_the_fake_reports_speed_scaling_zero_with_no_program_running(fake):
     assert state.mode.speed_scaling == 0.0  # as URSim 5.8 reports it
 
 
-def test_stop_is_stop_program_and_the_arm_brakes_at_the_moves_acceleration(spawn, python_exe):
-    fake = start_fake(spawn, python_exe)
+def test_stop_is_stop_program_and_the_arm_brakes_at_the_moves_acceleration(spawn):
+    fake = start_fake(spawn)
     long_path = UPath(P_S_MM, 20.0, 400.0)
     b = backend_on(fake, path=long_path)
     v_mm_s, a_mm_s2 = 300.0, 500.0

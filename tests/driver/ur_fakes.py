@@ -1,11 +1,9 @@
 """Fake controllers in a given state (firmware, replayed capture), and backends on them."""
 
-import json
 import logging
 import os
 import struct
 
-from driver_helpers import P_S_MM, Fake
 from fake_ur_helpers import backend_params, wait_until
 
 from softbo_ur5_driver.urscript.backend import URScriptBackend
@@ -35,26 +33,6 @@ def patched_ursim58(safety_mode=None, slider=None):
             struct.pack_into('>d', raw, offset + 5 + 17, slider)
         offset += length
     return bytes(raw)
-
-
-def start_fake(spawn, python_exe, *extra, tcp_mm=P_S_MM):
-    proc = spawn(
-        [
-            python_exe,
-            '-m',
-            'softbo_ur5_driver.fake_controller',
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--tcp-mm=' + ','.join(str(x) for x in tcp_mm),
-            *extra,
-        ],
-        name='fake',
-    )
-    assert proc.wait_for_output('"control_port"', 30), proc.output()
-    line = next(ln for ln in proc.output().splitlines() if ln.startswith('{'))
-    return Fake(proc, json.loads(line))
 
 
 class Log(logging.Handler):

@@ -17,6 +17,24 @@ from .commands import COMMANDS
 from .server import FakeController
 
 
+def command(*extra, tcp_mm=None, program=None) -> list[str]:
+    """The command line of a fake controller on ports the OS picks (it prints them: read_ports).
+
+    tcp_mm: the TCP it starts at, (x, y, z) mm; program: how to start the executable (default:
+    this Python, `-m softbo_ur5_driver.fake_controller`); extra: more of its options."""
+    program = list(program or [sys.executable, '-m', 'softbo_ur5_driver.fake_controller'])
+    args = program + ['--secondary-port', '0', '--control-port', '0']
+    if tcp_mm is not None:
+        args.append('--tcp-mm=' + ','.join(str(x) for x in tcp_mm))
+    return args + [str(x) for x in extra]
+
+
+def read_ports(output: str) -> dict | None:
+    """The ports a fake controller printed (its first JSON line), None before it has."""
+    line = next((ln for ln in output.splitlines() if ln.startswith('{')), None)
+    return None if line is None else json.loads(line)
+
+
 def _triple(text: str):
     vals = [float(x) for x in text.split(',')]
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
