@@ -3,12 +3,13 @@ frames through the real energy and settle code (camera_synth: numpy/OpenCV image
 noise). Each fault is first shown to give a short t_vib without the checks (what the camera did
 before), then to be an INVALID trial with the reason; a normal clip is not flagged."""
 
+import dataclasses
 import math
 
 import pytest
 from bench_person import CHECKS as CHECKS_OF_THE_NODE
 from bench_person import synth_clips
-from camera_synth import Clip, render_clip, with_person
+from camera_synth import render_clip, with_person
 
 from softbo_camera import measure_frames
 from softbo_camera.calibration import noise_floor
@@ -206,16 +207,7 @@ def test_a_person_standing_over_the_hand_is_invalid(fraction):
     frames = with_person(
         NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'stand', HAND_XY, 0.4
     )
-    clip = Clip(
-        frames,
-        NORMAL.stamps_s,
-        NORMAL.fps,
-        NORMAL.arrival_s,
-        A,
-        NORMAL.still_from,
-        NORMAL.settle_frame,
-        NORMAL.positions_px,
-    )
+    clip = dataclasses.replace(NORMAL, frames=frames)  # the same motion, another picture
     before = measure(clip, None)
     assert before.outcome == SETTLED and before.t_vib_s < normal_t_vib() - 0.3  # the short t_vib
     r = measure(clip)
@@ -232,16 +224,7 @@ def test_a_person_crossing_as_the_hand_settles_is_invalid(fraction):
     frames = with_person(
         NORMAL.frames, NORMAL.stamps_s, NORMAL.arrival_s, fraction, 'cross', HAND_XY, true
     )
-    clip = Clip(
-        frames,
-        NORMAL.stamps_s,
-        NORMAL.fps,
-        NORMAL.arrival_s,
-        A,
-        NORMAL.still_from,
-        NORMAL.settle_frame,
-        NORMAL.positions_px,
-    )
+    clip = dataclasses.replace(NORMAL, frames=frames)  # the same motion, another picture
     before = measure(clip, None)
     assert before.outcome == SETTLED and before.t_vib_s > true + 0.3  # the long t_vib
     r = measure(clip)

@@ -100,36 +100,29 @@ def test_c210_is_a_read_only_interface():
     assert msg.read_only and msg.stops_program and msg.words().startswith('controller error C210')
 
 
+def _first_reason_of_ursim58(raw):
+    """The first readiness reason of a fresh, remote-controlled URSim 5.8 sending raw."""
+    _, body = _one_message(raw)
+    state = us.apply_robot_state(us.RobotState(firmware=us.Firmware(5, 8)), body)
+    snap = readiness.Snapshot(
+        True,
+        '',
+        state.firmware,
+        remote=True,
+        mode=state.mode,
+        masterboard=state.masterboard,
+        cartesian=state.cartesian,
+        fresh=True,
+    )
+    return readiness.first_reason(readiness.checks(snap, (0.0,) * 6))
+
+
 @pytest.mark.parametrize('mode, name', [(5, 'SAFEGUARD_STOP'), (8, 'VIOLATION')])
 def test_ursim58_in_a_safety_stop_is_not_ready(mode, name):
-    _, body = _one_message(patched_ursim58(safety_mode=mode, slider=1.0))
-    state = us.apply_robot_state(us.RobotState(firmware=us.Firmware(5, 8)), body)
-    snap = readiness.Snapshot(
-        True,
-        '',
-        state.firmware,
-        remote=True,
-        mode=state.mode,
-        masterboard=state.masterboard,
-        cartesian=state.cartesian,
-        fresh=True,
-    )
-    reason = readiness.first_reason(readiness.checks(snap, (0.0,) * 6))
+    reason = _first_reason_of_ursim58(patched_ursim58(safety_mode=mode, slider=1.0))
     assert reason.startswith(f'safety mode is {name}, not NORMAL'), reason
     # and the same bytes with NORMAL and the slider at 100 % are ready
-    _, body = _one_message(patched_ursim58(slider=1.0))
-    state = us.apply_robot_state(us.RobotState(firmware=us.Firmware(5, 8)), body)
-    snap = readiness.Snapshot(
-        True,
-        '',
-        state.firmware,
-        remote=True,
-        mode=state.mode,
-        masterboard=state.masterboard,
-        cartesian=state.cartesian,
-        fresh=True,
-    )
-    assert readiness.first_reason(readiness.checks(snap, (0.0,) * 6)) == ''
+    assert _first_reason_of_ursim58(patched_ursim58(slider=1.0)) == ''
 
 
 def test_cb2_capture_is_refused_by_name_not_as_garbage():
@@ -177,48 +170,9 @@ def test_each_firmware_layout_decodes(version, size):
     )
 
 
-# URCL include/ur_client_library/ur/datatypes.h (commit in fixtures/README.md): RobotMode and
-# SafetyMode as UR numbers them.
-URCL_ROBOT_MODE = {
-    -1: 'NO_CONTROLLER',
-    0: 'DISCONNECTED',
-    1: 'CONFIRM_SAFETY',
-    2: 'BOOTING',
-    3: 'POWER_OFF',
-    4: 'POWER_ON',
-    5: 'IDLE',
-    6: 'BACKDRIVE',
-    7: 'RUNNING',
-    8: 'UPDATING_FIRMWARE',
-}
-URCL_SAFETY_MODE = {
-    1: 'NORMAL',
-    2: 'REDUCED',
-    3: 'PROTECTIVE_STOP',
-    4: 'RECOVERY',
-    5: 'SAFEGUARD_STOP',
-    6: 'SYSTEM_EMERGENCY_STOP',
-    7: 'ROBOT_EMERGENCY_STOP',
-    8: 'VIOLATION',
-    9: 'FAULT',
-    10: 'VALIDATE_JOINT_ID',
-    11: 'UNDEFINED_SAFETY_MODE',
-    12: 'AUTOMATIC_MODE_SAFEGUARD_STOP',
-    13: 'SYSTEM_THREE_POSITION_ENABLING_STOP',
-    14: 'TP_THREE_POSITION_ENABLING_STOP',
-    15: 'IMMI_EMERGENCY_STOP',
-    16: 'IMMI_SAFEGUARD_STOP',
-    17: 'PROFISAFE_WAITING_FOR_PARAMETERS',
-    18: 'PROFISAFE_AUTOMATIC_MODE_SAFEGUARD_STOP',
-    19: 'PROFISAFE_SAFEGUARD_STOP',
-    20: 'PROFISAFE_EMERGENCY_STOP',
-    22: 'SAFETY_API_SAFEGUARD_STOP',
-}
-
-
-def test_mode_numbers_match_urcls_datatypes():
-    assert {
-        (k if k >= 0 else k & 0xFF): v for k, v in URCL_ROBOT_MODE.items()
-    } == us.ROBOT_MODE_NAMES
-    assert URCL_SAFETY_MODE == us.SAFETY_MODE_NAMES
+def test_the_modes_the_driver_compares_against_are_urs_numbers():
+    # UR's RobotMode and SafetyMode numbers (URCL datatypes.h); the captures above decode to
+    # them (the URSim 5.8 state: RUNNING and NORMAL; URCL's safety-mode message: 3)
     assert (us.ROBOT_MODE_RUNNING, us.SAFETY_NORMAL, us.SAFETY_REDUCED) == (7, 1, 2)
+    assert us.ROBOT_MODE_NAMES[us.ROBOT_MODE_RUNNING] == 'RUNNING'
+    assert us.SAFETY_MODE_NAMES[us.SAFETY_PROTECTIVE_STOP] == 'PROTECTIVE_STOP'

@@ -15,40 +15,11 @@ def run(*args, timeout=300):
 
 def test_same_seed_same_table_and_the_outputs_exist(tmp_path):
     a, b, c = tmp_path / 'a', tmp_path / 'b', tmp_path / 'c'
-    r = run('--experiments', 4, '--methods', 'proposed', 'ba', 'sha', '--seed', 3, '--out', a)
+    small = ['--experiments', 4, '--methods', 'proposed', 'ba', 'sha']
+    r = run(*small, '--seed', 3, '--out', a)
     assert r.returncode == 0, r.stderr
-    assert (
-        run(
-            '--experiments',
-            4,
-            '--methods',
-            'proposed',
-            'ba',
-            'sha',
-            '--seed',
-            3,
-            '--out',
-            b,
-            '--no-figures',
-        ).returncode
-        == 0
-    )
-    assert (
-        run(
-            '--experiments',
-            4,
-            '--methods',
-            'proposed',
-            'ba',
-            'sha',
-            '--seed',
-            4,
-            '--out',
-            c,
-            '--no-figures',
-        ).returncode
-        == 0
-    )
+    assert run(*small, '--seed', 3, '--out', b, '--no-figures').returncode == 0
+    assert run(*small, '--seed', 4, '--out', c, '--no-figures').returncode == 0
     assert (a / 'table3.csv').read_bytes() == (b / 'table3.csv').read_bytes()
     assert (a / 'table3.csv').read_bytes() != (c / 'table3.csv').read_bytes()
     lines = (a / 'table3.csv').read_text().splitlines()
