@@ -27,6 +27,15 @@ def executable(pkg, name):
     return path
 
 
+def optimize_command(bag_path, *extra, **params):
+    """The optimize node's command line: bag_path, then `-p name:=value` for each of params,
+    then extra (more ROS arguments, e.g. SMALL_DOMAIN)."""
+    args = [executable('softbo_optimizer', 'optimize'), '--ros-args', '-p', f'bag_path:={bag_path}']
+    for name, value in params.items():
+        args += ['-p', f'{name}:={value}']
+    return args + list(extra)
+
+
 @pytest.fixture
 def optimize_exe():
     return executable('softbo_optimizer', 'optimize')

@@ -6,7 +6,7 @@ import time
 
 import pytest
 import rclpy
-from conftest import SMALL_DOMAIN, progress
+from conftest import SMALL_DOMAIN, optimize_command, progress
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -168,20 +168,12 @@ class ParamClient:
 
 @pytest.mark.slow
 def test_ros2_param_set_is_honoured_for_the_running_campaign_or_refused(
-    tmp_path, spawn, trial_server, optimize_exe, ros_context
+    tmp_path, spawn, trial_server, ros_context
 ):
     trial_server('--delay-s', '0.4')
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=50',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(bag, *SMALL_DOMAIN, max_trials=50),
         name='optimize',
     )
     client = ParamClient(ros_context)

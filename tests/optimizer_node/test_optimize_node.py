@@ -8,12 +8,14 @@ import signal
 import time
 
 import pytest
-from conftest import CAMERA_STANDIN, SMALL_DOMAIN, executable, free_port, progress
+from conftest import CAMERA_STANDIN, SMALL_DOMAIN, executable, free_port, optimize_command, progress
 from layout import check_bag_dir
 
 from softbo_msgs.msg import TrialRecord
 from softbo_msgs.srv import RunTrial
 from softbo_optimizer.bag import BagReader
+from softbo_ur5_driver.fake_ur.cli import command as fake_command
+from softbo_ur5_driver.fake_ur.cli import read_ports
 
 pytestmark = pytest.mark.slow  # separate processes, real DDS
 
@@ -60,19 +62,13 @@ def _digest(path):
 def driver_graph(spawn, python_exe):
     """The real driver (urscript backend) on the fake controller, plus a camera stand-in."""
     fake = spawn(
-        [
-            executable('softbo_ur5_driver', 'fake_controller'),
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--tcp-mm',
-            '250,-400,150',
-        ],
+        fake_command(
+            tcp_mm=(250, -400, 150), program=[executable('softbo_ur5_driver', 'fake_controller')]
+        ),
         name='fake_controller',
     )
-    assert fake.wait_for_output('secondary_port', 30), fake.output()
-    ports = json.loads(fake.output().strip().splitlines()[0])
+    assert fake.wait_for_output('"control_port"', 30), fake.output()
+    ports = read_ports(fake.output())
     driver = spawn(
         [
             executable('softbo_ur5_driver', 'driver'),
@@ -114,21 +110,11 @@ def driver_graph(spawn, python_exe):
 
 
 def test_campaign_against_the_driver_records_what_it_printed(
-    tmp_path, spawn, driver_graph, optimize_exe, replay_exe, report_exe
+    tmp_path, spawn, driver_graph, replay_exe, report_exe
 ):
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=2',
-            '-p',
-            'seed:=2',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(bag, *SMALL_DOMAIN, max_trials=2, seed=2),
         name='optimize',
     )
     assert opt.wait(90) == 0, opt.output() + driver_graph.output()
@@ -260,7 +246,7 @@ def test_campaign_on_the_simulated_lab_measured_by_the_camera_node(tmp_path, spa
 
 
 def test_the_first_trial_waits_until_the_bag_hears_a_camera_that_started_late(
-    tmp_path, spawn, trial_server, optimize_exe
+    tmp_path, spawn, trial_server
 ):
     """The camera's topics appear 2 s after the driver's service (the camera node started
     after the driver): trial 1 is asked for only once the bag's subscriptions have matched them,
@@ -268,15 +254,7 @@ def test_the_first_trial_waits_until_the_bag_hears_a_camera_that_started_late(
     trial_server('--camera-topics-after-s', '2.0')
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=2',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(bag, *SMALL_DOMAIN, max_trials=2),
         name='optimize',
     )
     assert opt.wait(60) == 0, opt.output()
@@ -292,30 +270,22 @@ def test_the_first_trial_waits_until_the_bag_hears_a_camera_that_started_late(
 
 
 def test_a_camera_that_never_comes_is_named_once_and_the_campaign_goes_on(
-    tmp_path, spawn, trial_server, optimize_exe
+    tmp_path, spawn, trial_server
 ):
     """With no energy publisher in the graph the first trial waits recording_wait_s, the log
     names the topic, and the later trials do not wait again."""
     trial_server('--camera-topics-after-s', '1000')  # never, within this test
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=1',
-            '-p',
-            'recording_wait_s:=1.0',
-            '-p',
-            'trial_timeout_s:=4.0',
-            '-p',
-            'retries:=2',
-            '-p',
-            'retry_delay_s:=0.1',
+        optimize_command(
+            bag,
             *SMALL_DOMAIN,
-        ],
+            max_trials=1,
+            recording_wait_s=1.0,
+            trial_timeout_s=4.0,
+            retries=2,
+            retry_delay_s=0.1,
+        ),
         name='optimize',
     )
     assert opt.wait(60) == 0, opt.output()
@@ -433,7 +403,7 @@ def test_sigterm_stops_cleanly_too_and_images_are_recorded_when_asked(
 
 
 def test_failed_and_rejected_trials_are_recorded_not_dropped_and_published(
-    tmp_path, spawn, trial_server, optimize_exe, ros_context
+    tmp_path, spawn, trial_server, ros_context
 ):
     import rclpy
     from rclpy.node import Node
@@ -457,23 +427,9 @@ def test_failed_and_rejected_trials_are_recorded_not_dropped_and_published(
     executor.add_node(listener)
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=8',
-            '-p',
-            'retries:=1',
-            '-p',
-            'retry_delay_s:=0.1',
-            '-p',
-            'seed:=3',
-            '-p',
-            'method:=gs1',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(
+            bag, *SMALL_DOMAIN, max_trials=8, retries=1, retry_delay_s=0.1, seed=3, method='gs1'
+        ),
         name='optimize',
     )
     # The node publishes softbo/trials from the start, while it waits for the driver: the
@@ -559,18 +515,9 @@ def test_parameters_out_of_range_are_refused(tmp_path, spawn, optimize_exe):
         assert not bag.exists()
 
 
-def _small_campaign(spawn, optimize_exe, bag, *extra):
+def _small_campaign(spawn, bag, *extra):
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=3',
-            *SMALL_DOMAIN,
-            *extra,
-        ],
+        optimize_command(bag, *SMALL_DOMAIN, *extra, max_trials=3),
         name='first',
     )
     assert opt.wait(60) == 0, opt.output()
@@ -581,7 +528,7 @@ def test_resume_of_a_wrong_bag_is_refused_and_leaves_it_untouched(
 ):
     trial_server()
     bag = str(tmp_path / 'campaign')
-    _small_campaign(spawn, optimize_exe, bag)
+    _small_campaign(spawn, bag)
     before = _digest(bag)
     cases = [
         (
@@ -620,7 +567,7 @@ def test_resume_of_a_wrong_bag_is_refused_and_leaves_it_untouched(
 
 
 def test_a_late_subscriber_of_latest_trial_gets_the_newest_record_first(
-    tmp_path, spawn, trial_server, optimize_exe, ros_context
+    tmp_path, spawn, trial_server, ros_context
 ):
     """`ros2 topic echo --once softbo/latest_trial` shows the newest trial; softbo/trials
     hands a late subscriber the whole history, oldest first."""
@@ -633,15 +580,7 @@ def test_a_late_subscriber_of_latest_trial_gets_the_newest_record_first(
     # 7 more trials of 1 s after the listener joins: the node is still there when it matches
     trial_server('--delay-s', '1.0')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={tmp_path / "campaign"}',
-            '-p',
-            'max_trials:=10',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(tmp_path / 'campaign', *SMALL_DOMAIN, max_trials=10),
         name='optimize',
     )
     assert opt.wait_for_output('trial n=3 ', 60), opt.output()
