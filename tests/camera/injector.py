@@ -16,14 +16,17 @@ renders frames only while it simulates), and one JSON line per injection.
 
 import argparse
 import json
+import os
+import sys
 import time
 
-import rclpy
-from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from intruder import Intruder  # noqa: E402
 
 
 def stamp_ns(t):
@@ -40,89 +43,63 @@ def main():
     ap.add_argument('--trials', type=int, default=1, help='trials to inject into')
     args = ap.parse_args()
     offsets_ns = [int(float(x) * 1e6) for x in args.offsets_ms.split(',')][: args.copies]
-    rclpy.init()
-    node = Node(args.name)
+    intruder = Intruder(args.name, 'injector')
+    node = intruder.node
     qos = interfaces.IMAGE_QOS['reliable'].to_rclpy()
     frames = []  # recent (stamp_ns, Image), oldest first
-    events = []
 
     def on_frame(msg):
         frames.append((stamp_ns(msg.header.stamp), msg))
         del frames[:-60]
 
     node.create_subscription(Image, interfaces.IMAGE_TOPIC, on_frame, qos)
-    node.create_subscription(
-        MotionEvent,
-        interfaces.MOTION_EVENT_TOPIC,
-        events.append,
-        interfaces.MOTION_EVENT_QOS.to_rclpy(),
-    )
-    pub = (
-        node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos) if args.join == 'early' else None
-    )
-    done, drop_at = 0, None
-    try:
-        deadline = time.monotonic() + 60.0
-        while (
-            node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0
-            and time.monotonic() < deadline
-        ):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        print('injector ready', flush=True)
-        while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.01)
-            while events:
-                e = events.pop(0)
-                if e.phase != MotionEvent.PHASE_ARRIVED or done >= args.trials:
-                    continue
-                arrival = stamp_ns(e.stamp)
-                before = [m for s, m in frames if s < arrival]
-                if not before:
-                    print(
-                        json.dumps({'skipped': e.trial_id, 'why': 'no frame before the arrival'}),
-                        flush=True,
-                    )
-                    continue
-                if pub is None:
-                    pub = node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos)
-                source = before[-1]
-                for off in offsets_ns:
-                    msg = Image(
-                        height=source.height,
-                        width=source.width,
-                        encoding=source.encoding,
-                        is_bigendian=source.is_bigendian,
-                        step=source.step,
-                        data=source.data,
-                    )
-                    msg.header.frame_id = source.header.frame_id
-                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
-                        arrival + off, 1_000_000_000
-                    )
-                    pub.publish(msg)
-                done += 1
-                print(
-                    json.dumps(
-                        {
-                            'injected': e.trial_id,
-                            'arrival_ns': arrival,
-                            'copy_of_ns': stamp_ns(source.header.stamp),
-                            'offsets_ns': offsets_ns,
-                        }
-                    ),
-                    flush=True,
-                )
-                if args.join == 'late':
-                    drop_at = time.monotonic() + args.hold_s
-            if drop_at is not None and time.monotonic() >= drop_at:
-                node.destroy_publisher(pub)
-                pub, drop_at = None, None
-                print('injector left the graph', flush=True)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if args.join == 'early':
+        intruder.pub = node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos)
+    done = 0
+
+    def on_event(e):
+        nonlocal done
+        if e.phase != MotionEvent.PHASE_ARRIVED or done >= args.trials:
+            return
+        arrival = stamp_ns(e.stamp)
+        before = [m for s, m in frames if s < arrival]
+        if not before:
+            print(
+                json.dumps({'skipped': e.trial_id, 'why': 'no frame before the arrival'}),
+                flush=True,
+            )
+            return
+        if intruder.pub is None:
+            intruder.pub = node.create_publisher(Image, interfaces.IMAGE_TOPIC, qos)
+        source = before[-1]
+        for off in offsets_ns:
+            msg = Image(
+                height=source.height,
+                width=source.width,
+                encoding=source.encoding,
+                is_bigendian=source.is_bigendian,
+                step=source.step,
+                data=source.data,
+            )
+            msg.header.frame_id = source.header.frame_id
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(arrival + off, 1_000_000_000)
+            intruder.pub.publish(msg)
+        done += 1
+        print(
+            json.dumps(
+                {
+                    'injected': e.trial_id,
+                    'arrival_ns': arrival,
+                    'copy_of_ns': stamp_ns(source.header.stamp),
+                    'offsets_ns': offsets_ns,
+                }
+            ),
+            flush=True,
+        )
+        if args.join == 'late':
+            intruder.drop_at = time.monotonic() + args.hold_s
+
+    intruder.run(on_event, wait_s=60.0, step_s=0.01)
 
 
 if __name__ == '__main__':

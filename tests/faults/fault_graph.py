@@ -4,7 +4,6 @@ from their folders) instead of copying them."""
 
 import copy
 import importlib.util
-import json
 import os
 import signal
 import threading
@@ -21,6 +20,7 @@ for _folder in ('driver', 'optimizer_node'):
     if _path not in os.sys.path:
         os.sys.path.insert(0, _path)
 
+import driver_helpers  # noqa: E402
 from driver_helpers import SETTLED_PEER, Caller, Fake, driver_args  # noqa: E402,F401
 from layout import check_bag_dir  # noqa: E402,F401
 
@@ -37,6 +37,7 @@ def _load(name, path):
 _opt = _load('optimizer_node_helpers', os.path.join(TESTS, 'optimizer_node', 'conftest.py'))
 progress = _opt.progress
 executable = _opt.executable
+optimize_command = _opt.optimize_command
 SMALL_DOMAIN = _opt.SMALL_DOMAIN
 
 from softbo_common import interfaces  # noqa: E402
@@ -140,23 +141,62 @@ def node_args(package, exe, name, *params_files):
     return args
 
 
-def start_fake(spawn):
-    """The fake UR controller on free ports (the only stand-in allowed: the robot itself)."""
-    proc = spawn(
-        [
-            executable('softbo_ur5_driver', 'fake_controller'),
-            '--secondary-port',
-            '0',
-            '--control-port',
-            '0',
-            '--tcp-mm',
-            '250,-400,150',
-        ],
+def start_sim_lab(spawn, params):
+    """The simulated lab's camera and driver on one parameter file (sim_params), each its own
+    process, both ready -> (camera, driver)."""
+    camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
+    driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
+    assert camera.wait_for_output('camera ready', 30), camera.output()
+    assert driver.wait_for_output('driver ready', 60), driver.output()
+    return camera, driver
+
+
+def optimize_params(path, **params):
+    """The optimize node's parameter file (`optimize:` params) written to path."""
+    return write_params(path, {'optimize': params})
+
+
+def start_robot_graph(spawn, python_exe, callback_port, t_vib_s, *fake_options):
+    """The driver on a fake controller (a 250 mm U-path: 50 mm up, 150 mm across) and a settled
+    peer answering every ARRIVED with t_vib_s, each its own process, ready -> (fake, driver)."""
+    fake = start_fake(spawn, *fake_options)
+    driver = spawn(driver_args(fake, callback_port, d1_mm=50.0, d2_mm=150.0), name='driver')
+    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', str(t_vib_s)], name='settled_peer')
+    assert driver.wait_for_output('driver ready', 60), driver.output()
+    assert peer.wait_for_output('peer ready', 60), peer.output()
+    return fake, driver
+
+
+def robot_campaign_params(path, bag, max_trials, velocity_min_mm_s, velocity_max_mm_s):
+    """The optimize node's parameters for a campaign on start_robot_graph's lab: 2 x 2 settings
+    (velocity_min/max_mm_s, 1500/1700 mm/s^2), one retry, short pauses -> the file's path."""
+    return optimize_params(
+        path,
+        bag_path=bag,
+        max_trials=max_trials,
+        seed=1,
+        retries=1,
+        retry_delay_s=0.5,
+        pause_poll_s=0.5,
+        **{
+            'domain.velocity_min_mm_s': velocity_min_mm_s,
+            'domain.velocity_max_mm_s': velocity_max_mm_s,
+            'domain.velocity_step_mm_s': 100.0,
+            'domain.acceleration_min_mm_s2': 1500.0,
+            'domain.acceleration_max_mm_s2': 1700.0,
+            'domain.acceleration_step_mm_s2': 200.0,
+        },
+    )
+
+
+def start_fake(spawn, *extra):
+    """The fake UR controller on free ports, as `ros2 run` starts it; extra: more options."""
+    return driver_helpers.start_fake(
+        spawn,
+        *extra,
+        program=[executable('softbo_ur5_driver', 'fake_controller')],
         name='fake_controller',
     )
-    assert proc.wait_for_output('"control_port"', 30), proc.output()
-    line = next(ln for ln in proc.output().splitlines() if ln.startswith('{'))
-    return Fake(proc, json.loads(line))
 
 
 def records(bag_dir):
@@ -164,6 +204,13 @@ def records(bag_dir):
     from softbo_optimizer.bag import BagReader
 
     return [m for _msg, m in BagReader(str(bag_dir)).decoded(['/softbo/trials'])]
+
+
+def printed_records(bag_dir, output):
+    """The TrialRecords in the bag, checked to be the progress lines the optimiser printed."""
+    recs = records(bag_dir)
+    assert_records_are_the_printed_lines(recs, progress(output))
+    return recs
 
 
 def assert_records_are_the_printed_lines(recs, lines):

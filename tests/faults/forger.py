@@ -13,13 +13,15 @@ publisher is known.
 
 import argparse
 import json
+import os
+import sys
 import time
-
-import rclpy
-from rclpy.node import Node
 
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent, Settled
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from intruder import Intruder  # noqa: E402
 
 
 def main():
@@ -32,73 +34,47 @@ def main():
     ordinals = [int(x) for x in args.forge.split(',')]
     values = [float(x) for x in args.t_vib_s.split(',')]
     assert len(ordinals) == len(values), 'one t_vib per forged trial'
-    rclpy.init()
-    node = Node(args.name)
-    events = []
-    node.create_subscription(
-        MotionEvent,
-        interfaces.MOTION_EVENT_TOPIC,
-        events.append,
-        interfaces.MOTION_EVENT_QOS.to_rclpy(),
-    )
+    intruder = Intruder(args.name, 'forger')
     started = []  # distinct trial ids in the order their STARTED came
     targets = {}  # trial id -> forged t_vib
-    pub, drop_at = None, None
-    try:
-        deadline = time.monotonic() + 30.0
-        while (
-            node.count_publishers(interfaces.MOTION_EVENT_TOPIC) == 0
-            and time.monotonic() < deadline
-        ):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        print('forger ready', flush=True)
-        while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.02)
-            while events:
-                e = events.pop(0)
-                if e.phase == MotionEvent.PHASE_STARTED and e.trial_id not in started:
-                    started.append(e.trial_id)
-                    if len(started) in ordinals and pub is None:
-                        targets[e.trial_id] = values[ordinals.index(len(started))]
-                        pub = node.create_publisher(
-                            Settled, interfaces.SETTLED_TOPIC, interfaces.SETTLED_QOS.to_rclpy()
-                        )
-                        drop_at = time.monotonic() + 60.0  # should the trial never arrive
-                elif e.phase == MotionEvent.PHASE_ARRIVED and e.trial_id in targets and pub:
-                    t_vib_s = targets[e.trial_id]
-                    msg = Settled(
-                        trial_id=e.trial_id,
-                        t_vib_s=t_vib_s,
-                        result=Settled.RESULT_SETTLED,
-                        energy=1.0,
-                        energy_threshold=28.4,
-                        frames_used=60,
-                    )
-                    stamp_ns = e.stamp.sec * 1_000_000_000 + e.stamp.nanosec
-                    if abs(t_vib_s) < 1e9:
-                        stamp_ns += int(t_vib_s * 1e9)
-                    msg.stamp.sec, msg.stamp.nanosec = divmod(max(stamp_ns, 0), 1_000_000_000)
-                    pub.publish(msg)
-                    print(
-                        json.dumps(
-                            {
-                                'forged': e.trial_id,
-                                't_vib_s': t_vib_s,
-                                'ordinal': started.index(e.trial_id) + 1,
-                            }
-                        ),
-                        flush=True,
-                    )
-                    drop_at = time.monotonic() + args.hold_s
-            if pub is not None and drop_at is not None and time.monotonic() >= drop_at:
-                node.destroy_publisher(pub)
-                pub, drop_at = None, None
-                print('forger left the graph', flush=True)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+
+    def on_event(e):
+        if e.phase == MotionEvent.PHASE_STARTED and e.trial_id not in started:
+            started.append(e.trial_id)
+            if len(started) in ordinals and intruder.pub is None:
+                targets[e.trial_id] = values[ordinals.index(len(started))]
+                intruder.pub = intruder.node.create_publisher(
+                    Settled, interfaces.SETTLED_TOPIC, interfaces.SETTLED_QOS.to_rclpy()
+                )
+                intruder.drop_at = time.monotonic() + 60.0  # should the trial never arrive
+        elif e.phase == MotionEvent.PHASE_ARRIVED and e.trial_id in targets and intruder.pub:
+            t_vib_s = targets[e.trial_id]
+            msg = Settled(
+                trial_id=e.trial_id,
+                t_vib_s=t_vib_s,
+                result=Settled.RESULT_SETTLED,
+                energy=1.0,
+                energy_threshold=28.4,
+                frames_used=60,
+            )
+            stamp_ns = e.stamp.sec * 1_000_000_000 + e.stamp.nanosec
+            if abs(t_vib_s) < 1e9:
+                stamp_ns += int(t_vib_s * 1e9)
+            msg.stamp.sec, msg.stamp.nanosec = divmod(max(stamp_ns, 0), 1_000_000_000)
+            intruder.pub.publish(msg)
+            print(
+                json.dumps(
+                    {
+                        'forged': e.trial_id,
+                        't_vib_s': t_vib_s,
+                        'ordinal': started.index(e.trial_id) + 1,
+                    }
+                ),
+                flush=True,
+            )
+            intruder.drop_at = time.monotonic() + args.hold_s
+
+    intruder.run(on_event, wait_s=30.0, step_s=0.02)
 
 
 if __name__ == '__main__':

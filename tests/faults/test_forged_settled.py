@@ -10,12 +10,11 @@ import os
 import pytest
 from fault_graph import (
     HERE,
-    assert_records_are_the_printed_lines,
     node_args,
-    progress,
-    records,
+    optimize_params,
+    printed_records,
     sim_params,
-    write_params,
+    start_sim_lab,
 )
 
 FORGER = os.path.join(HERE, 'forger.py')
@@ -27,14 +26,8 @@ pytestmark = pytest.mark.slow
 def test_a_forged_settled_from_another_node_is_never_recorded(tmp_path, spawn, python_exe):
     params = sim_params(tmp_path / 'params.yaml')
     bag = str(tmp_path / 'campaign')
-    mine = write_params(
-        tmp_path / 'optimize.yaml',
-        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}},
-    )
-    camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
-    driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
-    assert camera.wait_for_output('camera ready', 30), camera.output()
-    assert driver.wait_for_output('driver ready', 60), driver.output()
+    mine = optimize_params(tmp_path / 'optimize.yaml', bag_path=bag, max_trials=MAX_TRIALS, seed=3)
+    camera, driver = start_sim_lab(spawn, params)
     # the 2nd and the 4th motions: trial n=2's first attempt, then (after its retry, the 3rd
     # motion) trial n=3's first attempt
     forger = spawn(
@@ -54,8 +47,7 @@ def test_a_forged_settled_from_another_node_is_never_recorded(tmp_path, spawn, p
     assert opt.wait(240) == 0, opt.output() + driver.output()[-3000:]
     forged = [ln for ln in forger.output().splitlines() if ln.startswith('{')]
     assert len(forged) == 2, forger.output()  # both forgeries reached the driver's graph
-    recs = records(bag)
-    assert_records_are_the_printed_lines(recs, progress(opt.output()))
+    recs = printed_records(bag, opt.output())
     assert [r.n for r in recs] == list(range(1, MAX_TRIALS + 1))
     for r in recs:
         # only the camera's numbers: finite, >= 0, within its settle timeout (25 s here)

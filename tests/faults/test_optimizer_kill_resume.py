@@ -16,10 +16,11 @@ from fault_graph import (
     check_bag_dir,
     executable,
     node_args,
+    optimize_params,
     progress,
     records,
     sim_params,
-    write_params,
+    start_sim_lab,
 )
 
 pytestmark = pytest.mark.slow
@@ -43,20 +44,11 @@ def test_optimizer_killed_9_resumes_on_its_bag_with_the_same_decisions(
         },
     )
     bag = str(tmp_path / 'campaign')
-    first = write_params(
-        tmp_path / 'first.yaml',
-        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 5}},
-    )
-    again = write_params(
-        tmp_path / 'again.yaml',
-        {'optimize': {'resume_bag': bag, 'max_trials': MAX_TRIALS, 'seed': 5}},
-    )
+    first = optimize_params(tmp_path / 'first.yaml', bag_path=bag, max_trials=MAX_TRIALS, seed=5)
+    again = optimize_params(tmp_path / 'again.yaml', resume_bag=bag, max_trials=MAX_TRIALS, seed=5)
     watch = MotionWatch(ros_context)
     try:
-        camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
-        driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
-        assert camera.wait_for_output('camera ready', 30), camera.output()
-        assert driver.wait_for_output('driver ready', 60), driver.output()
+        camera, driver = start_sim_lab(spawn, params)
         assert watch.matched(), 'the watch never matched the driver'
         opt = spawn(
             node_args('softbo_optimizer', 'optimize', 'optimize', params, first), name='optimize'

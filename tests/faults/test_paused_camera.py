@@ -15,12 +15,11 @@ import pytest
 from fault_graph import (
     PHASE_ARRIVED,
     MotionWatch,
-    assert_records_are_the_printed_lines,
     node_args,
-    progress,
-    records,
+    optimize_params,
+    printed_records,
     sim_params,
-    write_params,
+    start_sim_lab,
 )
 
 pytestmark = pytest.mark.slow
@@ -45,14 +44,8 @@ def watch(ros_context):
 def test_a_camera_paused_20_s_mid_trial_lets_the_campaign_go_on(tmp_path, spawn, watch):
     params = sim_params(tmp_path / 'params.yaml')
     bag = str(tmp_path / 'campaign')
-    mine = write_params(
-        tmp_path / 'optimize.yaml',
-        {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 3}},
-    )
-    camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
-    driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
-    assert camera.wait_for_output('camera ready', 30), camera.output()
-    assert driver.wait_for_output('driver ready', 60), driver.output()
+    mine = optimize_params(tmp_path / 'optimize.yaml', bag_path=bag, max_trials=MAX_TRIALS, seed=3)
+    camera, driver = start_sim_lab(spawn, params)
     assert watch.matched(1), driver.output()
     opt = spawn(
         node_args('softbo_optimizer', 'optimize', 'optimize', params, mine), name='optimize'
@@ -81,8 +74,7 @@ def test_a_camera_paused_20_s_mid_trial_lets_the_campaign_go_on(tmp_path, spawn,
     )
     print(f'the next motion started {time.monotonic() - resumed_at:.1f} s after SIGCONT')
     assert opt.wait(240) == 0, opt.output() + driver.output()[-3000:]
-    recs = records(bag)
-    assert_records_are_the_printed_lines(recs, progress(opt.output()))
+    recs = printed_records(bag, opt.output())
     assert [r.n for r in recs] == list(range(1, MAX_TRIALS + 1))
     assert all(r.status == 0 and math.isfinite(r.t_vib_s) for r in recs), recs
     # the paused trial was never recorded; its trial was retried with a fresh id

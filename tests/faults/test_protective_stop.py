@@ -10,17 +10,15 @@ import pytest
 from fault_graph import (
     PHASE_ABORTED,
     PHASE_STARTED,
-    SETTLED_PEER,
     MotionWatch,
     assert_records_are_the_printed_lines,
     check_bag_dir,
-    driver_args,
-    executable,
+    node_args,
     progress,
     records,
-    start_fake,
+    robot_campaign_params,
+    start_robot_graph,
     wait_until,
-    write_params,
 )
 
 pytestmark = pytest.mark.slow
@@ -32,46 +30,14 @@ STOPPED_IN = 2  # n of the trial whose motion the protective stop cuts
 def test_protective_stop_aborts_the_trial_pauses_the_campaign_and_clear_resumes_it(
     tmp_path, spawn, python_exe, ros_context, free_port
 ):
-    fake = start_fake(spawn)
     # a 250 mm U-path at 100-200 mm/s: each motion takes 1.5-3 s, time to stop it midway
-    driver = spawn(driver_args(fake, free_port, d1_mm=50.0, d2_mm=150.0), name='driver')
-    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.7'], name='settled_peer')
-    assert driver.wait_for_output('driver ready', 60), driver.output()
-    assert peer.wait_for_output('peer ready', 60), peer.output()
+    fake, driver = start_robot_graph(spawn, python_exe, free_port, 0.7)
     bag = str(tmp_path / 'campaign')
-    params = write_params(
-        tmp_path / 'optimize.yaml',
-        {
-            'optimize': {
-                'bag_path': bag,
-                'max_trials': MAX_TRIALS,
-                'seed': 1,
-                'retries': 1,
-                'retry_delay_s': 0.5,
-                'pause_poll_s': 0.5,
-                'domain.velocity_min_mm_s': 100.0,
-                'domain.velocity_max_mm_s': 200.0,
-                'domain.velocity_step_mm_s': 100.0,
-                'domain.acceleration_min_mm_s2': 1500.0,
-                'domain.acceleration_max_mm_s2': 1700.0,
-                'domain.acceleration_step_mm_s2': 200.0,
-            }
-        },
-    )
+    params = robot_campaign_params(tmp_path / 'optimize.yaml', bag, MAX_TRIALS, 100.0, 200.0)
     watch = MotionWatch(ros_context)
     assert watch.matched(), 'the watch never matched the driver'
     try:
-        opt = spawn(
-            [
-                executable('softbo_optimizer', 'optimize'),
-                '--ros-args',
-                '-r',
-                '__node:=optimize',
-                '--params-file',
-                params,
-            ],
-            name='optimize',
-        )
+        opt = spawn(node_args('softbo_optimizer', 'optimize', 'optimize', params), name='optimize')
         stopped_id = watch.wait_for_trial(STOPPED_IN, PHASE_STARTED, 60)
         assert stopped_id, opt.output() + driver.output()
         time.sleep(0.3)  # into the motion (1.5-3 s long), not a wait for discovery

@@ -5,12 +5,11 @@ one of the first's (a camera that remembers finished ids would otherwise ignore 
 
 import pytest
 from fault_graph import (
-    assert_records_are_the_printed_lines,
     node_args,
-    progress,
-    records,
+    optimize_params,
+    printed_records,
     sim_params,
-    write_params,
+    start_sim_lab,
 )
 
 MAX_TRIALS = 3
@@ -19,24 +18,19 @@ pytestmark = pytest.mark.slow
 
 def test_a_second_campaign_against_the_same_driver_and_camera_runs_clean(tmp_path, spawn):
     params = sim_params(tmp_path / 'params.yaml')
-    camera = spawn(node_args('softbo_camera', 'camera', 'camera', params), name='camera')
-    driver = spawn(node_args('softbo_ur5_driver', 'driver', 'driver', params), name='driver')
-    assert camera.wait_for_output('camera ready', 30), camera.output()
-    assert driver.wait_for_output('driver ready', 60), driver.output()
+    camera, driver = start_sim_lab(spawn, params)
     campaigns = []
     for k in (1, 2):
         bag = str(tmp_path / f'campaign{k}')
         # the same seed: the same settings in the same order, so only the ids can differ
-        mine = write_params(
-            tmp_path / f'optimize{k}.yaml',
-            {'optimize': {'bag_path': bag, 'max_trials': MAX_TRIALS, 'seed': 2}},
+        mine = optimize_params(
+            tmp_path / f'optimize{k}.yaml', bag_path=bag, max_trials=MAX_TRIALS, seed=2
         )
         opt = spawn(
             node_args('softbo_optimizer', 'optimize', 'optimize', params, mine), name=f'optimize{k}'
         )
         assert opt.wait(180) == 0, opt.output() + driver.output()[-3000:]
-        recs = records(bag)
-        assert_records_are_the_printed_lines(recs, progress(opt.output()))
+        recs = printed_records(bag, opt.output())
         assert [(r.n, r.status, r.attempts) for r in recs] == [
             (n, 0, 1) for n in range(1, MAX_TRIALS + 1)
         ], (opt.output(), driver.output()[-3000:])

@@ -10,25 +10,22 @@ import signal
 import time
 
 import pytest
-from fault_graph import SETTLED_PEER, driver_args, executable, progress, start_fake, wait_until
+from fault_graph import (
+    SETTLED_PEER,
+    SMALL_DOMAIN,
+    driver_args,
+    executable,
+    optimize_command,
+    progress,
+    start_fake,
+    wait_until,
+)
 from testing_support import allocate_port
 
 from softbo_common import node_uniqueness
 
 pytestmark = pytest.mark.slow
 
-DOMAIN = [
-    '-p',
-    'domain.velocity_min_mm_s:=700.0',
-    '-p',
-    'domain.velocity_max_mm_s:=900.0',
-    '-p',
-    'domain.acceleration_min_mm_s2:=2300.0',
-    '-p',
-    'domain.acceleration_max_mm_s2:=3100.0',
-    '-p',
-    'domain.acceleration_step_mm_s2:=400.0',
-]
 LEAVES_WITHIN_S = node_uniqueness.GHOST_S + 20.0
 
 
@@ -46,19 +43,13 @@ def test_a_second_driver_moves_nothing_and_leaves_and_the_campaign_goes_on(
     for proc in (first, second):
         assert proc.wait_for_output('2 nodes named /driver are in this graph', 30), proc.output()
     opt = spawn(
-        [
-            executable('softbo_optimizer', 'optimize'),
-            '--ros-args',
-            '-p',
-            f'bag_path:={tmp_path / "campaign"}',
-            '-p',
-            'max_trials:=2',
-            '-p',
-            'pause_poll_s:=0.5',
-            '-p',
-            'recording_wait_s:=1.0',
-            *DOMAIN,
-        ],
+        optimize_command(
+            tmp_path / 'campaign',
+            *SMALL_DOMAIN,
+            max_trials=2,
+            pause_poll_s=0.5,
+            recording_wait_s=1.0,
+        ),
         name='optimize',
     )
     assert opt.wait_for_output('campaign paused before trial n=1', 60), opt.output()
@@ -130,16 +121,7 @@ def test_a_second_optimiser_sends_nothing_and_leaves(tmp_path, spawn, python_exe
         'max_trials:=60',
         '-p',
         'pause_poll_s:=0.5',
-        '-p',
-        'domain.velocity_min_mm_s:=700.0',
-        '-p',
-        'domain.velocity_max_mm_s:=900.0',
-        '-p',
-        'domain.acceleration_min_mm_s2:=2300.0',
-        '-p',
-        'domain.acceleration_max_mm_s2:=3100.0',
-        '-p',
-        'domain.acceleration_step_mm_s2:=400.0',
+        *SMALL_DOMAIN,
     ]
     exe = executable('softbo_optimizer', 'optimize')
     first = spawn(
