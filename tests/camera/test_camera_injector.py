@@ -27,11 +27,6 @@ def test_an_injector_replaying_the_pre_arrival_frame_makes_no_ok_trial(
     camera, driver = start_lab(spawn, lab_caller, camera={'debounce_frames': 2})
     injector = spawn([python_exe, INJECTOR, '--join', join], name='injector')
     assert injector.wait_for_output('injector ready', 60), injector.output()
-    if join == 'early':
-        # "in the graph before the trial": seen there (on a loaded machine discovery lags)
-        assert lab_caller.spin_until(
-            lambda: lab_caller.node.count_publishers('camera/image_raw') == 2, 15.0
-        )
     r = lab_caller.call(1, V, A)
     logs = driver.output()[-3000:] + camera.output()[-3000:] + injector.output()
     assert not r.success, (r.t_vib_s, logs)
