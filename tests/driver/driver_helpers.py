@@ -42,6 +42,28 @@ class Fake:
         return self.cmd('programs')['programs']
 
 
+def start_driver(
+    spawn, python_exe, fake, caller, peer_args=('--t-vib-s', '0.7'), events=True, **params
+):
+    """A driver process on the fake controller and a settled peer (settled_peer.py with
+    peer_args; None: no peer), both ready and the caller seeing RunTrial; events: and the
+    driver's MotionEvent publisher -> (driver, peer, callback_port)."""
+    callback_port = free_port()
+    driver = spawn(driver_args(fake, callback_port, **params), name='driver')
+    peer = None
+    if peer_args is not None:
+        peer = spawn([python_exe, SETTLED_PEER, *peer_args], name='peer')
+        assert peer.wait_for_output('peer ready', 30), peer.output()
+    assert driver.wait_for_output('connected to the controller', 30), driver.output()
+    assert caller.wait_for_service(30)
+    if events:
+        assert caller.spin_until(
+            lambda: caller.node.count_publishers('softbo/motion_event') > 0, 30
+        )
+        caller.spin_until(lambda: False, 0.2)
+    return driver, peer, callback_port
+
+
 def start_fake(spawn, *extra, tcp_mm=P_S_MM, program=None, name='fake'):
     """The fake UR controller in its own process on ports the OS picks (the only stand-in
     allowed: the robot itself); extra: more of its options (fake_ur.cli.command)."""

@@ -13,10 +13,10 @@ from driver_helpers import (
     D2_MM,
     P_S_MM,
     SETTLED_PEER,
-    Caller,
     driver_args,
     free_port,
     stamp_s,
+    start_driver,
     start_fake,
 )
 
@@ -37,29 +37,8 @@ STARTED, ARRIVED, HOME, ABORTED = (
 pytestmark = pytest.mark.slow  # separate processes over DDS
 
 
-@pytest.fixture
-def caller(ros_context):
-    c = Caller(ros_context)
-    yield c
-    c.close()
-
-
-def _start(spawn, python_exe, fake, caller, peer_args=('--t-vib-s', '0.7'), **params):
-    callback_port = free_port()
-    driver = spawn(driver_args(fake, callback_port, **params), name='driver')
-    peer = None
-    if peer_args is not None:
-        peer = spawn([python_exe, SETTLED_PEER, *peer_args], name='peer')
-        assert peer.wait_for_output('peer ready', 30), peer.output()
-    assert driver.wait_for_output('connected to the controller', 30), driver.output()
-    assert caller.wait_for_service(30)
-    assert caller.spin_until(lambda: caller.node.count_publishers('softbo/motion_event') > 0, 30)
-    caller.spin_until(lambda: False, 0.2)
-    return driver, peer, callback_port
-
-
 def test_full_trial_invalid_requests_and_busy(spawn, python_exe, fake, caller):
-    driver, _, callback_port = _start(
+    driver, _, callback_port = start_driver(
         spawn, python_exe, fake, caller, peer_args=('--t-vib-s', '0.7', '--also-other')
     )
     r = caller.call(1, 900.0, 3700.0)
@@ -127,7 +106,7 @@ def test_full_trial_invalid_requests_and_busy(spawn, python_exe, fake, caller):
 
 
 def test_protective_stop_recovery_and_dropped_connection(spawn, python_exe, fake, caller):
-    driver, _, _ = _start(spawn, python_exe, fake, caller)
+    driver, _, _ = start_driver(spawn, python_exe, fake, caller)
     slow = caller.call_async(10, 50.0, 1500.0)  # ~1.8 s on the short path
     assert caller.spin_until(lambda: STARTED in caller.phases(10), 10)
     caller.spin_until(lambda: False, 0.6)  # into the traverse P_M1 -> P_M2
@@ -182,7 +161,7 @@ def test_protective_stop_recovery_and_dropped_connection(spawn, python_exe, fake
 
 
 def test_settle_wait_timeout_and_camera_timeout(spawn, python_exe, fake, caller):
-    driver, peer, _ = _start(
+    driver, peer, _ = start_driver(
         spawn,
         python_exe,
         fake,
@@ -222,7 +201,7 @@ def test_a_path_outside_the_workspace_never_starts(spawn, fake):
 
 def test_a_robot_away_from_p_s_is_refused(spawn, python_exe, caller):
     fake = start_fake(spawn, tcp_mm=(250, -300, 150), name='fake_away')
-    _start(spawn, python_exe, fake, caller, peer_args=None)
+    start_driver(spawn, python_exe, fake, caller, peer_args=None)
     r = caller.call(30, 900.0, 3700.0)
     assert not r.success and r.message.startswith('robot not ready: TCP is 100.0 mm from P_S'), (
         r.message

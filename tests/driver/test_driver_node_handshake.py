@@ -7,7 +7,7 @@ camera stand-in (it serves softbo/arm_camera). The test process plays the optimi
 import signal
 
 import pytest
-from driver_helpers import SETTLED_PEER, Caller, driver_args, free_port
+from driver_helpers import SETTLED_PEER, start_driver
 
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
@@ -16,19 +16,10 @@ S = RunTrial.Response
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture
-def caller(ros_context):
-    c = Caller(ros_context)
-    yield c
-    c.close()
-
-
 def start(spawn, python_exe, fake, caller, peer_args=(), **params):
-    driver = spawn(driver_args(fake, free_port(), **params), name='driver')
-    peer = spawn([python_exe, SETTLED_PEER, *peer_args], name='peer')
-    assert peer.wait_for_output('peer ready', 30), peer.output()
-    assert driver.wait_for_output('connected to the controller', 30), driver.output()
-    assert caller.wait_for_service(30)
+    driver, peer, _ = start_driver(
+        spawn, python_exe, fake, caller, peer_args, events=False, **params
+    )
     return driver, peer
 
 

@@ -10,11 +10,8 @@ from driver_helpers import (
     D1_MM,
     D2_MM,
     P_S_MM,
-    SETTLED_PEER,
-    Caller,
-    driver_args,
-    free_port,
     stamp_s,
+    start_driver,
 )
 
 from softbo_msgs.msg import MotionEvent
@@ -31,21 +28,8 @@ LATE_S = 0.1
 pytestmark = pytest.mark.slow  # separate processes over DDS
 
 
-@pytest.fixture
-def caller(ros_context):
-    c = Caller(ros_context)
-    yield c
-    c.close()
-
-
 def test_a_late_arrival_line_does_not_shorten_t_vib(spawn, python_exe, fake, caller):
-    driver = spawn(driver_args(fake, free_port()), name='driver')
-    peer = spawn([python_exe, SETTLED_PEER, '--t-vib-s', '0.7'], name='peer')
-    assert peer.wait_for_output('peer ready', 30), peer.output()
-    assert driver.wait_for_output('connected to the controller', 30), driver.output()
-    assert caller.wait_for_service(30)
-    assert caller.spin_until(lambda: caller.node.count_publishers('softbo/motion_event') > 0, 30)
-    caller.spin_until(lambda: False, 0.2)
+    driver, _, _ = start_driver(spawn, python_exe, fake, caller)
     t_op = Trajectory.u_path(PATH, V, A).t_op_s
 
     # on time: ARRIVED is the line's own stamp, with no remark
