@@ -107,6 +107,9 @@ class Caller:
         assert self.spin_until(future.done, timeout_s), f'no answer to trial {trial_id}'
         return future.result()
 
+    def saw(self, trial_id, phase):
+        return any(e.trial_id == trial_id and e.phase == phase for e in self.events)
+
     def event(self, trial_id, phase):
         found = [e for e in self.events if e.trial_id == trial_id and e.phase == phase]
         assert len(found) == 1, (trial_id, phase, self.events)

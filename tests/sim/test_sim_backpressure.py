@@ -34,12 +34,7 @@ def test_a_frozen_camera_changes_nothing_but_the_time(spawn, lab_caller):
     future = lab_caller.client.call_async(
         lab_caller.RunTrial.Request(trial_id=2, velocity_mm_s=900.0, acceleration_mm_s2=2700.0)
     )
-    assert lab_caller.spin_until(
-        lambda: any(
-            e.trial_id == 2 and e.phase == MotionEvent.PHASE_ARRIVED for e in lab_caller.events
-        ),
-        60.0,
-    )
+    assert lab_caller.spin_until(lambda: lab_caller.saw(2, MotionEvent.PHASE_ARRIVED), 60.0)
     camera.signal_group(signal.SIGSTOP)
     try:
         lab_caller.spin_until(lambda: False, 3.0)

@@ -68,12 +68,9 @@ def test_sigint_during_a_simulated_trial_answers_aborted_and_exits_cleanly(spawn
     future = lab_caller.client.call_async(
         lab_caller.RunTrial.Request(trial_id=7, velocity_mm_s=900.0, acceleration_mm_s2=2700.0)
     )
-    assert lab_caller.spin_until(
-        lambda: any(
-            e.trial_id == 7 and e.phase == MotionEvent.PHASE_STARTED for e in lab_caller.events
-        ),
-        60.0,
-    ), driver.output()[-2000:]
+    assert lab_caller.spin_until(lambda: lab_caller.saw(7, MotionEvent.PHASE_STARTED), 60.0), (
+        driver.output()[-2000:]
+    )
     driver.signal_group(signal.SIGINT)  # during the motion
     assert lab_caller.spin_until(future.done, 10.0), driver.output()[-2000:]
     r = future.result()
@@ -82,12 +79,7 @@ def test_sigint_during_a_simulated_trial_answers_aborted_and_exits_cleanly(spawn
         and r.message == 'aborted: shutdown'
         and r.moved
     )
-    assert lab_caller.spin_until(
-        lambda: any(
-            e.trial_id == 7 and e.phase == MotionEvent.PHASE_ABORTED for e in lab_caller.events
-        ),
-        3.0,
-    )
+    assert lab_caller.spin_until(lambda: lab_caller.saw(7, MotionEvent.PHASE_ABORTED), 3.0)
     assert not any(
         e.trial_id == 7 and e.phase == MotionEvent.PHASE_ARRIVED for e in lab_caller.events
     )
