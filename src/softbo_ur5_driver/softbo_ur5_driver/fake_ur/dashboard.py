@@ -10,6 +10,7 @@ program: "Stopped"; refused in Local control on an e-Series), `quit`.
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import threading
 
@@ -46,10 +47,8 @@ class Dashboard:
 
     def close(self):
         self._stop.set()
-        try:
+        with contextlib.suppress(OSError):
             self._server.close()
-        except OSError:
-            pass
 
     def serve(self):
         while not self._stop.is_set():

@@ -285,6 +285,14 @@ class Runner:
     def _brake(self, a: float, record: str):
         """Brake along the path at `a` to rest, tick by tick (a stop request is being served)."""
         self._braking = True
+        self.entry[record] = self._brake_to_rest(a)
+        self.entry['stop_program_a'] = a
+
+    def _fn_stopl(self, a, aRot=None):  # noqa: N803 (URScript's name)
+        self.entry['braked_s'] = self._brake_to_rest(float(a))
+
+    def _brake_to_rest(self, a: float) -> float:
+        """Brake along the path at `a` (m/s^2) to rest, tick by tick -> how long it took, s."""
         with self.robot.lock:
             brake = Braking(self.robot.position_m, self.robot.unit, self.robot.speed_m_s, a)
         t = 0.0
@@ -293,19 +301,7 @@ class Runner:
             t = min(t + self.tick_s, brake.duration_s)
             self.robot.set_motion(brake.position(t), brake.unit, brake.speed_at(t))
         self.robot.set_motion(brake.position(brake.duration_s), brake.unit, 0.0)
-        self.entry[record] = brake.duration_s
-        self.entry['stop_program_a'] = a
-
-    def _fn_stopl(self, a, aRot=None):  # noqa: N803 (URScript's name)
-        with self.robot.lock:
-            brake = Braking(self.robot.position_m, self.robot.unit, self.robot.speed_m_s, float(a))
-        t = 0.0
-        while t < brake.duration_s:
-            self._next_tick()
-            t = min(t + self.tick_s, brake.duration_s)
-            self.robot.set_motion(brake.position(t), brake.unit, brake.speed_at(t))
-        self.robot.set_motion(brake.position(brake.duration_s), brake.unit, 0.0)
-        self.entry['braked_s'] = brake.duration_s
+        return brake.duration_s
 
 
 def program_id(name: str) -> Optional[tuple]:

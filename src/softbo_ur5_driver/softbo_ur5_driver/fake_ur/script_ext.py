@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Tuple
 
 from . import script_parser as base
-from .script_parser import Call, Halt, ScriptError
+from .script_parser import Call, Halt, ScriptError, program_lines
 
 # From the URScript manual (servoj's a and v are "not used in the current version").
 SERVO_FUNCTIONS = {
@@ -89,19 +89,6 @@ class ExtProgram:
     name: str
     body: list = field(default_factory=list)
     functions: Dict[str, Function] = field(default_factory=dict)
-
-
-def _tokenize(text: str, line: int):
-    out, pos = [], 0
-    text = text.rstrip()
-    while pos < len(text):
-        m = _TOKEN.match(text, pos)
-        if not m or m.end() == pos:
-            raise ScriptError(f'line {line}: cannot read {text[pos : pos + 40]!r}')
-        pos = m.end()
-        kind = m.lastgroup
-        out.append((kind, float(m.group(kind)) if kind == 'num' else m.group(kind)))
-    return out
 
 
 class _Line(base._Line):
@@ -182,13 +169,7 @@ class _Line(base._Line):
 
 def parse_ext(text: str) -> ExtProgram:
     """Parse one program of the extended subset; ScriptError for anything outside it."""
-    lines = [
-        (n, ln)
-        for n, ln in enumerate(text.split('\n'), 1)
-        if ln.strip() and not ln.strip().startswith('#')
-    ]
-    if not lines:
-        raise ScriptError('empty program')
+    lines = program_lines(text)
     n, first = lines[0]
     m = re.fullmatch(r'def ([A-Za-z_][A-Za-z_0-9]*)\(\):', first.strip())
     if not m:
@@ -212,7 +193,7 @@ def parse_ext(text: str) -> ExtProgram:
             prog.functions[fn.name] = fn
             stack.append(['function', fn.body, fn])
             continue
-        tl = _Line(_tokenize(raw, n), n, prog.functions)
+        tl = _Line(base.tokenize(raw, n, _TOKEN), n, prog.functions)
         kind, value = tl.peek()
         if (kind, value) == ('name', 'end'):
             tl.take()

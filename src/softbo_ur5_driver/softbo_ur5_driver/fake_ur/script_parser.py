@@ -78,11 +78,13 @@ _TOKEN = re.compile(
 )
 
 
-def tokenize(text: str, line: int) -> List[Tuple[str, object]]:
+def tokenize(text: str, line: int, token=_TOKEN) -> List[Tuple[str, object]]:
+    """(kind, value) tokens of one line; token: the regular expression of one (script_ext's
+    knows more operators)."""
     out, pos = [], 0
     text = text.rstrip()
     while pos < len(text):
-        m = _TOKEN.match(text, pos)
+        m = token.match(text, pos)
         if not m or m.end() == pos:
             raise ScriptError(f'line {line}: cannot read {text[pos : pos + 40]!r}')
         pos = m.end()
@@ -218,8 +220,9 @@ def _check_playable(call: Call):
                 )
 
 
-def parse(text: str) -> Program:
-    """Parse one program; ScriptError for anything outside the subset."""
+def program_lines(text: str) -> List[Tuple[int, str]]:
+    """(line number, text) of each line of a program that is neither blank nor a comment;
+    ScriptError if there is none."""
     lines = [
         (n, ln)
         for n, ln in enumerate(text.split('\n'), 1)
@@ -227,6 +230,12 @@ def parse(text: str) -> Program:
     ]
     if not lines:
         raise ScriptError('empty program')
+    return lines
+
+
+def parse(text: str) -> Program:
+    """Parse one program; ScriptError for anything outside the subset."""
+    lines = program_lines(text)
     n, first = lines[0]
     head = _Line(tokenize(first, n), n)
     head.take('name', 'def')

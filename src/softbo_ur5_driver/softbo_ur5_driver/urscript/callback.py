@@ -16,6 +16,7 @@ with the monotonic clock (to order it against robot-state packets).
 
 from __future__ import annotations
 
+import contextlib
 import hmac
 import selectors
 import socket
@@ -226,8 +227,6 @@ class CallbackServer:
 
     def close(self):
         self._stop.set()
-        try:
+        with contextlib.suppress(OSError):
             self._server.close()
-        except OSError:
-            pass
         self._thread.join(timeout=2.0)
