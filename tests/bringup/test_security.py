@@ -22,6 +22,17 @@ SECURITY_FILES = (
 )
 
 
+def probe_as_driver(env):
+    """PROBE (it creates a node) with the driver's enclave, in its own process."""
+    return subprocess.run(
+        [sys.executable, '-c', PROBE, '--ros-args', '--enclave', ENCLAVES['driver']],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
+
+
 @pytest.mark.skipif(
     os.path.isdir('/opt/ros/jazzy'),
     reason='a system ROS 2 may have DDS Security: this checks the PyPI wheels',
@@ -37,24 +48,12 @@ def test_security_enabled_is_refused_by_the_pypi_fast_dds_with_a_clear_error(tmp
         'ROS_SECURITY_STRATEGY': 'Enforce',
         'ROS_SECURITY_KEYSTORE': str(tmp_path / 'keystore'),
     }
-    out = subprocess.run(
-        [sys.executable, '-c', PROBE, '--ros-args', '--enclave', ENCLAVES['driver']],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env=env,
-    )
+    out = probe_as_driver(env)
     assert out.returncode != 0 and 'node created' not in out.stdout
     assert "This Fast DDS version doesn't have the security libraries" in out.stderr, out.stderr
 
 
 def test_the_enclave_argument_is_harmless_without_security():
     env = {k: v for k, v in os.environ.items() if not k.startswith('ROS_SECURITY')}
-    out = subprocess.run(
-        [sys.executable, '-c', PROBE, '--ros-args', '--enclave', ENCLAVES['driver']],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env=env,
-    )
+    out = probe_as_driver(env)
     assert out.returncode == 0 and 'node created' in out.stdout, out.stderr

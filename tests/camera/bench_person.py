@@ -19,10 +19,9 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from camera_synth import render_clip, with_person  # noqa: E402
+from camera_synth import render_clip, still_threshold, with_person  # noqa: E402
 
 from softbo_camera import measure_frames  # noqa: E402
-from softbo_camera.calibration import noise_floor  # noqa: E402
 from softbo_camera.quality import QualityLimits  # noqa: E402
 from softbo_camera.settle import INVALID, SETTLED  # noqa: E402
 
@@ -47,10 +46,7 @@ def synth_clips():
     ]
     for name, kw in variants:
         clip = render_clip(**kw)
-        still = measure_frames(
-            clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
-        )
-        th = noise_floor(still.energies).threshold
+        th = still_threshold(clip)
         for roi_name, opts in (
             ('whole', {}),
             ('tight roi', {'roi': (40, 20, 80, 50)}),

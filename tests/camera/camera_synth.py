@@ -114,6 +114,17 @@ def render_clip(
     return Clip(frames, stamps, fps, arrival_s, arrival_frame, still_from, still_from + 1, xs)
 
 
+def still_threshold(clip: Clip) -> float:
+    """E_th from the still tail of the clip, the way `calibrate` does it (q0.99 x 1.5)."""
+    from softbo_camera import measure_frames
+    from softbo_camera.calibration import noise_floor
+
+    still = measure_frames(
+        clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
+    )
+    return noise_floor(still.energies).threshold
+
+
 def write_video(clip: Clip, path: str, fourcc: str = 'FFV1') -> str:
     """Write the clip losslessly (FFV1 in .avi decodes to exactly the frames written)."""
     h, w = clip.frames[0].shape[:2]

@@ -5,20 +5,14 @@ import math
 
 import pytest
 from camera_peer import Peer, stamp_s, start_camera
-from camera_synth import render_clip
+from camera_synth import render_clip, still_threshold
 
-from softbo_camera import measure_frames
-from softbo_camera.calibration import noise_floor
 from softbo_msgs.msg import Settled
 
 pytestmark = pytest.mark.slow  # camera and peer processes over DDS
 
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(
-    measure_frames(
-        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
-    ).energies
-).threshold
+THRESHOLD = still_threshold(CLIP)
 CLIP_S = len(CLIP.frames) / CLIP.fps
 
 

@@ -5,21 +5,15 @@ import math
 import time
 
 import pytest
-from camera_synth import render_clip
+from camera_synth import render_clip, still_threshold
 
-from softbo_camera import measure_frames
-from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
 from softbo_camera.parameters import BETWEEN, LIVE, READ_ONLY, SPECS, defaults, validate
 from softbo_camera.settle import INVALID, REASON_OVERTAKEN, SETTLED, TIMED_OUT
 from softbo_camera.trials import TrialBook
 
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(
-    measure_frames(
-        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
-    ).energies
-).threshold
+THRESHOLD = still_threshold(CLIP)
 CLIP_S = len(CLIP.frames) / CLIP.fps
 
 

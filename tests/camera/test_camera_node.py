@@ -6,12 +6,10 @@ import time
 
 import pytest
 from ament_index_python.packages import get_package_prefix
-from camera_synth import render_clip
+from camera_synth import render_clip, still_threshold
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from softbo_camera import measure_frames
-from softbo_camera.calibration import noise_floor
 from softbo_common import interfaces as ifc
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 
@@ -25,10 +23,7 @@ CAMERA = os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera
 
 def expected(still_before_arrival):
     clip = render_clip(noise_sigma=1.0, approach_px_per_frame=0.0 if still_before_arrival else 6.0)
-    still = measure_frames(
-        clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
-    )
-    return clip, noise_floor(still.energies).threshold
+    return clip, still_threshold(clip)
 
 
 class Listener:

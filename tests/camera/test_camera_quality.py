@@ -9,10 +9,9 @@ import math
 import pytest
 from bench_person import CHECKS as CHECKS_OF_THE_NODE
 from bench_person import synth_clips
-from camera_synth import render_clip, with_person
+from camera_synth import render_clip, still_threshold, with_person
 
 from softbo_camera import measure_frames
-from softbo_camera.calibration import noise_floor
 from softbo_camera.quality import NOISE_LEARN_FRAMES, NoiseLearner, QualityLimits
 from softbo_camera.settle import INVALID, SETTLED, SettleDetector
 
@@ -21,11 +20,7 @@ from softbo_camera.settle import INVALID, SETTLED, SettleDetector
 BASE = dict(n_frames=130, still_from=95, decay_s=0.5, arrival_frame=40, approach_px_per_frame=0.0)
 A = BASE['arrival_frame']
 NORMAL = render_clip(**BASE)
-THRESHOLD = noise_floor(
-    measure_frames(
-        NORMAL.stamps_s[NORMAL.still_from :], NORMAL.frames[NORMAL.still_from :], 0.0, 1e12
-    ).energies
-).threshold
+THRESHOLD = still_threshold(NORMAL)
 CHECKS = QualityLimits()
 
 

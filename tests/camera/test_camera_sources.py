@@ -5,10 +5,8 @@ it reads (its read_graph input) holds the trusted driver, an intruder or an unna
 import time
 
 import pytest
-from camera_synth import render_clip
+from camera_synth import render_clip, still_threshold
 
-from softbo_camera import measure_frames
-from softbo_camera.calibration import noise_floor
 from softbo_camera.camera_core import CameraCore
 from softbo_camera.input_guard import InputGuard
 from softbo_camera.parameters import defaults, validate
@@ -29,11 +27,7 @@ INJECTOR = Endpoint('injector', '/', (3,) * 16)
 UNNAMED = Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, (4,) * 16)
 DRIVER_UNNAMED = Endpoint(UNKNOWN_NODE, UNKNOWN_NAMESPACE, DRIVER.gid)  # the same writer, paused
 CLIP = render_clip(noise_sigma=1.0)
-THRESHOLD = noise_floor(
-    measure_frames(
-        CLIP.stamps_s[CLIP.still_from :], CLIP.frames[CLIP.still_from :], 0.0, 1e12
-    ).energies
-).threshold
+THRESHOLD = still_threshold(CLIP)
 
 
 # -- graph_sources ---------------------------------------------------------------------------

@@ -8,22 +8,33 @@ import subprocess
 import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix
-from camera_synth import render_clip, write_video
+from camera_synth import render_clip, still_threshold, write_video
 
 from softbo_camera import measure_frames, measure_video
-from softbo_camera.calibration import load_calibration, noise_floor
+from softbo_camera.calibration import load_calibration
 
 
 def tool(name):
     return os.path.join(get_package_prefix('softbo_camera'), 'lib', 'softbo_camera', name)
 
 
-def calibrated_threshold(clip):
-    """E_th from the still tail of the clip, the way `calibrate` does it (q0.99 x 1.5)."""
-    still = measure_frames(
-        clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
+def measure(path, arrival_s, threshold, *extra, check=False):
+    """The `measure` tool on a video file, in its own process -> CompletedProcess."""
+    return subprocess.run(
+        [
+            tool('measure'),
+            path,
+            '--arrival-s',
+            repr(arrival_s),
+            '--threshold',
+            repr(threshold),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=check,
     )
-    return noise_floor(still.energies).threshold
 
 
 @pytest.fixture(scope='module')
@@ -37,7 +48,7 @@ def noisy():
 
 
 def test_t_vib_exact_to_the_frame(clean):
-    threshold = calibrated_threshold(clean)
+    threshold = still_threshold(clean)
     m = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold)
     r = m.result
     assert not r.timed_out and r.settle_index == clean.settle_frame
@@ -49,14 +60,14 @@ def test_t_vib_exact_to_the_frame(clean):
 
 def test_frames_before_arrival_do_not_settle():
     clip = render_clip(noise_sigma=1.0, approach_px_per_frame=0.0, seed=3)  # still before arrival
-    threshold = calibrated_threshold(clip)
+    threshold = still_threshold(clip)
     m = measure_frames(clip.stamps_s, clip.frames, clip.arrival_s, threshold)
     assert m.energies[clip.arrival_frame - 1] < threshold  # would have settled, had it counted
     assert m.result.settle_index == clip.settle_frame
 
 
 def test_debounce_prevents_the_early_false_settle_of_noise(noisy):
-    threshold = calibrated_threshold(noisy)
+    threshold = still_threshold(noisy)
     k1 = measure_frames(noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold).result
     k2 = measure_frames(
         noisy.stamps_s, noisy.frames, noisy.arrival_s, threshold, debounce_frames=2
@@ -68,7 +79,7 @@ def test_debounce_prevents_the_early_false_settle_of_noise(noisy):
 
 def test_video_file_gives_the_same_t_vib(clean, tmp_path):
     path = write_video(clean, str(tmp_path / 'clip.avi'))
-    threshold = calibrated_threshold(clean)
+    threshold = still_threshold(clean)
     fps, m = measure_video(path, clean.arrival_s, threshold)
     assert fps == pytest.approx(clean.fps)
     core = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold)
@@ -78,23 +89,9 @@ def test_video_file_gives_the_same_t_vib(clean, tmp_path):
 
 def test_measure_tool_matches_the_core(clean, tmp_path):
     path = write_video(clean, str(tmp_path / 'clip.avi'))
-    threshold = calibrated_threshold(clean)
+    threshold = still_threshold(clean)
     png = tmp_path / 'energy.png'
-    out = subprocess.run(
-        [
-            tool('measure'),
-            path,
-            '--arrival-s',
-            repr(clean.arrival_s),
-            '--threshold',
-            repr(threshold),
-            '--plot',
-            str(png),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    out = measure(path, clean.arrival_s, threshold, '--plot', str(png))
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     core = measure_frames(clean.stamps_s, clean.frames, clean.arrival_s, threshold).result
@@ -104,12 +101,7 @@ def test_measure_tool_matches_the_core(clean, tmp_path):
     assert report['energy'][0] is None and len(report['energy']) == len(report['stamps_s'])
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
 
-    never = subprocess.run(
-        [tool('measure'), path, '--arrival-s', repr(clean.arrival_s), '--threshold', '1'],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    never = measure(path, clean.arrival_s, 1)
     assert never.returncode == 0
     report = json.loads(never.stdout)
     assert (
@@ -125,23 +117,13 @@ def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_pa
     --no-checks it measures the paper's way (the short t_vib)."""
     from camera_synth import with_person
 
-    threshold = calibrated_threshold(clean)
+    threshold = still_threshold(clean)
     seen = copy.copy(clean)
     seen.frames = with_person(
         clean.frames, clean.stamps_s, clean.arrival_s, 0.4, 'stand', (80.0, 45.0), 0.4
     )
     path = write_video(seen, str(tmp_path / 'person.avi'))
-    args = [
-        tool('measure'),
-        path,
-        '--arrival-s',
-        repr(clean.arrival_s),
-        '--threshold',
-        repr(threshold),
-    ]
-    report = json.loads(
-        subprocess.run(args, capture_output=True, text=True, timeout=60, check=True).stdout
-    )
+    report = json.loads(measure(path, clean.arrival_s, threshold, check=True).stdout)
     assert (
         report['outcome'] == 'invalid' and report['settled'] is False and report['t_vib_s'] is None
     )
@@ -150,22 +132,11 @@ def test_measure_tool_runs_the_nodes_checks_and_says_what_it_found(clean, tmp_pa
         report['checks']['max_stray_fraction'] == 0.01
         and report['checks']['min_frame_interval_s'] > 0
     )
-    bare = json.loads(
-        subprocess.run(
-            args + ['--no-checks'], capture_output=True, text=True, timeout=60, check=True
-        ).stdout
-    )
+    bare = json.loads(measure(path, clean.arrival_s, threshold, '--no-checks', check=True).stdout)
     assert bare['outcome'] == 'settled' and bare['checks'] is None
     assert bare['t_vib_s'] < clean.t_vib_s - 0.3  # hidden ringing: the short t_vib
-    ok = json.loads(
-        subprocess.run(
-            [tool('measure'), write_video(clean, str(tmp_path / 'clean.avi')), *args[2:]],
-            capture_output=True,
-            text=True,
-            timeout=60,
-            check=True,
-        ).stdout
-    )
+    clean_path = write_video(clean, str(tmp_path / 'clean.avi'))
+    ok = json.loads(measure(clean_path, clean.arrival_s, threshold, check=True).stdout)
     assert ok['outcome'] == 'settled' and ok['t_vib_s'] == pytest.approx(clean.t_vib_s, abs=1e-9)
 
 

@@ -10,11 +10,19 @@ from ur_fakes import CB2, URSIM58
 pytestmark = pytest.mark.slow
 
 
+def run_check(python_exe, *args, timeout_s=30):
+    """check_robot in its own process -> CompletedProcess (stdout and stderr as text)."""
+    return subprocess.run(
+        [python_exe, '-m', 'softbo_ur5_driver.check_robot', *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+    )
+
+
 def check(python_exe, fake, *extra):
-    args = [
+    proc = run_check(
         python_exe,
-        '-m',
-        'softbo_ur5_driver.check_robot',
         '--robot-host',
         '127.0.0.1',
         '--primary-port',
@@ -24,8 +32,7 @@ def check(python_exe, fake, *extra):
         '--timeout-s',
         '3',
         *extra,
-    ]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=30)
+    )
     return proc.returncode, proc.stdout + proc.stderr
 
 
@@ -102,40 +109,20 @@ def test_cb2_and_unreachable(spawn, python_exe, free_port):
     fake = start_fake(spawn, '--firmware', '1.8', '--replay', CB2)
     code, out = check(python_exe, fake)
     assert code == 1 and 'controller firmware 1.8.0 (CB2) is not supported' in verdict(out), out
-    proc = subprocess.run(
-        [
-            python_exe,
-            '-m',
-            'softbo_ur5_driver.check_robot',
-            '--robot-host',
-            '127.0.0.1',
-            '--primary-port',
-            str(free_port),
-            '--timeout-s',
-            '1',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=30,
+    proc = run_check(
+        python_exe,
+        '--robot-host',
+        '127.0.0.1',
+        '--primary-port',
+        str(free_port),
+        '--timeout-s',
+        '1',
     )
     assert proc.returncode == 1 and 'verdict: NOT READY: not connected' in proc.stdout, proc.stdout
 
 
 def test_the_ursim58_capture_offline_and_replayed(spawn, python_exe):
-    offline = subprocess.run(
-        [
-            python_exe,
-            '-m',
-            'softbo_ur5_driver.check_robot',
-            '--capture',
-            URSIM58,
-            '--firmware',
-            '5.8',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=30,
-    )
+    offline = run_check(python_exe, '--capture', URSIM58, '--firmware', '5.8')
     assert offline.returncode == 1, offline.stdout + offline.stderr
     assert 'speed slider     : 97 % (speed scaling 0 %)' in offline.stdout
     assert verdict(offline.stdout) == (
