@@ -14,26 +14,20 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 pytestmark = pytest.mark.slow  # about 30 s of simulated trials
 
 
-def test_extended_campaign_writes_a_result_with_the_chosen_motion(tmp_path):
-    out = tmp_path / 'run'
-    run = subprocess.run(
-        [
-            'bash',
-            os.path.join(REPO, 'scripts', 'campaign.sh'),
-            '--space',
-            'extended',
-            '--seed',
-            '4',
-            '--budget',
-            '16',
-            '--min-repeats',
-            '3',
-            '--out',
-            str(out),
-        ],
+def campaign_sh(*args, timeout_s):
+    """scripts/campaign.sh --space extended with args, its own process -> CompletedProcess."""
+    return subprocess.run(
+        ['bash', os.path.join(REPO, 'scripts', 'campaign.sh'), '--space', 'extended', *args],
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=timeout_s,
+    )
+
+
+def test_extended_campaign_writes_a_result_with_the_chosen_motion(tmp_path):
+    out = tmp_path / 'run'
+    run = campaign_sh(
+        '--seed', '4', '--budget', '16', '--min-repeats', '3', '--out', str(out), timeout_s=600
     )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     text = run.stdout
@@ -52,19 +46,5 @@ def test_extended_campaign_writes_a_result_with_the_chosen_motion(tmp_path):
 
 
 def test_extended_campaign_refuses_a_budget_that_cannot_hold_its_stages(tmp_path):
-    run = subprocess.run(
-        [
-            'bash',
-            os.path.join(REPO, 'scripts', 'campaign.sh'),
-            '--space',
-            'extended',
-            '--budget',
-            '5',
-            '--out',
-            str(tmp_path / 'x'),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = campaign_sh('--budget', '5', '--out', str(tmp_path / 'x'), timeout_s=300)
     assert run.returncode == 2 and 'budget 5 is below' in run.stderr
