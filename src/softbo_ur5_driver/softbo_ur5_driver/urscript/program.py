@@ -219,6 +219,15 @@ def parse_program(text: str) -> ParsedProgram:
 
     m, _ = expect('def')
     kind, tid = m.group(1), int(m.group(2))
+
+    def expect_refusal(key):
+        # the branch that refuses to move: its message names this program, then halt
+        m, n = expect(key)
+        if (m.group(1), int(m.group(2))) != (kind, tid):
+            raise ProgramRejected(f'line {n} names another program')
+        expect('halt')
+        expect('end_if')
+
     payload = None
     if len(lines) > 1 and _RE['payload'].fullmatch(lines[1]):
         m, _ = expect('payload')
@@ -226,11 +235,7 @@ def parse_program(text: str) -> ParsedProgram:
     m, _ = expect('check')
     start_pose = tuple(float(x) for x in m.groups()[:6])
     tol = float(m.group(7))
-    m, n = expect('msg_tcp')
-    if (m.group(1), int(m.group(2))) != (kind, tid):
-        raise ProgramRejected(f'line {n} names another program')
-    expect('halt')
-    expect('end_if')
+    expect_refusal('msg_tcp')
     m, n = expect('open')
     host, port = m.group(1), int(m.group(2))
     try:
@@ -239,11 +244,7 @@ def parse_program(text: str) -> ParsedProgram:
         raise ProgramRejected(f'line {n}: {host!r} is not an IPv4 address') from None
     if not 0 < port < 65536:
         raise ProgramRejected(f'line {n}: port {port} out of range')
-    m, n = expect('msg_pc')
-    if (m.group(1), int(m.group(2))) != (kind, tid):
-        raise ProgramRejected(f'line {n} names another program')
-    expect('halt')
-    expect('end_if')
+    expect_refusal('msg_pc')
     m, n = expect('started')
     if int(m.group(1)) != tid:
         raise ProgramRejected(f'line {n} reports another trial id')
