@@ -184,6 +184,9 @@ def test_settle_wait_timeout_and_camera_timeout(spawn, python_exe, fake, caller)
         caller.events
     )
     peer.stop()
+    # The next peer has the same name: started while the graph still lists this one, the
+    # driver would see two nodes of its trusted camera's name and trust neither.
+    assert caller.spin_until(lambda: 'settled_peer' not in caller.node.get_node_names(), 30)
     peer = spawn([python_exe, SETTLED_PEER, '--timed-out'], name='peer')
     assert peer.wait_for_output('peer ready', 30)
     r = caller.call(21, 900.0, 3700.0)
