@@ -40,10 +40,11 @@ def main(argv=None) -> int:
     os.environ.setdefault('MUJOCO_GL', 'egl')
     from softbo_ur5_driver.motion import MotionSpec
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    from softbo_ur5_driver.sim.hand import Variations
     from softbo_ur5_driver.sim.offline_lab import run_motion
     from softbo_ur5_driver.sim.repeat import repeat_motion
     from softbo_ur5_driver.sim.trial import FrameClock
-    from softbo_ur5_driver.sim.world import Variations, World
+    from softbo_ur5_driver.sim.world import World
 
     vs = [float(x) for x in args.velocities.split(',')]
     accs = [float(x) for x in args.accelerations.split(',')]
@@ -111,7 +112,7 @@ def main(argv=None) -> int:
     for path in args.results:
         with open(path, encoding='utf-8') as f:
             r = json.load(f)
-        m = r.get('chosen_motion') or {}
+        m = r.get('motion') or r.get('chosen_motion') or {}  # chosen_motion: one-process search
         print(
             f'campaign {os.path.basename(path)}: {r.get("trials")} trials, chose ({m.get("velocity_mm_s")}, '
             f'{m.get("acceleration_mm_s2")}) {m.get("family")}, its mean {r.get("best_mean_t_cy_s"):.3f} s '

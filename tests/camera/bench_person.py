@@ -19,12 +19,11 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from camera_synth import render_clip, with_person  # noqa: E402
+from camera_synth import render_clip, still_threshold, with_person  # noqa: E402
 
 from softbo_camera import measure_frames  # noqa: E402
-from softbo_camera.calibration import noise_floor  # noqa: E402
 from softbo_camera.quality import QualityLimits  # noqa: E402
-from softbo_camera.settle import INVALID, SETTLED  # noqa: E402
+from softbo_camera.settle_result import INVALID, SETTLED
 
 CHECKS = dict(quality=QualityLimits(), max_frame_gap_s=0.1, min_frame_interval_s=0.5 / 30)
 PERSONS = [('stand', 0.1), ('stand', 0.2), ('stand', 0.4), ('cross', 0.1), ('cross', 0.2)]
@@ -47,10 +46,7 @@ def synth_clips():
     ]
     for name, kw in variants:
         clip = render_clip(**kw)
-        still = measure_frames(
-            clip.stamps_s[clip.still_from :], clip.frames[clip.still_from :], 0.0, 1e12
-        )
-        th = noise_floor(still.energies).threshold
+        th = still_threshold(clip)
         for roi_name, opts in (
             ('whole', {}),
             ('tight roi', {'roi': (40, 20, 80, 50)}),
@@ -72,8 +68,9 @@ def rendered_clips(n_settings, seed, width, height, indices=None):
     n_settings of 15 settings (or those at `indices`), trial i drawn as (seed, i)."""
     from softbo_ur5_driver.geometry import Trajectory
     from softbo_ur5_driver.sim.camera_defaults import scaled_threshold
+    from softbo_ur5_driver.sim.hand import Variations, trial_rng
     from softbo_ur5_driver.sim.trial import FrameClock, reset_to, start_trial, trial_frames
-    from softbo_ur5_driver.sim.world import Variations, World, trial_rng
+    from softbo_ur5_driver.sim.world import World
 
     th = scaled_threshold(width, height)
     world = World(width_px=width, height_px=height)

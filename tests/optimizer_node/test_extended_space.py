@@ -173,7 +173,7 @@ def test_resume_from_any_recorded_state_asks_what_the_campaign_asked(tmp_path):
 @pytest.mark.parametrize(
     'args, text',
     [
-        (['-p', 'space:=shaped'], "space must be one of grid, extended, got 'shaped'"),
+        (['-p', 'space:=shaped'], "space must be one of 'grid', 'extended', got 'shaped'"),
         (
             ['-p', 'space:=extended', '-p', 'options.budget:=5'],
             'options for the extended space: budget 5 is below the probe and screen',
@@ -194,7 +194,8 @@ def test_the_space_parameter_refuses_what_it_cannot_run_in_one_line(args, text):
         with pytest.raises(ConfigError) as error:
             node.parameters.config()
         assert text in str(error.value) and '\n' not in str(error.value)
-        assert node.describe_parameter('space').read_only
+        if 'space:=extended' in args:  # declared (a bad value never was): read-only
+            assert node.describe_parameter('space').read_only
     finally:
         node.destroy_node()
         context.try_shutdown()

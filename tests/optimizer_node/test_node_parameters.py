@@ -6,7 +6,7 @@ import time
 
 import pytest
 import rclpy
-from conftest import SMALL_DOMAIN, progress
+from conftest import SMALL_DOMAIN, optimize_command, progress
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -108,9 +108,9 @@ def test_rcl_merge_of_the_file_and_p_is_what_the_node_uses(tmp_path, layout, nam
     [
         (
             ['-p', 'max_trials:=ten'],
-            "max_trials must be an integer (like its default 0), got 'ten'",
+            "max_trials must be an integer >= 0, got 'ten'",
         ),
-        (['-p', 'retries:=101'], 'retries must be an integer 0..100, got 101'),
+        (['-p', 'retries:=101'], 'retries must be an integer >= 0 and <= 100, got 101'),
         (['-p', 'max_time_s:=true'], 'max_time_s must be a number'),
         (['-p', 'domain.velocity_max:=3.0'], "unknown parameter(s) ['domain.velocity_max']"),
     ],
@@ -168,20 +168,12 @@ class ParamClient:
 
 @pytest.mark.slow
 def test_ros2_param_set_is_honoured_for_the_running_campaign_or_refused(
-    tmp_path, spawn, trial_server, optimize_exe, ros_context
+    tmp_path, spawn, trial_server, ros_context
 ):
     trial_server('--delay-s', '0.4')
     bag = str(tmp_path / 'campaign')
     opt = spawn(
-        [
-            optimize_exe,
-            '--ros-args',
-            '-p',
-            f'bag_path:={bag}',
-            '-p',
-            'max_trials:=50',
-            *SMALL_DOMAIN,
-        ],
+        optimize_command(bag, *SMALL_DOMAIN, max_trials=50),
         name='optimize',
     )
     client = ParamClient(ros_context)

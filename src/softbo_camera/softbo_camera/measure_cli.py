@@ -15,7 +15,6 @@ import math
 import os
 import sys
 
-from .camera_core import min_frame_interval_s, quality_limits
 from .cli_options import (
     add_preprocess_options,
     nonnegative,
@@ -25,8 +24,9 @@ from .cli_options import (
 )
 from .energy import FrameError
 from .offline import VideoError, measure_video, open_video
-from .params import defaults
-from .settle import SETTLED
+from .parameters import defaults
+from .settings import min_frame_interval_s, quality_limits
+from .settle_result import SETTLED
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -13,7 +13,7 @@ import math
 from typing import Dict, List, Tuple
 
 from .ringing import estimate_ringing
-from .settle import SETTLED, EnergySample, SettleResult
+from .settle_result import SETTLED, EnergySample, SettleResult
 
 MAX_TRIALS_KEPT = 4  # a trial that never ends (aborted without a Settled) is dropped after these
 

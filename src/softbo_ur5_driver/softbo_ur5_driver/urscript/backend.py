@@ -42,46 +42,32 @@ from ..backend import (
     ProtectiveStop,
 )
 from ..geometry import Trajectory
-from ..parameters import Spec
-from . import params as urscript_params
+from . import parameters as urscript_parameters
 from . import program as urscript
 from . import readiness
 from .callback import CallbackServer
 from .link import ControllerLink
-from .robot_messages import KEY, PROGRAM_STOPPED, TEXT
 from .shaped import shaped_program
 
 FULL_SPEED = readiness.FULL_SPEED
 # The primary interface's command that stops the running program (URCL commandStop).
 STOP_COMMAND = 'stop program\n'
-# A PROGRAM_XXX_STOPPED may be read just before the arrival line it follows: wait this long (s).
-STOPPED_GRACE_S = 0.3
-
-
-def _default(entry):
-    return entry.default if isinstance(entry, Spec) else entry[0]
 
 
 class URScriptBackend(Backend, ControllerLink):
-    PARAMETERS = urscript_params.PARAMETERS
-    PARAMETER_RANGES = urscript_params.PARAMETER_RANGES
+    NAME = 'urscript'
+    PARAMETERS = urscript_parameters.PARAMETERS
 
     @classmethod
-    def validate_params(cls, params) -> List[str]:
-        return urscript_params.validate(params)
+    def relations(cls, values) -> List[str]:
+        return urscript_parameters.relations(values)
 
     def __init__(self, params: dict, frame_publisher=None, logger=None):
         self._log = logger
-        self._p = {k: params.get(k, _default(e)) for k, e in self.PARAMETERS.items()}
-        errors = self.validate_params(self._p)
-        if errors:
-            raise ValueError('; '.join(errors))
+        self._p = self.checked_params(params)
         self._rotvec = [float(x) for x in params.get('tool_rotvec_rad', (0.0, math.pi, 0.0))]
         self._start_tol_mm = float(params.get('start_tolerance_mm', 5.0))
         self._callback = urscript.Callback(str(self._p['pc_host']), int(self._p['callback_port']))
-        for key, entry in self.PARAMETERS.items():
-            if isinstance(_default(entry), float):
-                self._p[key] = float(self._p[key])
         self._tcp_offset = [float(c) / 1000.0 for c in self._p['tcp_offset_mm']] + [
             float(r) for r in self._p['tcp_rotvec_rad']
         ]
@@ -223,27 +209,11 @@ class URScriptBackend(Backend, ControllerLink):
         timeout_s: float,
     ) -> MotionStamps:
         nonce = secrets.token_hex(16)
+        args = (trial_id, trajectory, self._rotvec, self._callback, self._start_tol_mm)
         if hasattr(trajectory, 'shaper'):  # a motion.ShapedTrajectory: the servoj program
-            text = shaped_program(
-                trial_id,
-                trajectory,
-                self._rotvec,
-                self._callback,
-                self._start_tol_mm,
-                nonce=nonce,
-                payload=self._payload,
-            )
+            text = shaped_program(*args, nonce=nonce, payload=self._payload)
         else:
-            text = urscript.program(
-                kind,
-                trial_id,
-                trajectory,
-                self._rotvec,
-                self._callback,
-                self._start_tol_mm,
-                nonce=nonce,
-                payload=self._payload,
-            )
+            text = urscript.program(kind, *args, nonce=nonce, payload=self._payload)
         end_word = urscript.ARRIVAL_WORD[kind]
         with self._cond:
             status = self._status_locked(trajectory.velocity_mm_s, trajectory.acceleration_mm_s2)
@@ -320,17 +290,6 @@ class URScriptBackend(Backend, ControllerLink):
             on_arrived(arrived.stamp_s)
         return stamps
 
-    def _slowest_speed(self, from_mono: float, to_mono: float) -> float:
-        """The lowest speed slider / speed scaling in state packets read during the motion
-        (speed scaling only from packets that say the program runs: it is 0.0 otherwise)."""
-        with self._cond:
-            seen = [
-                min(f, f if s is None else s)
-                for t, f, s in (self._watch or [])
-                if from_mono <= t <= to_mono
-            ]
-        return min(seen, default=1.0)
-
     def _wait_program_end(self, after_mono: float):
         """Wait for a state packet newer than the arrival line saying no program runs.
 
@@ -347,36 +306,6 @@ class URScriptBackend(Backend, ControllerLink):
         with self._cond:
             if not self._wait_for(ended, self._p['state_timeout_s'] + 0.5, "the program's end"):
                 self._warn('the controller still reports a running program after the arrival')
-
-    def _controller_refusal_locked(self) -> str:
-        """The controller's own words when it refused or ended the program sent; '' otherwise."""
-        stopped_at = None
-        for mono, msg in self.messages[::-1]:
-            if mono < self._sent_mono:
-                break
-            if msg.read_only:
-                return (
-                    f'{msg.words()}: the robot is in Local control (or was when the link '
-                    f'was opened): switch it to Remote control on the teach pendant'
-                )
-            if msg.stops_program or (msg.kind == TEXT and msg.text.startswith('softbo:')):
-                return msg.words()
-            if msg.kind == KEY and msg.title == PROGRAM_STOPPED and msg.text == self._program_name:
-                stopped_at = mono
-        if stopped_at is not None and time.monotonic() - stopped_at > STOPPED_GRACE_S:
-            return f'the controller reports {self._program_name} stopped before it reported back'
-        return ''
-
-    def _stop_reason_locked(self) -> str:
-        """A stop seen in fresh state; '' otherwise (a dropped link is not a stop)."""
-        mode = self._state.mode
-        if mode is None or not self._connected:
-            return ''
-        if mode.is_emergency_stopped:
-            return 'emergency stop'
-        if mode.is_protective_stopped:
-            return 'protective stop'
-        return ''
 
     def run_motion(self, trajectory, trial_id, on_started, on_arrived, timeout_s):
         self._last_trial_id = int(trial_id)
