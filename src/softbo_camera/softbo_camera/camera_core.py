@@ -181,17 +181,8 @@ class CameraCore:
                 # An unstamped event would count every buffered frame: refuse it, but answer the
                 # driver, which is waiting for this trial's Settled.
                 self._publish_settled(
-                    SettleResult(
-                        trial_id,
-                        None,
-                        None,
-                        self.detector.energy_threshold,
-                        False,
-                        0,
-                        'ARRIVED has no stamp (0 s): t_vib cannot be measured',
-                        0.0,
-                        0.0,
-                        outcome=INVALID,
+                    self._invalid(
+                        trial_id, 'ARRIVED has no stamp (0 s): t_vib cannot be measured', 0.0
                     )
                 )
                 return
@@ -206,20 +197,7 @@ class CameraCore:
                 self.sources.open(trial_id, f'trial {trial_id} arrived')
                 why = self.sources.intruder()
                 if why:
-                    self._publish_settled(
-                        SettleResult(
-                            trial_id,
-                            None,
-                            None,
-                            self.detector.energy_threshold,
-                            False,
-                            0,
-                            why,
-                            arrival_s,
-                            arrival_s,
-                            outcome=INVALID,
-                        )
-                    )
+                    self._publish_settled(self._invalid(trial_id, why, arrival_s))
                     return
             before = self.detector.armed_trial
             self._armed_wall = time.monotonic()
@@ -366,6 +344,21 @@ class CameraCore:
             self.throttled.warn('slow frames', why)
 
     # -- outputs ----------------------------------------------------------------------------
+    def _invalid(self, trial_id: int, why: str, stamp_s: float) -> SettleResult:
+        """An INVALID result for a trial not measured at all (arrival and stamp `stamp_s`)."""
+        return SettleResult(
+            trial_id,
+            None,
+            None,
+            self.detector.energy_threshold,
+            False,
+            0,
+            why,
+            stamp_s,
+            stamp_s,
+            outcome=INVALID,
+        )
+
     def _on_sample(self, s: EnergySample):
         self._sample_published = True
         self.ringing.add(s)

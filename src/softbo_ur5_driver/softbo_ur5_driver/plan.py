@@ -124,6 +124,7 @@ def plan(args) -> dict:
     home = home_trajectory(path, args.home_velocity_mm_s, args.home_acceleration_mm_s2, limits)
     callback = urscript.Callback(args.pc_host, args.callback_port)
     payload = urscript.Payload(args.payload_kg, tuple(args.payload_cog_mm))
+    program_args = (args.trial_id, traj, path.rotvec_rad, callback, args.start_tolerance_mm)
     check_points(traj.points_mm, limits)
     return {
         'trial_id': args.trial_id,
@@ -134,24 +135,9 @@ def plan(args) -> dict:
         't_op_s': traj.t_op_s,
         'motion': spec.to_dict(),
         'urscript': (
-            shaped_program(
-                args.trial_id,
-                traj,
-                path.rotvec_rad,
-                callback,
-                args.start_tolerance_mm,
-                payload=payload,
-            )
+            shaped_program(*program_args, payload=payload)
             if spec.shaped
-            else urscript.program(
-                urscript.TRIAL,
-                args.trial_id,
-                traj,
-                path.rotvec_rad,
-                callback,
-                args.start_tolerance_mm,
-                payload=payload,
-            )
+            else urscript.program(urscript.TRIAL, *program_args, payload=payload)
         ),
         'home_t_op_s': home.t_op_s,
         'home_urscript': urscript.program(
