@@ -23,6 +23,7 @@ from driver_helpers import (
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
 from softbo_ur5_driver.geometry import Trajectory, UPath
+from softbo_ur5_driver.trial.checks import ARRIVAL_REPORT_SLACK_S
 from softbo_ur5_driver.urscript import program as urscript
 
 PATH = UPath(P_S_MM, D1_MM, D2_MM)
@@ -51,8 +52,11 @@ def test_full_trial_invalid_requests_and_busy(spawn, python_exe, fake, caller):
     assert r.t_op_measured_s == pytest.approx(t_op, abs=0.05)
     assert caller.spin_until(lambda: caller.phases(1) == [STARTED, ARRIVED, HOME], 5), caller.events
     started, arrived = caller.event(1, STARTED), caller.event(1, ARRIVED)
+    # ARRIVED carries the robot's arrival report unless it came more than the slack after the
+    # computed arrival (a loaded PC): then the computed one, so t_vib is never shortened.
+    late = r.t_op_measured_s - t_op > ARRIVAL_REPORT_SLACK_S
     assert stamp_s(arrived.stamp) - stamp_s(started.stamp) == pytest.approx(
-        r.t_op_measured_s, abs=1e-6
+        t_op if late else r.t_op_measured_s, abs=1e-6
     )
     assert 'ignoring Settled for trial 1001' in driver.output()
     programs = fake.programs()
