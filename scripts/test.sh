@@ -3,7 +3,7 @@
 # (for example: scripts/test.sh tests/optimizer -x).
 #   --fast   only the in-process tests (deselects those marked slow): the edit-test loop.
 # Tests run in parallel worker processes (pytest-xdist): SOFTBO_TEST_WORKERS of them (default
-# 3 for the whole suite, whose multi-process tests mostly wait on wall-clock
+# 4 for the whole suite, whose multi-process tests mostly wait on wall-clock
 # simulation and discovery, 2 for --fast, which computes); `-n 0` runs them in this
 # one process, `-n N` overrides. Tests marked `alone` run while no other does.
 # Tests that need the real ROS 2 command line (`ros2 launch`, `ros2 param`, tests/cli) use a
@@ -38,7 +38,7 @@ if ! "$ROOT/.venv/bin/ruff" check --no-cache --quiet "$ROOT" \
   echo "[test] ruff found the problems above (ruff format \"$ROOT\" fixes the layout ones)" >&2
   exit 1
 fi
-WORKERS_FULL=3
+WORKERS_FULL=4
 WORKERS_FAST=2
 markers=()
 workers="${SOFTBO_TEST_WORKERS:-$WORKERS_FULL}"

@@ -180,6 +180,7 @@ def test_the_fake_reports_speed_scaling_zero_with_no_program_running(fake):
     assert state.mode.speed_scaling == 0.0  # as URSim 5.8 reports it
 
 
+@pytest.mark.alone  # the braking is sampled on the wall clock at the fake's stream rate
 def test_stop_is_stop_program_and_the_arm_brakes_at_the_moves_acceleration(spawn):
     fake = start_fake(spawn)
     long_path = UPath(P_S_MM, 20.0, 400.0)

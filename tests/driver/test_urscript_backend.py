@@ -22,6 +22,7 @@ def backend(fake):
 _wait = wait_until
 
 
+@pytest.mark.alone  # t_op measured on the wall clock within 0.3 s
 def test_motion_is_timed_by_the_callbacks_and_tracked_in_state(fake, backend):
     traj = validate_request(1, 900.0, 3700.0, PATH, Limits())
     got = {}

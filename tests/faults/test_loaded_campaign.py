@@ -22,7 +22,7 @@ import pytest
 from fault_graph import executable, records
 
 HOGS = 2
-LOADED_TRIALS = 12
+LOADED_TRIALS = 7  # the 5 of the initial design and the first 2 the optimiser chose
 REFERENCE = json.loads(
     (pathlib.Path(__file__).parent / 'fixtures' / 'reference_campaign.json').read_text()
 )

@@ -32,7 +32,7 @@ from .dashboard import Dashboard
 from .robot import Robot
 from .runner import Runner, program_id
 from .script_ext import parse_any
-from .script_parser import ScriptError, parse  # noqa: F401 (parse: the movel subset's parser)
+from .script_parser import ScriptError
 from .servo_runner import ServoRunner
 
 MAX_PROGRAM_BYTES = 64 * 1024

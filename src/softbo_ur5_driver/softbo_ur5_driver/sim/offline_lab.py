@@ -45,15 +45,11 @@ class OfflineCamera:
         downscale: int = 1,
     ):
         from softbo_camera.energy import PreprocessConfig
+        from softbo_camera.settle import SettleDetector
 
-        self._make = lambda: __import__(
-            'softbo_camera.settle', fromlist=['SettleDetector']
-        ).SettleDetector(
-            threshold,
-            debounce_frames,
-            min_wait_s,
-            timeout_s,
-            config=PreprocessConfig(roi, grayscale, blur, downscale),
+        config = PreprocessConfig(roi, grayscale, blur, downscale)
+        self._make = lambda: SettleDetector(
+            threshold, debounce_frames, min_wait_s, timeout_s, config=config
         )
         self.timeout_s = float(timeout_s)
         self.sequencer = None
