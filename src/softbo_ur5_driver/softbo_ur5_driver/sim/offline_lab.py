@@ -220,68 +220,15 @@ def run_setting(
     variations: Variations,
     threshold: float,
     timeout_s: float = 30.0,
+    motion=None,
     **camera_options,
 ):
     """Trials of one setting, each from rest at P_S with its own (seed, trial_index) variation.
 
     Runs the driver's Sequencer (sim/offline_lab.py): trial index i is trial id i + 1, and
-    t_op, t_vib and t_cy are the sequencer's, as in a campaign.
+    t_op, t_vib and t_cy are the sequencer's, as in a campaign. motion: a motion.MotionSpec
+    run instead of the plain trapezoid (run_motion passes its own v and a).
     """
-    return _run_trials(
-        world,
-        clock,
-        velocity_mm_s,
-        acceleration_mm_s2,
-        None,
-        seed,
-        trial_indices,
-        variations,
-        threshold,
-        timeout_s,
-        **camera_options,
-    )
-
-
-def run_motion(
-    world: World,
-    clock: FrameClock,
-    motion,
-    seed: int,
-    trial_indices,
-    variations: Variations,
-    threshold: float,
-    timeout_s: float = 30.0,
-    **camera_options,
-):
-    """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
-    return _run_trials(
-        world,
-        clock,
-        motion.velocity_mm_s,
-        motion.acceleration_mm_s2,
-        motion,
-        seed,
-        trial_indices,
-        variations,
-        threshold,
-        timeout_s,
-        **camera_options,
-    )
-
-
-def _run_trials(
-    world,
-    clock,
-    velocity_mm_s,
-    acceleration_mm_s2,
-    motion,
-    seed,
-    trial_indices,
-    variations,
-    threshold,
-    timeout_s,
-    **camera_options,
-):
     if np.linalg.norm(world.flange_mm() - world.path.points_mm()[0]) > 1e-6:
         raise RuntimeError('the flange is not at P_S')
     sequencer, camera = offline_lab(
@@ -309,3 +256,30 @@ def _run_trials(
             )
         )
     return out
+
+
+def run_motion(
+    world: World,
+    clock: FrameClock,
+    motion,
+    seed: int,
+    trial_indices,
+    variations: Variations,
+    threshold: float,
+    timeout_s: float = 30.0,
+    **camera_options,
+):
+    """run_setting for any motion.MotionSpec: trial index i has the same hand whatever the motion."""
+    return run_setting(
+        world,
+        clock,
+        motion.velocity_mm_s,
+        motion.acceleration_mm_s2,
+        seed,
+        trial_indices,
+        variations,
+        threshold,
+        timeout_s,
+        motion=motion,
+        **camera_options,
+    )
