@@ -28,6 +28,11 @@ from .parameters import ParameterError, Relations, Spec, check_values
 
 BIG_FLOAT = 1e308  # the open end of a range: rcl's ranges need both ends
 INT64 = 2**63 - 1
+# kind -> (descriptor field, range type, cast, open end, step)
+_RANGES = {
+    'double': ('floating_point_range', FloatingPointRange, float, BIG_FLOAT, 0.0),
+    'int': ('integer_range', IntegerRange, int, INT64, 1),
+}
 
 #: guard(changes) -> why not, or '' / None: a veto on values that are valid but not allowed now.
 Guard = Callable[[Dict[str, Any]], Optional[str]]
@@ -41,23 +46,11 @@ def descriptor(spec: Spec, full: bool = True) -> ParameterDescriptor:
     d.read_only = spec.read_only
     d.dynamic_typing = kind in ('double', 'double_array') or spec.index_ok
     d.additional_constraints = spec.allowed() + ('' if spec.read_only else f' ({spec.when})')
-    ranged = spec.lo is not None or spec.hi is not None
-    if kind == 'double' and ranged:
-        d.floating_point_range = [
-            FloatingPointRange(
-                from_value=float(spec.lo if spec.lo is not None else -BIG_FLOAT),
-                to_value=float(spec.hi if spec.hi is not None else BIG_FLOAT),
-                step=0.0,
-            )
-        ]
-    elif kind == 'int' and ranged:
-        d.integer_range = [
-            IntegerRange(
-                from_value=int(spec.lo if spec.lo is not None else -INT64),
-                to_value=int(spec.hi if spec.hi is not None else INT64),
-                step=1,
-            )
-        ]
+    if kind in _RANGES and (spec.lo is not None or spec.hi is not None):
+        field, range_type, cast, end, step = _RANGES[kind]
+        lo = spec.lo if spec.lo is not None else -end
+        hi = spec.hi if spec.hi is not None else end
+        setattr(d, field, [range_type(from_value=cast(lo), to_value=cast(hi), step=step)])
     return d
 
 
