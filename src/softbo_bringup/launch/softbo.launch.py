@@ -29,13 +29,10 @@ from launch_ros.actions import Node
 
 from softbo_bringup.graph import (
     BACKENDS,
-    build_graph,
     default_params_file,
     graph_env,
-    new_run_dir,
-    normalize_namespace,
-    override_yaml,
-    params_file_problems,
+    plan_campaign,
+    write_override,
 )
 from softbo_bringup.restarts import DEFAULT_MAX_RESTARTS, DEFAULT_WINDOW_S, RestartBudget
 
@@ -120,32 +117,20 @@ def _graph(context):
     if not os.path.isfile(params_file):
         raise CampaignFailed(f'params_file:={params_file} not found')
     fake = _arg(context, 'fake_controller').lower() in ('1', 'true', 'yes')
-    run_dir = _arg(context, 'run_dir')
     try:
         max_restarts = _typed(context, 'max_restarts', int)
         window_s = _typed(context, 'restart_window_s', float)
         RestartBudget('check', max_restarts, window_s)
-        ns = normalize_namespace(_arg(context, 'namespace'))
-        graph = build_graph(
-            backend, fake_controller=fake, namespace=ns, optimize_parameters=_overrides(context)
+        graph, run_dir = plan_campaign(
+            backend,
+            params_file,
+            run_dir=_arg(context, 'run_dir'),
+            fake_controller=fake,
+            namespace=_arg(context, 'namespace'),
+            optimize_parameters=_overrides(context),
         )
     except ValueError as e:
         raise CampaignFailed(str(e)) from None
-    problems = params_file_problems(params_file, graph)
-    if problems:
-        raise CampaignFailed(problems[0])
-    run_dir = (
-        os.path.abspath(run_dir)
-        if run_dir
-        else new_run_dir('runs', suffix=ns.strip('/').replace('/', '-'))
-    )
-    graph = build_graph(
-        backend,
-        run_dir=run_dir,
-        fake_controller=fake,
-        namespace=ns,
-        optimize_parameters=_overrides(context),
-    )
 
     verdict = Verdict()
     actions = [SetEnvironmentVariable(k, v) for k, v in graph_env(os.environ).items()]
@@ -200,13 +185,9 @@ def _process(spec, params_file, run_dir):
             **timeouts,
         )
     params = [params_file]
-    if spec.parameters:
-        # Keyed by the node's full name: wins over anything the shared file says.
-        path = os.path.join(run_dir, 'params', f'{spec.name}.yaml')
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(path, 'w') as f:
-            f.write(override_yaml(spec))
-        params.append(path)
+    override = write_override(spec, run_dir)
+    if override:  # keyed by the node's full name: wins over anything the shared file says
+        params.append(override)
     return Node(
         package=spec.package,
         executable=spec.executable,

@@ -27,14 +27,11 @@ from softbo_common.motion_file import motion_label
 
 from .graph import (
     BACKENDS,
-    build_graph,
     default_params_file,
     graph_env,
-    new_run_dir,
-    normalize_namespace,
-    override_yaml,
-    params_file_problems,
+    plan_campaign,
     ros_args,
+    write_override,
 )
 from .restarts import DEFAULT_MAX_RESTARTS, DEFAULT_WINDOW_S
 from .supervisor import Child, Supervisor
@@ -206,24 +203,21 @@ def main(argv: Optional[List[str]] = None) -> int:
     overrides = space_overrides(args, parse_set(args.set))
     if args.max_trials is not None:
         overrides.setdefault(OPTIMIZE_NODE, {})['max_trials'] = args.max_trials
+    if args.max_restarts < 0 or not args.restart_window_s > 0:
+        print('bringup: --max-restarts must be >= 0 and --restart-window-s > 0', file=sys.stderr)
+        return 2
     try:
-        namespace = normalize_namespace(args.namespace)
-        graph = build_graph(
+        graph, run_dir = plan_campaign(
             args.backend,
+            params_file,
+            runs_root=args.runs,
             fake_controller=args.fake_controller,
             node_parameters=overrides,
-            namespace=namespace,
+            namespace=args.namespace,
         )
-        problems = params_file_problems(params_file, graph)
-        if problems:
-            raise ValueError(problems[0])
-        if args.max_restarts < 0 or not args.restart_window_s > 0:
-            raise ValueError('--max-restarts must be >= 0 and --restart-window-s > 0')
     except ValueError as e:
         print(f'bringup: {e}', file=sys.stderr)
         return 2
-    try:
-        run_dir = new_run_dir(args.runs, suffix=namespace.strip('/').replace('/', '-'))
     except OSError as e:
         print(
             f'bringup: cannot create a campaign folder under --runs {args.runs}: {e.strerror} '
@@ -231,21 +225,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             file=sys.stderr,
         )
         return 2
-    graph = build_graph(
-        args.backend,
-        run_dir=run_dir,
-        fake_controller=args.fake_controller,
-        node_parameters=overrides,
-        namespace=namespace,
-    )
     children = []
     for spec in graph:
-        override = None
-        if spec.ros_node and spec.parameters:
-            override = os.path.join(run_dir, 'params', f'{spec.name}.yaml')
-            os.makedirs(os.path.dirname(override), exist_ok=True)
-            with open(override, 'w') as f:
-                f.write(override_yaml(spec))
+        override = write_override(spec, run_dir)
         argv = [executable(spec.package, spec.executable)] + ros_args(spec, params_file, override)
         children.append(
             Child(

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional
+from typing import Dict, List, Mapping, Optional, Tuple
 
 from softbo_common.interfaces import CAMERA_NODE, DRIVER_NODE, ENCLAVES, OPTIMIZE_NODE
 
@@ -96,11 +96,12 @@ def graph_env(environ: Mapping[str, str] = os.environ) -> Dict[str, str]:
     return extra
 
 
-def new_run_dir(root: str, suffix: str = '') -> str:
-    """A new folder root/<local time>[-suffix][-n], created atomically: two campaigns started
-    in the same second (two cells) never share one."""
+def new_run_dir(root: str, namespace: str = '') -> str:
+    """A new folder root/<local time>[-namespace][-n] (/cell2 -> -cell2), created atomically:
+    two campaigns started in the same second (two cells) never share one."""
     import datetime as _dt
 
+    suffix = normalize_namespace(namespace).strip('/').replace('/', '-')
     stamp = _dt.datetime.now().strftime('%Y%m%d-%H%M%S') + (f'-{suffix}' if suffix else '')
     os.makedirs(root, exist_ok=True)
     n = 1
@@ -211,6 +212,39 @@ def build_graph(
         ),
     ]
     return nodes
+
+
+def plan_campaign(
+    backend: str,
+    params_file: str,
+    runs_root: str = 'runs',
+    run_dir: Optional[str] = None,
+    **options,
+) -> Tuple[List[NodeSpec], str]:
+    """(the graph, its campaign folder): build_graph(backend, **options) checked against
+    params_file first (ValueError: a bad option or the file's first problem, and no folder is
+    made), then built with its bag and result in run_dir (default: a new folder under
+    runs_root, OSError when it cannot be made)."""
+    problems = params_file_problems(params_file, build_graph(backend, **options))
+    if problems:
+        raise ValueError(problems[0])
+    if run_dir:
+        run_dir = os.path.abspath(run_dir)
+    else:
+        run_dir = new_run_dir(runs_root, options.get('namespace', ''))
+    return build_graph(backend, run_dir=run_dir, **options), run_dir
+
+
+def write_override(spec: NodeSpec, run_dir: str) -> Optional[str]:
+    """The node's own parameters as run_dir/params/<name>.yaml (override_yaml); the path, or
+    None for a node with none."""
+    if not (spec.ros_node and spec.parameters):
+        return None
+    path = os.path.join(run_dir, 'params', f'{spec.name}.yaml')
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, 'w') as f:
+        f.write(override_yaml(spec))
+    return path
 
 
 def node_ros_args(spec: NodeSpec) -> List[str]:
