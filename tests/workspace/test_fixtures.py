@@ -11,24 +11,39 @@ HOLDER = (
     "print(os.environ['ROS_DOMAIN_ID'], flush=True)\n"
     'sys.stdin.readline()\n'
 )
+KEEPER = HOLDER.replace("os.environ.pop('ROS_DOMAIN_ID', None)\n", '')  # keeps a given id
+
+
+def _no_domain():
+    return {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+
+
+def _hold(env):
+    """A session that holds its domain id until it reads a line; prints the id first."""
+    return subprocess.Popen(
+        [sys.executable, '-c', HOLDER],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def _domain_id(env, script=HOLDER) -> str:
+    """The domain id a session started with env takes (it ends at once)."""
+    out = subprocess.run(
+        [sys.executable, '-c', script],
+        input='\n',
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=30,
+    )
+    return out.stdout.split()[0]
 
 
 def test_two_sessions_at_once_get_different_domain_ids():
-    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
-    first = subprocess.Popen(
-        [sys.executable, '-c', HOLDER],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
-    second = subprocess.Popen(
-        [sys.executable, '-c', HOLDER],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    first, second = _hold(_no_domain()), _hold(_no_domain())
     try:
         a, b = int(first.stdout.readline()), int(second.stdout.readline())
     finally:
@@ -36,28 +51,11 @@ def test_two_sessions_at_once_get_different_domain_ids():
         second.communicate('\n', timeout=30)
     assert a != b and 120 <= a < 230 and 120 <= b < 230
     # Released when the holder exits: the next session may get it again.
-    third = subprocess.run(
-        [sys.executable, '-c', HOLDER],
-        input='\n',
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=30,
-    )
-    assert int(third.stdout.split()[0]) in (a, b)
+    assert int(_domain_id(_no_domain())) in (a, b)
 
 
 def test_an_external_domain_id_is_kept():
-    env = {**os.environ, 'ROS_DOMAIN_ID': '17'}
-    out = subprocess.run(
-        [sys.executable, '-c', HOLDER.replace("os.environ.pop('ROS_DOMAIN_ID', None)\n", '')],
-        input='\n',
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=30,
-    )
-    assert out.stdout.split()[0] == '17'
+    assert _domain_id({**os.environ, 'ROS_DOMAIN_ID': '17'}, KEEPER) == '17'
 
 
 def test_ports_are_distinct_and_bindable(free_port):
@@ -88,14 +86,8 @@ def test_discovery_waits_for_a_match_instead_of_sleeping(discovery, ros_context)
 
 def test_each_parallel_worker_takes_a_domain_id_of_its_own_and_its_children_keep_it():
     # What pytest-xdist hands a worker: the controller's environment, its domain id included.
-    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
-    controller = subprocess.Popen(
-        [sys.executable, '-c', HOLDER],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    env = _no_domain()
+    controller = _hold(env)
     try:
         ours = controller.stdout.readline().strip()
         worker_env = {
@@ -104,33 +96,18 @@ def test_each_parallel_worker_takes_a_domain_id_of_its_own_and_its_children_keep
             'SOFTBO_TEST_DOMAIN_HOLDER': 'controller',
             'PYTEST_XDIST_WORKER': 'gw0',
         }
-        keep = HOLDER.replace("os.environ.pop('ROS_DOMAIN_ID', None)\n", '')
-        worker = subprocess.run(
-            [sys.executable, '-c', keep],
-            input='\n',
-            capture_output=True,
-            text=True,
-            env=worker_env,
-            timeout=30,
-        )
+        worker = _domain_id(worker_env, KEEPER)
         # a process a worker's test starts: the worker's id, whatever the controller's was
         child_env = {
             **worker_env,
             'ROS_DOMAIN_ID': '171',
             'SOFTBO_TEST_DOMAIN_HOLDER': 'worker gw0',
         }
-        child = subprocess.run(
-            [sys.executable, '-c', keep],
-            input='\n',
-            capture_output=True,
-            text=True,
-            env=child_env,
-            timeout=30,
-        )
+        child = _domain_id(child_env, KEEPER)
     finally:
         controller.communicate('\n', timeout=30)
-    assert worker.stdout.split()[0] != ours and 120 <= int(worker.stdout.split()[0]) < 230
-    assert child.stdout.split()[0] == '171'
+    assert worker != ours and 120 <= int(worker) < 230
+    assert child == '171'
 
 
 def test_an_alone_test_waits_for_the_others_and_they_wait_for_it(tmp_path):
