@@ -21,6 +21,21 @@ def _script(tmp_path, name, body):
     return [PY, str(path)]
 
 
+def _node_and_main(tmp_path, node, main, node_name='node', main_name='main', echo=False, **options):
+    """A Supervisor of a respawned node and the main child (logs in tmp_path), and its console."""
+    out = io.StringIO()
+    sup = Supervisor(
+        [
+            Child(node_name, node, str(tmp_path / f'{node_name}.log'), respawn=True),
+            Child(main_name, main, str(tmp_path / 'main.log'), main=True, echo=echo),
+        ],
+        console=out,
+        grace_s=3,
+        **options,
+    )
+    return sup, out
+
+
 def _alive(pid):
     try:
         os.kill(pid, 0)
@@ -45,15 +60,7 @@ def test_main_exit_stops_the_others_and_nothing_is_left(tmp_path):
     main = _script(
         tmp_path, 'main.py', "import time; print('trial 1', flush=True); time.sleep(1.5)\n"
     )
-    out = io.StringIO()
-    sup = Supervisor(
-        [
-            Child('node', node, str(tmp_path / 'node.log'), respawn=True),
-            Child('main', main, str(tmp_path / 'main.log'), main=True, echo=True),
-        ],
-        console=out,
-        grace_s=3,
-    )
+    sup, out = _node_and_main(tmp_path, node, main, echo=True)
     assert sup.run() == 0
     assert 'trial 1' in out.getvalue()
     grandchild = int((tmp_path / 'grandchild.pid').read_text())
@@ -70,17 +77,8 @@ def test_a_dead_node_is_restarted(tmp_path):
         "import time; print('flaky up', flush=True); time.sleep(1.2)\nraise SystemExit(3)\n",
     )
     main = _script(tmp_path, 'main.py', 'import time; time.sleep(4)\n')
-    out = io.StringIO()
-    sup = Supervisor(
-        [
-            Child('flaky', flaky, str(tmp_path / 'flaky.log'), respawn=True),
-            Child('main', main, str(tmp_path / 'main.log'), main=True),
-        ],
-        console=out,
-        respawn_delay_s=0.3,
-        grace_s=3,
-        max_restarts=3,
-        restart_window_s=2.0,
+    sup, out = _node_and_main(
+        tmp_path, flaky, main, 'flaky', respawn_delay_s=0.3, max_restarts=3, restart_window_s=2.0
     )
     assert sup.run() == 0, out.getvalue()
     flaky_child = sup.children[0]
@@ -101,15 +99,13 @@ def test_a_node_dying_too_often_stops_the_campaign_naming_it_and_its_last_error(
         "sys.exit('RuntimeError: no OpenGL context (MUJOCO_GL unset)')\n",
     )
     main = _script(tmp_path, 'main.py', 'import time; time.sleep(60)\n')
-    out = io.StringIO()
-    sup = Supervisor(
-        [
-            Child('driver', dying, str(tmp_path / 'driver.log'), respawn=True),
-            Child('optimize', main, str(tmp_path / 'main.log'), main=True),
-        ],
-        console=out,
+    sup, out = _node_and_main(
+        tmp_path,
+        dying,
+        main,
+        'driver',
+        'optimize',
         respawn_delay_s=0.1,
-        grace_s=3,
         max_restarts=2,
         restart_window_s=30,
     )
