@@ -220,6 +220,15 @@ class Spawned:
         self._log.close()
 
 
+def ros_params(params) -> list:
+    """`--ros-args` with each of params {name: value} as `-p name:=value` (the value as the
+    command line takes it: YAML syntax)."""
+    args = ['--ros-args']
+    for name, value in params.items():
+        args += ['-p', f'{name}:={value}']
+    return args
+
+
 def wait_until(condition, timeout_s, spin=None, step_s=0.05):
     """Poll `condition()` (spinning `spin(step_s)` in between, if given) until it is true."""
     deadline = time.monotonic() + timeout_s

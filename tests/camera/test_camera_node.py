@@ -9,6 +9,7 @@ from ament_index_python.packages import get_package_prefix
 from camera_synth import render_clip, still_threshold
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from testing_support import ros_params
 
 from softbo_common import interfaces as ifc
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
@@ -88,24 +89,14 @@ def start_camera(spawn, listener, threshold, *extra, events_from='clip_publisher
     if events_from == 'listener':
         listener.events  # noqa: B018 (the property subscribes to the events)
         events_from = listener.node.get_name()
-    cam = spawn(
-        [
-            CAMERA,
-            '--ros-args',
-            '-p',
-            'image_qos:=reliable',
-            '-p',
-            f'energy_threshold:={threshold!r}',
-            '-p',
-            'frame_watchdog_s:=1.0',
-            '-p',
-            'trusted_image_node:=clip_publisher',
-            '-p',
-            f'trusted_event_node:={events_from}',
-            *extra,
-        ],
-        name='camera',
-    )
+    params = {
+        'image_qos': 'reliable',
+        'energy_threshold': repr(threshold),
+        'frame_watchdog_s': 1.0,
+        'trusted_image_node': 'clip_publisher',
+        'trusted_event_node': events_from,
+    }
+    cam = spawn([CAMERA, *ros_params(params), *extra], name='camera')
     assert cam.wait_for_output('camera ready', 30), cam.output()
     assert listener.wait_matched(), "the camera node's publishers never matched the listener"
     return cam

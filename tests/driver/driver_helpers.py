@@ -3,6 +3,8 @@
 import os
 import socket
 
+from testing_support import ros_params
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SETTLED_PEER = os.path.join(HERE, 'settled_peer.py')
 # Short, fast geometry where timing does not matter (t_op at 900 mm/s, 3700 mm/s^2: 0.53 s).
@@ -96,10 +98,7 @@ def driver_args(fake, callback_port, **overrides):
         'trusted_camera_node': 'settled_peer',
     }
     params.update(overrides)
-    args = [executable('driver'), '--ros-args']
-    for k, v in params.items():
-        args += ['-p', f'{k}:={v}']
-    return args
+    return [executable('driver'), *ros_params(params)]
 
 
 class Caller:

@@ -3,6 +3,7 @@ an integer for a double is accepted (`d1_mm:=200`)."""
 
 import pytest
 from driver_helpers import executable, free_port
+from testing_support import ros_params
 
 from softbo_common.parameters import ParameterError, coerce
 from softbo_ur5_driver.parameters import SPECS
@@ -63,14 +64,7 @@ def test_an_integer_for_a_double_is_accepted():
 )
 def test_the_node_exits_2_with_one_line(spawn, name, value, fragment):
     driver = spawn(
-        [
-            executable('driver'),
-            '--ros-args',
-            '-p',
-            f'{name}:={value}',
-            '-p',
-            f'urscript.callback_port:={free_port()}',
-        ],
+        [executable('driver'), *ros_params({name: value, 'urscript.callback_port': free_port()})],
         name='driver',
     )
     assert driver.wait(30) == 2, driver.output()
@@ -81,18 +75,7 @@ def test_the_node_exits_2_with_one_line(spawn, name, value, fragment):
 
 @pytest.mark.slow
 def test_the_node_accepts_an_integer_for_a_double(spawn):
-    driver = spawn(
-        [
-            executable('driver'),
-            '--ros-args',
-            '-p',
-            'd1_mm:=200',
-            '-p',
-            'max_velocity_mm_s:=900',
-            '-p',
-            f'urscript.callback_port:={free_port()}',
-        ],
-        name='driver',
-    )
+    params = {'d1_mm': 200, 'max_velocity_mm_s': 900, 'urscript.callback_port': free_port()}
+    driver = spawn([executable('driver'), *ros_params(params)], name='driver')
     assert driver.wait_for_output('driver ready', 30), driver.output()
     assert 'v <= 900 mm/s' in driver.output() and 'Traceback' not in driver.output()
