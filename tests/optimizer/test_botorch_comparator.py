@@ -30,6 +30,26 @@ def _campaign(seed, budget, peek=False):
     return land, opt, asked
 
 
+def _benchmark(methods, out, env=None):
+    """scripts/benchmark on two experiments of `methods`, its output captured."""
+    return subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / 'scripts' / 'benchmark'),
+            '--methods',
+            methods,
+            '--experiments',
+            '2',
+            '--out',
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+
+
 def test_a_campaign_cannot_choose_it():
     assert 'botorch_qlognei' in BENCHMARK_ONLY and 'botorch_qlognei' not in METHODS
 
@@ -51,21 +71,7 @@ def test_comparator_finds_a_good_setting_and_repeats_exactly():
 
 @pytest.mark.skipif(available(), reason='botorch is installed here: the refusal is for its absence')
 def test_benchmark_says_how_to_enable_it_when_absent(tmp_path):
-    r = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / 'scripts' / 'benchmark'),
-            '--methods',
-            'botorch_qlognei',
-            '--experiments',
-            '2',
-            '--out',
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = _benchmark('botorch_qlognei', tmp_path)
     assert (
         r.returncode != 0 and 'requirements-botorch.txt' in r.stderr and 'Traceback' not in r.stderr
     )
@@ -76,22 +82,7 @@ def test_benchmark_refusal_when_torch_cannot_be_imported(tmp_path):
     (tmp_path / 'torch').mkdir()
     (tmp_path / 'torch' / '__init__.py').write_text("raise ImportError('No module named torch')\n")
     env = {**os.environ, 'PYTHONPATH': f'{tmp_path}{os.pathsep}{os.environ.get("PYTHONPATH", "")}'}
-    r = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / 'scripts' / 'benchmark'),
-            '--methods',
-            'proposed,botorch_qlognei',
-            '--experiments',
-            '2',
-            '--out',
-            str(tmp_path / 'o'),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-    )
+    r = _benchmark('proposed,botorch_qlognei', tmp_path / 'o', env)
     assert r.returncode != 0 and 'Traceback' not in r.stderr
     assert INSTALL_HINT.split(':')[0] in r.stderr and 'requirements-botorch.txt' in r.stderr
     assert not (tmp_path / 'o' / 'table3.csv').exists()  # nothing ran before the refusal
