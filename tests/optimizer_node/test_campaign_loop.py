@@ -40,10 +40,16 @@ def make(run, records, **kw):
         opt,
         run,
         records.append,
-        method='proposed',
+        method=kw.pop('method', 'proposed'),
         trial_ids=kw.pop('trial_ids', itertools.count(1)),
         **kw,
     )
+
+
+def paused(run, records, **kw):
+    """A campaign on a 2 x 2 domain whose trials `run` answers, for the pause tests."""
+    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
+    return make(run, records, optimizer=opt, trial_ids=iter(range(1, 1000)), **kw)
 
 
 def test_records_every_field_and_the_state_after_the_tell():
@@ -225,11 +231,6 @@ def test_bad_caps_are_refused():
 def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
     """Refusals that say "robot not ready"/"busy" are pauses: no attempt is spent, and the
     trial runs once the driver accepts it; a real failure still counts."""
-    from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import RunTrialAnswer
-    from softbo_optimizer.core.domain import Domain
-    from softbo_optimizer.core.methods import make_optimizer
-
     answers = (
         [RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'protective stop')] * 2
         + [RunTrialAnswer(RT.STATUS_NOT_READY, 'robot away from P_S')] * 3
@@ -242,14 +243,10 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
         calls.append(trial_id)
         return answers[len(calls) - 1]
 
-    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(
-        opt,
+    camp = paused(
         run,
-        records.append,
-        method='proposed',
-        trial_ids=iter(range(1, 100)),
+        records,
         retries=0,
         max_trials=2,
         sleep=slept.append,
@@ -268,24 +265,15 @@ def test_a_not_ready_robot_pauses_the_campaign_without_using_retries():
 
 
 def test_a_pause_can_be_capped_and_then_fails_the_trial():
-    from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import RunTrialAnswer
-    from softbo_optimizer.core.domain import Domain
-    from softbo_optimizer.core.methods import make_optimizer
-
     t = [0.0]
 
     def sleep(s):
         t[0] += s
 
-    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(
-        opt,
+    camp = paused(
         lambda i, s: RunTrialAnswer(RT.STATUS_PROTECTIVE_STOP, 'emergency stop'),
-        records.append,
-        method='proposed',
-        trial_ids=iter(range(1, 1000)),
+        records,
         retries=1,
         max_trials=1,
         sleep=sleep,
@@ -301,20 +289,11 @@ def test_a_pause_can_be_capped_and_then_fails_the_trial():
 
 
 def test_stop_request_while_paused_records_nothing():
-    from softbo_optimizer.campaign.loop import Campaign
-    from softbo_optimizer.campaign.outcome import RunTrialAnswer
-    from softbo_optimizer.core.domain import Domain
-    from softbo_optimizer.core.methods import make_optimizer
-
     stop = []
-    opt = make_optimizer('proposed', Domain([100.0, 200.0], [1500.0, 1700.0]), seed=1)
     records = []
-    camp = Campaign(
-        opt,
+    camp = paused(
         lambda i, s: RunTrialAnswer(RT.STATUS_NOT_READY, 'protective stop'),
-        records.append,
-        method='proposed',
-        trial_ids=iter(range(1, 1000)),
+        records,
         sleep=lambda s: stop.append(1),
         should_stop=lambda: len(stop) >= 3,
     )
@@ -360,24 +339,21 @@ def test_a_driver_path_other_than_the_optimisers_known_motion_time_is_said_once(
         said.clear()
         opt = make_optimizer('nbo', domain, seed=0, path_d1_mm=d1)
         records = []
-        Campaign(
-            opt,
+        make(
             run,
-            records.append,
+            records,
+            optimizer=opt,
             method='nbo',
-            trial_ids=itertools.count(1),
             max_trials=4,
             on_motion_time_mismatch=lambda *a: said.append(a),
         ).run()
         assert len(records) == 4 and all(r.status == RecordStatus.OK for r in records)
         assert len(said) == expected
     # The paper's method takes no motion time as known: nothing to compare.
-    Campaign(
-        make_optimizer('proposed', domain, seed=0),
+    make(
         run,
-        [].append,
-        method='proposed',
-        trial_ids=itertools.count(1),
+        [],
+        optimizer=make_optimizer('proposed', domain, seed=0),
         max_trials=2,
         on_motion_time_mismatch=lambda *a: said.append(a),
     ).run()
