@@ -91,6 +91,27 @@ def main(argv=None) -> int:
     ringing = [float(x) for x in args.ringing.split(',')] if args.ringing else [math.nan] * 2
     fail_ids = {int(x) for x in args.fail_requests.split(',') if x}
     invalid_ids = {int(x) for x in args.invalid_requests.split(',') if x}
+    # (requests, status, message, answer line, the camera's Settled): trials it cannot measure
+    measure_failures = (
+        (
+            fail_ids,
+            Response.STATUS_SETTLE_TIMEOUT,
+            'camera timed out: test failure',
+            {'failed': True},
+            {'result': Settled.RESULT_TIMED_OUT, 'timed_out': True, 'reason': 'test failure'},
+        ),
+        (
+            invalid_ids,
+            Response.STATUS_INVALID_MEASUREMENT,
+            'frame gap 2.0 s in the settle window (test)',
+            {'invalid': True},
+            {
+                'result': Settled.RESULT_INVALID,
+                'max_frame_gap_s': 2.0,
+                'reason': 'frame gap 2.0 s (test)',
+            },
+        ),
+    )
 
     rclpy.init()
     node = Node('trial_server')
@@ -183,42 +204,14 @@ def main(argv=None) -> int:
             img.header.frame_id = 'camera'
             images.publish(img)
         resp.t_op_s, resp.t_op_measured_s = t_op, t_op
-        if answered[0] in fail_ids:
-            settled.publish(
-                Settled(
-                    trial_id=req.trial_id,
-                    result=Settled.RESULT_TIMED_OUT,
-                    t_vib_s=math.nan,
-                    energy=math.nan,
-                    timed_out=True,
-                    reason='test failure',
+        for ids, status, message, line, settled_fields in measure_failures:
+            if answered[0] in ids:
+                settled.publish(
+                    Settled(
+                        trial_id=req.trial_id, t_vib_s=math.nan, energy=math.nan, **settled_fields
+                    )
                 )
-            )
-            return refuse(
-                resp,
-                Response.STATUS_SETTLE_TIMEOUT,
-                True,
-                'camera timed out: test failure',
-                failed=True,
-            )
-        if answered[0] in invalid_ids:
-            settled.publish(
-                Settled(
-                    trial_id=req.trial_id,
-                    result=Settled.RESULT_INVALID,
-                    t_vib_s=math.nan,
-                    energy=math.nan,
-                    max_frame_gap_s=2.0,
-                    reason='frame gap 2.0 s (test)',
-                )
-            )
-            return refuse(
-                resp,
-                Response.STATUS_INVALID_MEASUREMENT,
-                True,
-                'frame gap 2.0 s in the settle window (test)',
-                invalid=True,
-            )
+                return refuse(resp, status, True, message, **line)
         t_vib = t_cy - t_op
         for i in range(3):
             e = VibrationEnergy(
