@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import KW_ONLY, dataclass
 from typing import Callable, Dict, Iterator, List, Optional
 
 from softbo_common.parameters import LIVE, Spec, coerce
@@ -98,59 +99,39 @@ def check_limit(name: str, value):
     return coerce(name, value, LIMITS[name])
 
 
+@dataclass(eq=False)
 class Campaign:
-    """Runs trials until a stopping rule fires; see the module docstring."""
+    """Runs trials until a stopping rule fires; see the module docstring. The LIMITS given are
+    checked as `update()` checks them; n is the index of the last recorded trial."""
 
-    def __init__(
-        self,
-        optimizer,
-        run_trial: Callable[[int, object], RunTrialAnswer],
-        record: Callable[[TrialRecordData], None],
-        *,
-        method: str,
-        trial_ids: Iterator[int],
-        first_n: int = 1,
-        max_trials: int = 0,
-        max_time_s: float = 0.0,
-        retries: int = 2,
-        retry_delay_s: float = 0.0,
-        sleep: Callable[[float], object] = time.sleep,
-        should_stop: Callable[[], bool] = lambda: False,
-        on_failed_attempt: Callable[[int, int, int, RunTrialAnswer], None] = None,
-        clock: Callable[[], float] = time.monotonic,
-        wall_clock_ns: Callable[[], int] = time.time_ns,
-        pause_poll_s: float = 2.0,
-        max_pause_s: float = 0.0,
-        on_pause: Callable[[int, RunTrialAnswer], None] = None,
-        on_resume: Callable[[int, float], None] = None,
-        on_motion_time_mismatch: Callable[[int, object, float, float], None] = None,
-        campaign_id: str = '',
-    ):
-        self.optimizer = optimizer
-        self.run_trial = run_trial
-        self.record = record
-        self.method = method
-        self.trial_ids = trial_ids
-        self.campaign_id = campaign_id
-        self.n = first_n - 1  # index of the last recorded trial
-        self.update(
-            max_trials=max_trials,
-            max_time_s=max_time_s,
-            retries=retries,
-            retry_delay_s=retry_delay_s,
-            pause_poll_s=pause_poll_s,
-            max_pause_s=max_pause_s,
-        )
-        self.on_pause = on_pause
-        self.on_resume = on_resume
-        self.sleep = sleep
-        self.should_stop = should_stop
-        self.on_failed_attempt = on_failed_attempt
-        self.on_motion_time_mismatch = on_motion_time_mismatch
+    optimizer: object
+    run_trial: Callable[[int, object], RunTrialAnswer]
+    record: Callable[[TrialRecordData], None]
+    _: KW_ONLY
+    method: str
+    trial_ids: Iterator[int]
+    first_n: int = 1
+    max_trials: int = 0
+    max_time_s: float = 0.0
+    retries: int = 2
+    retry_delay_s: float = 0.0
+    sleep: Callable[[float], object] = time.sleep
+    should_stop: Callable[[], bool] = lambda: False
+    on_failed_attempt: Optional[Callable[[int, int, int, RunTrialAnswer], None]] = None
+    clock: Callable[[], float] = time.monotonic
+    wall_clock_ns: Callable[[], int] = time.time_ns
+    pause_poll_s: float = 2.0
+    max_pause_s: float = 0.0
+    on_pause: Optional[Callable[[int, RunTrialAnswer], None]] = None
+    on_resume: Optional[Callable[[int, float], None]] = None
+    on_motion_time_mismatch: Optional[Callable[[int, object, float, float], None]] = None
+    campaign_id: str = ''
+
+    def __post_init__(self):
+        self.n = self.first_n - 1
+        self.update(**{name: getattr(self, name) for name in LIMITS})
         self._motion_time_checked = False
-        self.clock = clock
-        self.wall_clock_ns = wall_clock_ns
-        self.started = clock()
+        self.started = self.clock()
         self.stop_reason: Optional[str] = None
         self.outcomes: List[TrialRecordData] = []
 
