@@ -14,6 +14,8 @@ import contextlib
 import socket
 import threading
 
+from .listen import accepted
+
 ROBOT_MODE_NAMES = {
     0: 'DISCONNECTED',
     1: 'CONFIRM_SAFETY',
@@ -51,13 +53,7 @@ class Dashboard:
             self._server.close()
 
     def serve(self):
-        while not self._stop.is_set():
-            try:
-                conn, _ = self._server.accept()
-            except socket.timeout:
-                continue
-            except OSError:
-                return
+        for conn, _ in accepted(self._server, self._stop):
             threading.Thread(target=self._session, args=(conn,), daemon=True).start()
 
     def _session(self, conn: socket.socket):

@@ -29,6 +29,7 @@ from typing import List, Optional, Tuple
 from . import wire
 from .commands import COMMANDS, command
 from .dashboard import Dashboard
+from .listen import accepted
 from .robot import Robot
 from .runner import Runner, program_id
 from .script_ext import parse_any
@@ -194,13 +195,7 @@ class FakeController:
 
     # ---- programs in --------------------------------------------------------------------------
     def _accept(self, server: socket.socket, primary: bool):
-        while not self._stop.is_set():
-            try:
-                conn, addr = server.accept()
-            except socket.timeout:
-                continue
-            except OSError:
-                return
+        for conn, addr in accepted(server, self._stop):
             if time.monotonic() < self._refuse_until:
                 conn.close()
                 continue
@@ -373,13 +368,7 @@ class FakeController:
         return len(clients)
 
     def _accept_control(self):
-        while not self._stop.is_set():
-            try:
-                conn, _ = self._control.accept()
-            except socket.timeout:
-                continue
-            except OSError:
-                return
+        for conn, _ in accepted(self._control, self._stop):
             threading.Thread(target=self._serve_control, args=(conn,), daemon=True).start()
 
     def _serve_control(self, conn: socket.socket):
