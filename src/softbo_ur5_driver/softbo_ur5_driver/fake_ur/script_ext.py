@@ -100,19 +100,21 @@ class _Line(base._Line):
         super().__init__(tokens, line)
         self.local = local_functions
 
-    def expr(self):
-        left = self.conj()
-        while self.peek() == ('name', 'or'):
-            self.take()
-            left = ('or', left, self.conj())
+    def _chain(self, operand, kind, ops):
+        """operand (op operand)*, grouped from the left: ('or' | 'and', left, right) for the
+        words, ('bin', op, left, right) for the arithmetic operators."""
+        left = operand()
+        while self.peek()[0] == kind and self.peek()[1] in ops:
+            op = self.take()[1]
+            right = operand()
+            left = ('bin', op, left, right) if kind == 'op' else (op, left, right)
         return left
 
+    def expr(self):
+        return self._chain(self.conj, 'name', ('or',))
+
     def conj(self):
-        left = self.negation()
-        while self.peek() == ('name', 'and'):
-            self.take()
-            left = ('and', left, self.negation())
-        return left
+        return self._chain(self.negation, 'name', ('and',))
 
     def negation(self):
         if self.peek() == ('name', 'not'):
@@ -125,18 +127,10 @@ class _Line(base._Line):
         return left
 
     def sum(self):
-        left = self.term()
-        while self.peek()[0] == 'op' and self.peek()[1] in ('+', '-'):
-            op = self.take()[1]
-            left = ('bin', op, left, self.term())
-        return left
+        return self._chain(self.term, 'op', ('+', '-'))
 
     def term(self):
-        left = self.unary()
-        while self.peek()[0] == 'op' and self.peek()[1] in ('*', '/'):
-            op = self.take()[1]
-            left = ('bin', op, left, self.unary())
-        return left
+        return self._chain(self.unary, 'op', ('*', '/'))
 
     def atom(self):
         kind, value = self.peek()
