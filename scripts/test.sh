@@ -3,9 +3,9 @@
 # (for example: scripts/test.sh tests/optimizer -x).
 #   --fast   only the in-process tests (deselects those marked slow): the edit-test loop.
 # Tests run in parallel worker processes (pytest-xdist): SOFTBO_TEST_WORKERS of them (default
-# 4 for the whole suite, whose multi-process tests mostly wait on wall-clock
+# 3 for the whole suite, whose multi-process tests mostly wait on wall-clock
 # simulation and discovery, 2 for --fast, which computes); `-n 0` runs them in this
-# one process, `-n N` overrides. Tests marked `alone` run while no other does.
+# one process, `-n N` overrides. Tests marked `alone` run after the others, one at a time.
 # Tests that need the real ROS 2 command line (`ros2 launch`, `ros2 param`, tests/cli) use a
 # system ROS 2 where /opt/ros/jazzy exists; otherwise the upstream ros2cli/launch wheels from
 # SOFTBO_ROS2_CLI_DIR (default: ../shared/vendor/ros2-jazzy-cli beside the clone, as CI has it)
@@ -38,12 +38,31 @@ if ! "$ROOT/.venv/bin/ruff" check --no-cache --quiet "$ROOT" \
   echo "[test] ruff found the problems above (ruff format \"$ROOT\" fixes the layout ones)" >&2
   exit 1
 fi
-WORKERS_FULL=4
+WORKERS_FULL=3
 WORKERS_FAST=2
-markers=()
 workers="${SOFTBO_TEST_WORKERS:-$WORKERS_FULL}"
-if [ "$fast" = 1 ]; then markers=(-m "not slow"); workers="${SOFTBO_TEST_WORKERS:-$WORKERS_FAST}"; fi
+pytest_cmd=(python -m pytest -p no:cacheprovider)
+targets=("${args[@]:-tests}")
 # worksteal: an idle worker takes queued tests from a busy one, so one long campaign test does
 # not leave the tests queued behind it waiting.
-exec python -m pytest -p no:cacheprovider -n "$workers" --dist worksteal "${markers[@]}" \
-  "${args[@]:-tests}"
+if [ "$fast" = 1 ]; then
+  exec "${pytest_cmd[@]}" -n "${SOFTBO_TEST_WORKERS:-$WORKERS_FAST}" --dist worksteal \
+    -m "not slow" "${targets[@]}"
+fi
+own_marker=0
+for a in "${args[@]:-}"; do case "$a" in -m|-m*) own_marker=1 ;; esac; done
+if [ "$own_marker" = 1 ] || [ "$workers" = 0 ]; then
+  exec "${pytest_cmd[@]}" -n "$workers" --dist worksteal "${targets[@]}"
+fi
+# The `alone` tests run after the others, one by one. Among them, an `alone` test waits for
+# every running test to end and holds the other workers meanwhile: behind a 3-minute campaign
+# test that idled the machine for minutes (tests/conftest.py keeps that rule for other runs).
+# Exit code 5 is "no test selected here" (a file with no `alone` test, or only those).
+status=0
+"${pytest_cmd[@]}" -n "$workers" --dist worksteal -m "not alone" "${targets[@]}" || status=$?
+case "$status" in 0|1|5) ;; *) exit "$status" ;; esac
+echo "[test] the tests marked alone, one at a time:"
+status2=0
+"${pytest_cmd[@]}" -n 0 -m alone "${targets[@]}" || status2=$?
+if [ "$status" = 5 ]; then status=$status2; elif [ "$status2" != 5 ] && [ "$status" = 0 ]; then status=$status2; fi
+exit "$status"

@@ -23,6 +23,13 @@ import subprocess
 import tempfile
 import time
 
+# One BLAS thread in the test processes and every process they start (they inherit it): the
+# GP's small solves are several times slower spread over threads on 2 loaded cores, whose idle
+# BLAS threads spin (the nbo campaign test: 2.9 s against 1.0 s alone, 38 s in the full suite).
+# Set before numpy is imported; scripts/campaign.sh and the benchmarks do the same.
+for _var in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
+    os.environ.setdefault(_var, '1')
+
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _REGISTRY = os.path.join(tempfile.gettempdir(), 'softbo-test-registry')
 # Domain ids handed out to test sessions: clear of the small ids people pick by hand, and

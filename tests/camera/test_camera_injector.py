@@ -27,6 +27,10 @@ def test_an_injector_replaying_the_pre_arrival_frame_makes_no_ok_trial(
     camera, driver = start_lab(spawn, lab_caller, camera={'debounce_frames': 2})
     injector = spawn([python_exe, INJECTOR, '--join', join], name='injector')
     assert injector.wait_for_output('injector ready', 60), injector.output()
+    if join == 'early':
+        # "in the graph before the trial" as the camera knows it: discovery is asynchronous, and
+        # a trial sent before the camera saw the injector is the 'late' case
+        assert camera.wait_for_output('no trial is armed while it is there', 30), camera.output()
     r = lab_caller.call(1, V, A)
     logs = driver.output()[-3000:] + camera.output()[-3000:] + injector.output()
     assert not r.success, (r.t_vib_s, logs)

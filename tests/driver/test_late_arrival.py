@@ -28,6 +28,7 @@ LATE_S = 0.1
 pytestmark = pytest.mark.slow  # separate processes over DDS
 
 
+@pytest.mark.alone  # the start and arrival lines timed on the wall clock within 0.15 s
 def test_a_late_arrival_line_does_not_shorten_t_vib(spawn, python_exe, fake, caller):
     driver, _, _ = start_driver(spawn, python_exe, fake, caller)
     t_op = Trajectory.u_path(PATH, V, A).t_op_s
