@@ -3,7 +3,6 @@ watcher and process scanning. Reuses the driver and optimize-node test helpers (
 from their folders) instead of copying them."""
 
 import copy
-import importlib.util
 import os
 import signal
 import threading
@@ -21,20 +20,10 @@ for _folder in ('driver', 'optimizer_node'):
         os.sys.path.insert(0, _path)
 
 import driver_helpers  # noqa: E402
+import node_commands as _opt  # noqa: E402 (tests/optimizer_node, put on the path above)
 from driver_helpers import SETTLED_PEER, Caller, Fake, driver_args  # noqa: E402,F401
 from layout import check_bag_dir  # noqa: E402,F401
 
-
-def _load(name, path):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-# tests/optimizer_node/conftest.py holds progress-line parsing and SMALL_DOMAIN; loaded under
-# its own name so it never shadows the conftest module pytest already knows.
-_opt = _load('optimizer_node_helpers', os.path.join(TESTS, 'optimizer_node', 'conftest.py'))
 progress = _opt.progress
 executable = _opt.executable
 optimize_command = _opt.optimize_command

@@ -1,39 +1,12 @@
-"""Fixtures of the optimize-node tests: executables, free ports, progress-line parsing."""
+"""Fixtures of the optimize-node tests; what is not a fixture is in node_commands.py."""
 
 import os
-import re
-import socket
 import sys
 
 import pytest
-from ament_index_python.packages import get_package_prefix
+from node_commands import TRIAL_SERVER, executable
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-TRIAL_SERVER = os.path.join(HERE, 'trial_server.py')
-CAMERA_STANDIN = os.path.join(HERE, 'camera_standin.py')
-
-PROGRESS = re.compile(
-    r'^trial n=(?P<n>\d+) id=(?P<trial_id>\d+) v=(?P<v>[\d.]+)mm/s a=(?P<a>[\d.]+)mm/s\^2 '
-    r't_cy=(?P<t_cy>[\d.]+s|nan) \|J\(s\)\|=(?P<count>\d+) '
-    r'(?P<best>best=\S+ mean=[\d.]+s|best=none)'
-    r' status=(?P<status>\w+)',
-    re.M,
-)
-
-
-def executable(pkg, name):
-    path = os.path.join(get_package_prefix(pkg), 'lib', pkg, name)
-    assert os.access(path, os.X_OK), f'{path} missing: run scripts/setup.sh'
-    return path
-
-
-def optimize_command(bag_path, *extra, **params):
-    """The optimize node's command line: bag_path, then `-p name:=value` for each of params,
-    then extra (more ROS arguments, e.g. SMALL_DOMAIN)."""
-    args = [executable('softbo_optimizer', 'optimize'), '--ros-args', '-p', f'bag_path:={bag_path}']
-    for name, value in params.items():
-        args += ['-p', f'{name}:={value}']
-    return args + list(extra)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.fixture
@@ -51,31 +24,6 @@ def report_exe():
     return executable('softbo_optimizer', 'report')
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
-def progress(text):
-    """Parsed progress lines of an optimize run, in order."""
-    out = []
-    for m in PROGRESS.finditer(text):
-        t_cy = m.group('t_cy')
-        out.append(
-            {
-                'n': int(m.group('n')),
-                'trial_id': int(m.group('trial_id')),
-                'v': float(m.group('v')),
-                'a': float(m.group('a')),
-                't_cy': float('nan') if t_cy == 'nan' else float(t_cy[:-1]),
-                'count': int(m.group('count')),
-                'status': m.group('status'),
-            }
-        )
-    return out
-
-
 @pytest.fixture
 def trial_server(spawn, python_exe):
     """start(*args) -> a running test RunTrial server (not the driver)."""
@@ -86,19 +34,3 @@ def trial_server(spawn, python_exe):
         return server
 
     return start
-
-
-SMALL_DOMAIN = [
-    '-p',
-    'domain.velocity_min_mm_s:=700.0',
-    '-p',
-    'domain.velocity_max_mm_s:=900.0',
-    '-p',
-    'domain.acceleration_min_mm_s2:=2300.0',
-    '-p',
-    'domain.acceleration_max_mm_s2:=3100.0',
-    '-p',
-    'domain.acceleration_step_mm_s2:=400.0',
-]
-
-sys.path.insert(0, HERE)

@@ -9,7 +9,7 @@ import shutil
 import subprocess
 
 import pytest
-from conftest import SMALL_DOMAIN, progress
+from node_commands import SMALL_DOMAIN, progress
 from test_report import _bag
 
 from softbo_optimizer.bag import BagReader

@@ -9,7 +9,7 @@ import shutil
 import signal
 
 import pytest
-from conftest import HERE, SMALL_DOMAIN, progress
+from node_commands import HERE, SMALL_DOMAIN, progress
 
 pytestmark = pytest.mark.slow  # separate processes, real DDS
 

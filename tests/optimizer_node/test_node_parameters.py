@@ -6,7 +6,7 @@ import time
 
 import pytest
 import rclpy
-from conftest import SMALL_DOMAIN, optimize_command, progress
+from node_commands import SMALL_DOMAIN, optimize_command, progress
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters

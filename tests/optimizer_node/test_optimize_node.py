@@ -8,8 +8,15 @@ import signal
 import time
 
 import pytest
-from conftest import CAMERA_STANDIN, SMALL_DOMAIN, executable, free_port, optimize_command, progress
 from layout import check_bag_dir
+from node_commands import (
+    CAMERA_STANDIN,
+    SMALL_DOMAIN,
+    executable,
+    free_port,
+    optimize_command,
+    progress,
+)
 
 from softbo_msgs.msg import TrialRecord
 from softbo_msgs.srv import RunTrial
