@@ -5,9 +5,9 @@ found tests/driver/conftest.py when tests/driver was collected first)."""
 
 import os
 import re
-import socket
 
 from ament_index_python.packages import get_package_prefix
+from testing_support import ros_params
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRIAL_SERVER = os.path.join(HERE, 'trial_server.py')
@@ -31,16 +31,11 @@ def executable(pkg, name):
 def optimize_command(bag_path, *extra, **params):
     """The optimize node's command line: bag_path, then `-p name:=value` for each of params,
     then extra (more ROS arguments, e.g. SMALL_DOMAIN)."""
-    args = [executable('softbo_optimizer', 'optimize'), '--ros-args', '-p', f'bag_path:={bag_path}']
-    for name, value in params.items():
-        args += ['-p', f'{name}:={value}']
-    return args + list(extra)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
+    return [
+        executable('softbo_optimizer', 'optimize'),
+        *ros_params({'bag_path': bag_path, **params}),
+        *extra,
+    ]
 
 
 def progress(text):

@@ -13,10 +13,10 @@ from node_commands import (
     CAMERA_STANDIN,
     SMALL_DOMAIN,
     executable,
-    free_port,
     optimize_command,
     progress,
 )
+from testing_support import allocate_port
 
 from softbo_msgs.msg import TrialRecord
 from softbo_msgs.srv import RunTrial
@@ -91,7 +91,7 @@ def driver_graph(spawn, python_exe):
             '-p',
             'urscript.callback_bind_host:=127.0.0.1',
             '-p',
-            f'urscript.callback_port:={free_port()}',
+            f'urscript.callback_port:={allocate_port()}',
             '-p',
             'home_velocity_mm_s:=1000.0',
             '-p',
