@@ -233,6 +233,7 @@ def play(args) -> int:
         return EXIT_BAD_INPUT
 
     import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
     from rclpy.node import Node
 
     from softbo_common.teardown import end_process
@@ -282,6 +283,12 @@ def play(args) -> int:
         # Let reliable subscribers collect the last messages before the publishers go away.
         time.sleep(0.5)
     except KeyboardInterrupt:
+        print('replay: interrupted', flush=True)
+    except RCLError:
+        # rclpy's SIGINT handler shuts the context down before KeyboardInterrupt reaches this
+        # thread: a publish in that moment fails, and it is the same Ctrl-C
+        if rclpy.ok(context=node.context):
+            raise
         print('replay: interrupted', flush=True)
     finally:
         end_process(node, code, name='replay')
