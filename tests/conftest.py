@@ -67,10 +67,32 @@ def pytest_runtest_protocol(item, nextitem):
         _run_alone.release()
 
 
+SPAWNED_KEY = pytest.StashKey[list]()
+SPAWNED_TAIL_CHARS = 3000  # of each process's output, in a failed test's report
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """A failed test's report ends with what each process it spawned printed: the peer that
+    misbehaved is often not the one the assertion names."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.when != 'call' or not report.failed:
+        return
+    for child in item.stash.get(SPAWNED_KEY, []):
+        name = os.path.basename(child.log_path)
+        report.sections.append(
+            (
+                f'spawned {name}, last {SPAWNED_TAIL_CHARS} chars',
+                child.output()[-SPAWNED_TAIL_CHARS:],
+            )
+        )
+
+
 @pytest.fixture
-def spawn(tmp_path):
+def spawn(tmp_path, request):
     """spawn(args, name=None, env=None) -> Spawned; everything spawned is killed at teardown."""
-    children = []
+    children = request.node.stash.setdefault(SPAWNED_KEY, [])
 
     def _spawn(args, name=None, env=None, cwd=None):
         name = name or os.path.basename(str(args[0]))

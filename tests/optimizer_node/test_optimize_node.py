@@ -476,6 +476,34 @@ def test_failed_and_rejected_trials_are_recorded_not_dropped_and_published(
     assert len(state['failures']) == len(failed) + len(rejected)
 
 
+def test_an_answer_lost_after_its_trial_ran_costs_one_attempt_not_trial_timeout_s(
+    tmp_path, spawn, trial_server
+):
+    # The first request runs its whole trial (HOME published) and its answer never comes, as
+    # when Fast DDS drops a reply (node/trial_client.py). trial_timeout_s is 120 s, so a client
+    # that waited it out would not end inside the wait below.
+    server = trial_server('--hold-answers', '1')
+    bag = str(tmp_path / 'campaign')
+    opt = spawn(
+        optimize_command(
+            bag, *SMALL_DOMAIN, max_trials=2, retries=1, retry_delay_s=0.1, trial_timeout_s=120.0
+        ),
+        name='optimize',
+    )
+    assert opt.wait(90) == 0, opt.output() + server.output()
+    out = opt.output()
+    held = [json.loads(line) for line in server.output().splitlines() if '"held"' in line]
+    assert len(held) == 1, server.output()
+    assert 'back at P_S' in out and 'its answer never came' in out, out
+    records = _records(bag)
+    _assert_records_match_progress(records, progress(out))
+    first = records[0]
+    # the lost attempt is a failed attempt (ABORTED, it moved), retried with a fresh id
+    assert (first.n, first.status, first.attempts) == (1, TrialRecord.STATUS_OK, 2)
+    assert first.trial_id != held[0]['trial_id']
+    assert [r.n for r in records] == [1, 2]
+
+
 # ------------------------------------------------------------------------------ bad input
 def test_no_driver_is_a_clear_error_and_creates_no_bag(tmp_path, spawn, optimize_exe):
     bag = tmp_path / 'campaign'

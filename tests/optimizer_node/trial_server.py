@@ -2,7 +2,7 @@
 
     trial_server.py [--noise] [--seed S] [--delay-s D] [--fail-requests 3,7] [--reject-v-above V]
                     [--invalid-requests 4] [--not-ready-first K] [--busy-first K]
-                    [--camera-topics-after-s T]
+                    [--camera-topics-after-s T] [--hold-answers 1]
 
 It publishes what the real graph publishes for each trial (MotionEvent STARTED, ARRIVED and
 HOME on softbo/motion_event; a few VibrationEnergy frames on softbo/energy; one Settled on
@@ -20,6 +20,8 @@ SETTLE_TIMEOUT for the --fail-requests and INVALID_MEASUREMENT for the --invalid
 With --camera-topics-after-s the energy and Settled publishers (the camera's, in the real
 graph) appear only T s after the service, in a second DDS participant, as when the camera node
 starts after the driver; a request that comes earlier waits for them and publishes at once.
+With --hold-answers, those requests run their whole trial (HOME included) and their answer is
+never sent while the server runs: what the optimiser sees when the middleware drops a reply.
 It prints "serving" when the service is up and one JSON line per request it answered.
 """
 
@@ -32,6 +34,8 @@ import time
 
 import numpy as np
 import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
@@ -87,7 +91,12 @@ def main(argv=None) -> int:
         metavar='F,ZETA',
         help="the camera's ringing estimate every OK trial answers (default: none, NaN)",
     )
+    p.add_argument(
+        '--hold-answers', default='', help='request numbers whose answer is never sent (1,2,..)'
+    )
     args = p.parse_args(argv)
+    held_ids = {int(x) for x in args.hold_answers.split(',') if x}
+    released = threading.Event()  # the held answers' threads end with the server
     ringing = [float(x) for x in args.ringing.split(',')] if args.ringing else [math.nan] * 2
     fail_ids = {int(x) for x in args.fail_requests.split(',') if x}
     invalid_ids = {int(x) for x in args.invalid_requests.split(',') if x}
@@ -249,9 +258,17 @@ def main(argv=None) -> int:
         resp.t_op_s, resp.t_op_measured_s, resp.t_vib_s, resp.t_cy_s = t_op, t_op, t_vib, t_cy
         resp.ringing_frequency_hz, resp.ringing_damping_ratio = ringing
         print(json.dumps({'trial_id': req.trial_id, 'v': v, 'a': a, 't_cy_s': t_cy}), flush=True)
+        if answered[0] in held_ids:
+            print(json.dumps({'trial_id': req.trial_id, 'held': True}), flush=True)
+            released.wait()
         return resp
 
-    node.create_service(RunTrial, 'softbo/run_trial', handle)
+    # Two threads: a held answer must not keep the next request from being served.
+    node.create_service(
+        RunTrial, 'softbo/run_trial', handle, callback_group=ReentrantCallbackGroup()
+    )
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
     if args.camera_topics_after_s > 0:
         late = threading.Timer(args.camera_topics_after_s, create_camera_topics, (True,))
         late.daemon = True  # a camera that never came must not keep the process from exiting
@@ -260,10 +277,12 @@ def main(argv=None) -> int:
         create_camera_topics(False)
     print('serving', flush=True)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        released.set()
+        executor.shutdown(timeout_sec=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -47,7 +47,12 @@ class OptimizeNode(Node):
         group = ReentrantCallbackGroup()
         self.recorder = Recorder(self, group)
         self.trials = TrialClient(
-            self, group, self.parameters.live, self.flags.stop_requested, self.flags.abort_requested
+            self,
+            group,
+            self.parameters.live,
+            self.flags.stop_requested,
+            self.flags.abort_requested,
+            home_seen_s=self.recorder.home_seen_s,
         )
         self.uniqueness = node_uniqueness.watch(self, 'optimize')
 

@@ -66,6 +66,7 @@ class Recorder:
         self._subs = {}  # resolved topic -> (subscription, its QoS profile)
         self._lock = threading.Lock()
         self.session_ids = set()  # trial ids this session sent (for the Settled filter)
+        self._home_seen_s = {}  # trial id -> time.monotonic() its HOME event arrived, s
         # Created at once, so that subscribers have matched by the first trial.
         self.trials_pub = node.create_publisher(
             TrialRecord, contract.TRIALS_TOPIC, contract.TRIALS_QOS.to_rclpy()
@@ -142,8 +143,19 @@ class Recorder:
             if qos_check_compatible(info.qos_profile, profile)[0] != QoSCompatibility.ERROR
         )
 
+    def home_seen_s(self, trial_id: int):
+        """When this session's trial `trial_id` was reported back at P_S (time.monotonic, s),
+        or None: the trial client's sign that an answer still missing was lost."""
+        return self._home_seen_s.get(int(trial_id))
+
+    def _note_home(self, data):
+        event = deserialize_message(data, MotionEvent)
+        if event.phase == MotionEvent.PHASE_HOME and event.trial_id in self.session_ids:
+            self._home_seen_s[event.trial_id] = time.monotonic()
+
     def _recorder(self, name, cls, qos):
         settled = cls is Settled
+        motion = cls is MotionEvent
         durable = qos.durability == 'transient_local'  # hands a late subscriber its history
 
         def on_message(data, info):
@@ -155,6 +167,8 @@ class Recorder:
                 return  # history of an earlier session (transient-local), already recorded
             if durable and publish_ns and publish_ns < self._started_ns:
                 return  # an earlier session's; the orphaned trial's frames sent since are kept
+            if motion:
+                self._note_home(data)
             try:
                 writer.write(
                     self._topic_of[name], data, time.time_ns(), publish_time_ns=publish_ns or None

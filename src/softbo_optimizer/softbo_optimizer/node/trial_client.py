@@ -6,9 +6,19 @@ timeout_sec)` gives a timeout but cannot be interrupted, so the request is sent 
 `call_async` and its future is waited on in steps of POLL_S: the wait gives up on a second stop
 signal (Aborted: nothing is recorded), after trial_timeout_s, when the driver has had no
 RunTrial server for driver_lost_s (`Client.service_is_ready`), or when the driver node
-restarted (its motion-event publisher is back under a new endpoint gid). A lost answer is
-ABORTED with moved = True: the robot may have moved (campaign/outcome.py). The answer itself is
-taken as the driver typed it: `status`, `moved` and the times; `message` only for people.
+restarted (its motion-event publisher is back under a new endpoint gid), or when the driver
+said the trial is over (its HOME event for the trial id) and no answer followed within
+ANSWER_AFTER_HOME_S. A lost answer is ABORTED with moved = True: the robot may have moved
+(campaign/outcome.py). The answer itself is taken as the driver typed it: `status`, `moved` and
+the times; `message` only for people.
+
+Why an answer can be lost with both nodes up: Fast DDS drops a service reply when the server
+has not yet matched the client's reply reader 100 ms after the request came ("client will not
+receive response" in the rmw; rclpy warns "failed to send response (timeout)" in the driver).
+The client discovers the server before the server has discovered the client's reader, so the
+first request sent the moment the service appears can run its trial and lose the answer: on a
+loaded CI machine the campaign then waited out trial_timeout_s. So a service that has just
+appeared is given ANSWER_ROUTE_S before the first request, and the HOME event catches the rest.
 """
 
 from __future__ import annotations
@@ -26,6 +36,8 @@ from ..campaign.outcome import RunTrialAnswer
 
 POLL_S = 0.1  # how often a wait looks at the stop signals, s
 GRAPH_CHECK_S = 1.0  # how often it looks at the ROS graph, s
+ANSWER_ROUTE_S = 1.0  # after the service appears, before the first request, s (module doc)
+ANSWER_AFTER_HOME_S = 10.0  # the driver answers within ms of HOME; past this it is lost, s
 
 
 class DriverUnavailable(AbortCampaign):
@@ -37,7 +49,9 @@ class Aborted(AbortCampaign):
 
 
 class TrialClient:
-    """settings() -> the live values of service_wait_s, trial_timeout_s, driver_lost_s."""
+    """settings() -> the live values of service_wait_s, trial_timeout_s, driver_lost_s;
+    home_seen_s(trial_id) -> when (time.monotonic, s) the driver's HOME event for that trial
+    arrived, or None."""
 
     def __init__(
         self,
@@ -46,11 +60,13 @@ class TrialClient:
         settings,
         stop_requested: threading.Event,
         abort_requested: threading.Event,
+        home_seen_s=lambda trial_id: None,
     ):
         self._node = node
         self._settings = settings
         self._stop = stop_requested
         self._abort = abort_requested
+        self._home_seen_s = home_seen_s
         self.client = node.create_client(RunTrial, RUN_TRIAL_SERVICE, callback_group=callback_group)
 
     def wait_for_driver(self, timeout_s: float = None):
@@ -60,7 +76,11 @@ class TrialClient:
             if self._abort.is_set() or self._stop.is_set():
                 raise Aborted('stopped while waiting for the driver')
             if self.client.wait_for_service(timeout_sec=0.2):
-                return
+                # ANSWER_ROUTE_S: the server's side of the discovery catches up (module doc)
+                if self._abort.wait(ANSWER_ROUTE_S) or self._stop.is_set():
+                    raise Aborted('stopped while waiting for the driver')
+                if self.client.service_is_ready():
+                    return
         raise DriverUnavailable(
             f"the driver's service {self.client.srv_name} did not appear within {timeout_s:g} s "
             '(is the driver running, in the same ROS_DOMAIN_ID and namespace?)'
@@ -120,6 +140,13 @@ class TrialClient:
                 return (
                     f"the driver's RunTrial server went away during trial {trial_id}: its "
                     'answer is lost'
+                )
+            home_s = self._home_seen_s(trial_id)
+            if home_s is not None and now - home_s >= ANSWER_AFTER_HOME_S:
+                return (
+                    f'the driver reported trial {trial_id} back at P_S {now - home_s:.0f} s ago '
+                    'and its answer never came (lost between the nodes; the driver logs '
+                    '"failed to send response")'
                 )
         return ''
 
