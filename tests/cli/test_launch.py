@@ -7,6 +7,7 @@ real `ros2 param` (rclpy's parameter merging, not the files, decides what a node
 import json
 import os
 import re
+import signal
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -186,6 +187,32 @@ def test_ctrl_c_mid_campaign_leaves_no_traceback_or_error(ctrl_c_run):
     assert 'Traceback' not in out, out[-4000:]
     assert 'failed unexpectedly' not in out and 'RCLError' not in out, out[-4000:]
     assert code == 0, out[-3000:]
+
+
+def test_a_signal_that_ends_the_optimiser_before_launch_hears_it_is_a_stop_not_a_finish(
+    tmp_path, spawn, ros2_cli
+):
+    """Under load the terminal's Ctrl-C reached optimize (which stopped after its trial) before
+    `ros2 launch` had handled its own copy, and the launch said "campaign finished". Here the
+    optimiser alone gets the SIGINT: launch never sees one, and must still call it a stop."""
+    params = small_params(tmp_path / 'params.yaml')
+    run = launch(
+        spawn, ros2_cli, f'params_file:={params}', 'max_trials:=40', f'run_dir:={tmp_path / "run"}'
+    )
+    assert run.wait_for_output('trial n=1 ', 120), run.output()[-3000:]
+    pid = re.search(r'\[optimize-\d+\]: process started with pid \[(\d+)\]', run.output())
+    assert pid, run.output()[-3000:]
+    os.kill(int(pid.group(1)), signal.SIGINT)
+    assert wait_exit(run, 120) == 0, run.output()[-3000:]
+    out = run.output()
+    assert group_gone(run)
+    with open(tmp_path / 'run' / 'result.json') as f:
+        assert json.load(f)['stop_reason'] == 'stopped on request'
+    assert (
+        '[softbo] campaign stopped by a shutdown request: optimize exited with code 0'
+        in (out.splitlines()[-1])
+    ), out[-2000:]
+    assert '[softbo] campaign finished' not in out, out[-2000:]
 
 
 def test_a_node_dying_over_and_over_stops_the_launch_naming_it(tmp_path, spawn, ros2_cli):

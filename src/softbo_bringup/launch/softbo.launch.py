@@ -9,6 +9,7 @@ restart_window_s) makes `ros2 launch` exit 1 with a last log line saying why (do
 `ros2 launch softbo_bringup softbo.launch.py --show-args` lists every argument.
 """
 
+import json
 import os
 import time
 
@@ -219,8 +220,24 @@ def _restart_or_stop(budget, verdict):
     return on_exit
 
 
+def _stopped_by_a_signal(result, since_s):
+    """Whether the result.json written since `since_s` (time.time, s) says a signal stopped the
+    campaign. On a loaded PC a terminal's Ctrl-C can end the optimiser (and a camera) before
+    `ros2 launch` has handled its own copy of the signal; the optimiser's word is then the one
+    that knows."""
+    try:
+        if os.path.getmtime(result) < since_s:
+            return False  # an earlier session's
+        with open(result) as f:
+            reason = json.load(f).get('stop_reason') or ''
+    except (OSError, ValueError, AttributeError):
+        return False
+    return reason.startswith('stopped')  # 'stopped on request', 'stopped twice: ...'
+
+
 def _campaign_over(spec, run_dir, verdict):
     result = os.path.join(run_dir, 'result.json')
+    since_s = time.time()
 
     def on_exit(event, context):
         saved = f'result: {result}' if os.path.isfile(result) else 'no result.json was written'
@@ -230,16 +247,20 @@ def _campaign_over(spec, run_dir, verdict):
                 f'campaign failed: {spec.name} exited with code {event.returncode} '
                 f'({saved}); see its output above'
             )
+        stopped = (
+            f'campaign stopped by a shutdown request: {spec.name} exited with code 0 ({saved})'
+        )
         if context.is_shutdown:  # Ctrl-C or SIGTERM (a node that died too often already said so)
-            verdict.text = verdict.text or (
-                f'campaign stopped by a shutdown request: {spec.name} exited with code 0 ({saved})'
-            )
+            verdict.text = verdict.text or stopped
             return verdict.exited(event, context)
         verdict.alive.discard(event.pid)
-        verdict.text = f'campaign finished: {spec.name} exited with code 0 ({saved})'
+        if _stopped_by_a_signal(result, since_s):
+            verdict.text = stopped
+        else:
+            verdict.text = f'campaign finished: {spec.name} exited with code 0 ({saved})'
         return [
             LogInfo(msg=f'[softbo] {verdict.text}; stopping the other nodes'),
-            EmitEvent(event=Shutdown(reason='campaign finished')),
+            EmitEvent(event=Shutdown(reason=verdict.text.split(':')[0])),
         ]
 
     return on_exit
