@@ -6,6 +6,7 @@ import os
 import time
 
 from ament_index_python.packages import get_package_prefix
+from testing_support import wait_for_service
 
 WIDTH, HEIGHT = 160, 90  # px, the CI resolution
 DRIVER = os.path.join(get_package_prefix('softbo_ur5_driver'), 'lib', 'softbo_ur5_driver', 'driver')
@@ -56,7 +57,7 @@ def start_lab(spawn, caller, camera=None, driver=None):
     driver_proc = spawn([DRIVER] + ros_args(_merged(DRIVER_PARAMS, driver)), name='driver')
     assert camera_proc.wait_for_output('camera ready', 30), camera_proc.output()
     assert driver_proc.wait_for_output('driver ready', 60), driver_proc.output()
-    assert caller.client.wait_for_service(timeout_sec=30.0)
+    assert wait_for_service(caller.client, 30.0)
     return camera_proc, driver_proc
 
 

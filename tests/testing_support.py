@@ -249,6 +249,21 @@ def wait_until(condition, timeout_s, spin=None, step_s=0.05):
     return bool(condition())
 
 
+REPLY_ROUTE_S = 1.0  # s; see wait_for_service
+
+
+def wait_for_service(client, timeout_s=30.0) -> bool:
+    """client.wait_for_service, then REPLY_ROUTE_S more before the first call. Fast DDS drops a
+    reply whose reader the server has not matched 100 ms after the request came, and a client
+    sees the server before the server sees the client's reply reader: a call made the moment
+    the service appears can lose its answer on a loaded machine (the optimiser's trial client
+    holds its first request the same way)."""
+    if not client.wait_for_service(timeout_sec=timeout_s):
+        return False
+    time.sleep(REPLY_ROUTE_S)
+    return client.service_is_ready()
+
+
 class Discovery:
     """Waits for DDS discovery instead of sleeping: `node` is an rclpy node of the test."""
 
@@ -274,7 +289,7 @@ class Discovery:
         return wait_until(lambda: getter() >= count, timeout_s, self._spin)
 
     def service(self, client, timeout_s=30.0) -> bool:
-        return client.wait_for_service(timeout_sec=timeout_s)
+        return wait_for_service(client, timeout_s)
 
 
 def real_ros2():

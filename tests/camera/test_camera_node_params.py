@@ -8,6 +8,7 @@ from camera_synth import render_clip
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, SetParameters
+from testing_support import wait_for_service
 
 from softbo_msgs.msg import MotionEvent
 
@@ -28,7 +29,7 @@ def value(v):
 
 def call(peer, srv, name, request):
     client = peer.node.create_client(srv, f'/camera/{name}')
-    assert client.wait_for_service(timeout_sec=10.0)
+    assert wait_for_service(client, 10.0)
     future = client.call_async(request)
     assert peer.spin_until(future.done, 10.0)
     return future.result()

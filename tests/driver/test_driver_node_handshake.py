@@ -8,6 +8,7 @@ import signal
 
 import pytest
 from driver_helpers import SETTLED_PEER, start_driver
+from testing_support import wait_for_service
 
 from softbo_msgs.msg import MotionEvent
 from softbo_msgs.srv import RunTrial
@@ -87,7 +88,7 @@ def test_a_live_limit_applies_to_the_next_trial_and_read_only_is_refused(
 
     start(spawn, python_exe, fake, caller, home_velocity_mm_s=100.0)
     client = caller.node.create_client(SetParameters, 'driver/set_parameters')
-    assert client.wait_for_service(timeout_sec=10)
+    assert wait_for_service(client, 10.0)
 
     def set_param(name, value):
         future = client.call_async(

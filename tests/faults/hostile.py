@@ -54,6 +54,7 @@ def _stamp(msg_stamp, rng):
 def requests(node):
     client = node.create_client(RunTrial, interfaces.RUN_TRIAL_SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), 'no softbo/run_trial'
+    time.sleep(1.0)  # the reply route (tests/testing_support.py wait_for_service)
     for what, trial_id, v, a, expect in BAD_REQUESTS:
         future = client.call_async(
             RunTrial.Request(trial_id=trial_id, velocity_mm_s=v, acceleration_mm_s2=a)

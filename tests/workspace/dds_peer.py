@@ -8,6 +8,7 @@ prints the response as JSON).
 
 import json
 import sys
+import time
 
 import rclpy
 from rclpy.node import Node
@@ -71,6 +72,7 @@ def main(role: str) -> int:
             if not client.wait_for_service(timeout_sec=20.0):
                 print(json.dumps({'error': 'no service'}), flush=True)
                 return 1
+            time.sleep(1.0)  # the reply route (tests/testing_support.py wait_for_service)
             future = client.call_async(
                 RunTrial.Request(trial_id=3, velocity_mm_s=900.0, acceleration_mm_s2=2300.0)
             )
