@@ -6,7 +6,7 @@ import os
 import time
 
 from ament_index_python.packages import get_package_prefix
-from testing_support import wait_for_service
+from testing_support import ros_params, wait_for_service
 
 WIDTH, HEIGHT = 160, 90  # px, the CI resolution
 DRIVER = os.path.join(get_package_prefix('softbo_ur5_driver'), 'lib', 'softbo_ur5_driver', 'driver')
@@ -38,13 +38,6 @@ DRIVER_PARAMS = {
 }
 
 
-def ros_args(params):
-    args = ['--ros-args']
-    for k, v in params.items():
-        args += ['-p', f'{k}:={v}']
-    return args
-
-
 def _merged(base, overrides):
     """base with overrides applied; an override of None leaves that parameter at its default."""
     return {k: v for k, v in {**base, **(overrides or {})}.items() if v is not None}
@@ -53,8 +46,8 @@ def _merged(base, overrides):
 def start_lab(spawn, caller, camera=None, driver=None):
     """Spawn the camera and the driver (camera/driver: overrides of camera_params() and
     DRIVER_PARAMS), wait until both are ready and the caller sees RunTrial; -> (camera, driver)."""
-    camera_proc = spawn([CAMERA] + ros_args(_merged(camera_params(), camera)), name='camera')
-    driver_proc = spawn([DRIVER] + ros_args(_merged(DRIVER_PARAMS, driver)), name='driver')
+    camera_proc = spawn([CAMERA] + ros_params(_merged(camera_params(), camera)), name='camera')
+    driver_proc = spawn([DRIVER] + ros_params(_merged(DRIVER_PARAMS, driver)), name='driver')
     assert camera_proc.wait_for_output('camera ready', 30), camera_proc.output()
     assert driver_proc.wait_for_output('driver ready', 60), driver_proc.output()
     assert wait_for_service(caller.client, 30.0)

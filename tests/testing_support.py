@@ -249,18 +249,15 @@ def wait_until(condition, timeout_s, spin=None, step_s=0.05):
     return bool(condition())
 
 
-REPLY_ROUTE_S = 1.0  # s; see wait_for_service
-
-
 def wait_for_service(client, timeout_s=30.0) -> bool:
-    """client.wait_for_service, then REPLY_ROUTE_S more before the first call. Fast DDS drops a
-    reply whose reader the server has not matched 100 ms after the request came, and a client
-    sees the server before the server sees the client's reply reader: a call made the moment
-    the service appears can lose its answer on a loaded machine (the optimiser's trial client
-    holds its first request the same way)."""
+    """client.wait_for_service, then the optimiser's ANSWER_ROUTE_S more before the first call,
+    for the reason its trial client does it (softbo_optimizer/node/trial_client.py): a call
+    made the moment the service appears can lose its answer on a loaded machine."""
+    from softbo_optimizer.node.trial_client import ANSWER_ROUTE_S
+
     if not client.wait_for_service(timeout_sec=timeout_s):
         return False
-    time.sleep(REPLY_ROUTE_S)
+    time.sleep(ANSWER_ROUTE_S)
     return client.service_is_ready()
 
 

@@ -21,6 +21,7 @@ from rclpy.node import Node
 from softbo_common import interfaces
 from softbo_msgs.msg import MotionEvent, Settled, VibrationEnergy
 from softbo_msgs.srv import RunTrial
+from softbo_optimizer.node.trial_client import ANSWER_ROUTE_S
 
 NAN, INF = float('nan'), float('inf')
 U64_MAX = 2**64 - 1
@@ -54,7 +55,7 @@ def _stamp(msg_stamp, rng):
 def requests(node):
     client = node.create_client(RunTrial, interfaces.RUN_TRIAL_SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), 'no softbo/run_trial'
-    time.sleep(1.0)  # the reply route (tests/testing_support.py wait_for_service)
+    time.sleep(ANSWER_ROUTE_S)  # why: softbo_optimizer/node/trial_client.py
     for what, trial_id, v, a, expect in BAD_REQUESTS:
         future = client.call_async(
             RunTrial.Request(trial_id=trial_id, velocity_mm_s=v, acceleration_mm_s2=a)

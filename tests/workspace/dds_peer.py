@@ -16,6 +16,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from softbo_msgs.msg import VibrationEnergy
 from softbo_msgs.srv import RunTrial
+from softbo_optimizer.node.trial_client import ANSWER_ROUTE_S
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -72,7 +73,7 @@ def main(role: str) -> int:
             if not client.wait_for_service(timeout_sec=20.0):
                 print(json.dumps({'error': 'no service'}), flush=True)
                 return 1
-            time.sleep(1.0)  # the reply route (tests/testing_support.py wait_for_service)
+            time.sleep(ANSWER_ROUTE_S)  # why: softbo_optimizer/node/trial_client.py
             future = client.call_async(
                 RunTrial.Request(trial_id=3, velocity_mm_s=900.0, acceleration_mm_s2=2300.0)
             )
