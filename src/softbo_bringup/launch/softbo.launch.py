@@ -255,12 +255,13 @@ def _campaign_over(spec, run_dir, verdict):
             return verdict.exited(event, context)
         verdict.alive.discard(event.pid)
         if _stopped_by_a_signal(result, since_s):
-            verdict.text = stopped
+            reason, verdict.text = 'campaign stopped on request', stopped
         else:
-            verdict.text = f'campaign finished: {spec.name} exited with code 0 ({saved})'
+            reason = 'campaign finished'
+            verdict.text = f'{reason}: {spec.name} exited with code 0 ({saved})'
         return [
             LogInfo(msg=f'[softbo] {verdict.text}; stopping the other nodes'),
-            EmitEvent(event=Shutdown(reason=verdict.text.split(':')[0])),
+            EmitEvent(event=Shutdown(reason=reason)),
         ]
 
     return on_exit
